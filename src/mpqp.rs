@@ -1,0 +1,595 @@
+//! The multi-parametric QP and its validation.
+//!
+//! ```text
+//! minimize over z   1/2 z'Hz + (f + F theta)'z
+//! subject to        G z <= w + S theta        (rows in `equalities` hold with =)
+//! parameters        theta in Theta = { theta : theta_A theta <= theta_b }
+//! ```
+//!
+//! The paper (Zou, Lu, Li, eq. 15) writes `min 1/2 U'HU + U'g(x)` s.t.
+//! `GU <= b(x)` with `g(x) = F x`, `b(x) = W + E x`. Rows of G that are all
+//! zero are classified (see [`RowKind`]) instead of being dropped, so that
+//! every index the toolkit reports is a row of the problem the user wrote.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::error::ProblemError;
+use crate::lp::{self, LpOutcome};
+use crate::tolerances::Tolerances;
+
+/// What a constraint row means for the QP's active-set logic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum RowKind {
+    /// `g_i'z <= w_i + s_i'theta`: takes part in the active-set logic.
+    Inequality,
+    /// `g_i'z = w_i + s_i'theta`: always active.
+    Equality,
+    /// `g_i = 0`, `s_i != 0`: a condition `0 <= w_i + s_i'theta` on the
+    /// parameter only; it belongs to the feasible parameter set, never to an
+    /// active set.
+    ParameterOnly,
+    /// `g_i = 0`, `s_i = 0`, `w_i >= 0` (or `= 0` for an equality): always
+    /// true, ignored by every algorithm.
+    AlwaysTrue,
+}
+
+impl RowKind {
+    /// True for rows that enter active sets.
+    pub fn is_qp_row(self) -> bool {
+        matches!(self, RowKind::Inequality | RowKind::Equality)
+    }
+}
+
+/// Plain data of an mpQP as read from a file, before validation.
+/// Field names follow the notation of the crate docs and of mpqp-v1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpqpData {
+    pub h: DMatrix<f64>,
+    pub f: DVector<f64>,
+    pub f_theta: DMatrix<f64>,
+    pub g: DMatrix<f64>,
+    pub w: DVector<f64>,
+    pub s_theta: DMatrix<f64>,
+    pub equalities: Vec<usize>,
+    pub theta_a: DMatrix<f64>,
+    pub theta_b: DVector<f64>,
+}
+
+/// A validated multi-parametric QP. Fields are private: every value of this
+/// type has consistent shapes, finite entries, a symmetric positive definite
+/// H and a nonempty parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mpqp {
+    data: MpqpData,
+    row_kinds: Vec<RowKind>,
+    /// Row norms of G, reused by every feasibility test.
+    row_norms: Vec<f64>,
+}
+
+/// How an mpQP's parameter set looks, for `empc info`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterSetSummary {
+    /// Chebyshev center and radius of Theta (radius capped at `radius_cap`).
+    pub center: Vec<f64>,
+    pub radius: f64,
+    /// False when the radius reached the cap: Theta is (numerically) unbounded.
+    pub bounded: bool,
+}
+
+impl Mpqp {
+    /// Validates the data: shapes, finiteness, symmetry and positive
+    /// definiteness of H, indices of `equalities`, zero rows of G, and a
+    /// nonempty parameter set.
+    pub fn new(data: MpqpData, tol: &Tolerances) -> Result<Self, ProblemError> {
+        tol.validate()?;
+        let n = data.h.nrows();
+        let m = data.g.nrows();
+        let p = data.theta_a.ncols();
+        let q = data.theta_a.nrows();
+        if n == 0 {
+            return Err(ProblemError::invalid(
+                "H",
+                "the QP has no variables (H is 0 x 0)",
+            ));
+        }
+        check_shape("H", &data.h, n, n)?;
+        check_len("f", &data.f, n)?;
+        check_shape("F", &data.f_theta, n, p)?;
+        check_shape("G", &data.g, m, n)?;
+        check_len("w", &data.w, m)?;
+        check_shape("S", &data.s_theta, m, p)?;
+        check_len("theta_b", &data.theta_b, q)?;
+        if p == 0 {
+            return Err(ProblemError::invalid(
+                "theta_A",
+                "the problem has no parameters (theta_A has no columns)",
+            ));
+        }
+        check_finite_matrix("H", &data.h)?;
+        check_finite_vector("f", &data.f)?;
+        check_finite_matrix("F", &data.f_theta)?;
+        check_finite_matrix("G", &data.g)?;
+        check_finite_vector("w", &data.w)?;
+        check_finite_matrix("S", &data.s_theta)?;
+        check_finite_matrix("theta_A", &data.theta_a)?;
+        check_finite_vector("theta_b", &data.theta_b)?;
+        check_symmetric(&data.h, tol)?;
+        check_positive_definite(&data.h, tol)?;
+
+        let mut is_equality = vec![false; m];
+        for &e in &data.equalities {
+            if e >= m {
+                return Err(ProblemError::IndexOutOfRange {
+                    field: "equalities".into(),
+                    index: e,
+                    len: m,
+                });
+            }
+            is_equality[e] = true;
+        }
+        let mut row_kinds = Vec::with_capacity(m);
+        let mut row_norms = Vec::with_capacity(m);
+        for i in 0..m {
+            let g_norm = data.g.row(i).norm();
+            let s_norm = data.s_theta.row(i).norm();
+            row_norms.push(g_norm);
+            let kind = if g_norm > 0.0 {
+                if is_equality[i] {
+                    RowKind::Equality
+                } else {
+                    RowKind::Inequality
+                }
+            } else if s_norm > 0.0 {
+                RowKind::ParameterOnly
+            } else {
+                let w = data.w[i];
+                let holds = if is_equality[i] { w == 0.0 } else { w >= 0.0 };
+                if !holds {
+                    return Err(ProblemError::InfeasibleZeroRow { row: i, w });
+                }
+                RowKind::AlwaysTrue
+            };
+            row_kinds.push(kind);
+        }
+        let mpqp = Self {
+            data,
+            row_kinds,
+            row_norms,
+        };
+        if q > 0 {
+            let a = mpqp.data.theta_a.clone();
+            let b = mpqp.data.theta_b.clone();
+            if lp::chebyshev_ball(&a, &b, 1.0, tol.lp_feasibility).is_none() {
+                return Err(ProblemError::EmptyParameterSet {
+                    detail: String::new(),
+                });
+            }
+        }
+        Ok(mpqp)
+    }
+
+    /// Number of decision variables z.
+    pub fn n(&self) -> usize {
+        self.data.h.nrows()
+    }
+    /// Number of constraint rows of G (all kinds).
+    pub fn m(&self) -> usize {
+        self.data.g.nrows()
+    }
+    /// Number of parameters theta.
+    pub fn p(&self) -> usize {
+        self.data.theta_a.ncols()
+    }
+    /// Number of rows of the parameter set.
+    pub fn q(&self) -> usize {
+        self.data.theta_a.nrows()
+    }
+
+    /// H.
+    pub fn h(&self) -> &DMatrix<f64> {
+        &self.data.h
+    }
+    /// f.
+    pub fn f(&self) -> &DVector<f64> {
+        &self.data.f
+    }
+    /// F (n x p): the gradient's parameter map.
+    pub fn f_theta(&self) -> &DMatrix<f64> {
+        &self.data.f_theta
+    }
+    /// G (m x n).
+    pub fn g(&self) -> &DMatrix<f64> {
+        &self.data.g
+    }
+    /// w (m).
+    pub fn w(&self) -> &DVector<f64> {
+        &self.data.w
+    }
+    /// S (m x p): the right-hand side's parameter map.
+    pub fn s_theta(&self) -> &DMatrix<f64> {
+        &self.data.s_theta
+    }
+    /// theta_A (q x p).
+    pub fn theta_a(&self) -> &DMatrix<f64> {
+        &self.data.theta_a
+    }
+    /// theta_b (q).
+    pub fn theta_b(&self) -> &DVector<f64> {
+        &self.data.theta_b
+    }
+    /// Rows that hold with equality, as given.
+    pub fn equalities(&self) -> &[usize] {
+        &self.data.equalities
+    }
+    /// The plain data (for writing files).
+    pub fn data(&self) -> &MpqpData {
+        &self.data
+    }
+    /// The classification of row i.
+    pub fn row_kind(&self, i: usize) -> RowKind {
+        self.row_kinds[i]
+    }
+    /// All row kinds, in row order.
+    pub fn row_kinds(&self) -> &[RowKind] {
+        &self.row_kinds
+    }
+    /// Euclidean norm of row i of G.
+    pub fn row_norm(&self, i: usize) -> f64 {
+        self.row_norms[i]
+    }
+    /// Rows that take part in the active-set logic (inequalities and equalities).
+    pub fn qp_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.m()).filter(|&i| self.row_kinds[i].is_qp_row())
+    }
+    /// Rows that hold with equality and have a nonzero G row.
+    pub fn equality_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.m()).filter(|&i| self.row_kinds[i] == RowKind::Equality)
+    }
+    /// Rows that only constrain theta.
+    pub fn parameter_only_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.m()).filter(|&i| self.row_kinds[i] == RowKind::ParameterOnly)
+    }
+    /// Rows ignored because they always hold.
+    pub fn always_true_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.m()).filter(|&i| self.row_kinds[i] == RowKind::AlwaysTrue)
+    }
+
+    /// Checks a parameter vector's length and finiteness.
+    pub fn check_theta(&self, theta: &DVector<f64>) -> Result<(), ProblemError> {
+        check_len("theta", theta, self.p())?;
+        check_finite_vector("theta", theta)
+    }
+
+    /// The gradient `f + F theta`.
+    pub fn gradient(&self, theta: &DVector<f64>) -> DVector<f64> {
+        &self.data.f + &self.data.f_theta * theta
+    }
+    /// The right-hand side `w + S theta`.
+    pub fn rhs(&self, theta: &DVector<f64>) -> DVector<f64> {
+        &self.data.w + &self.data.s_theta * theta
+    }
+    /// The objective `1/2 z'Hz + (f + F theta)'z`.
+    pub fn objective(&self, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
+        0.5 * z.dot(&(&self.data.h * z)) + self.gradient(theta).dot(z)
+    }
+
+    /// True when theta satisfies `theta_A theta <= theta_b` within tolerance.
+    pub fn in_parameter_set(&self, theta: &DVector<f64>, tol: &Tolerances) -> bool {
+        let v = &self.data.theta_a * theta;
+        (0..self.q()).all(|i| {
+            let scale =
+                Tolerances::row_scale(self.data.theta_a.row(i).norm(), self.data.theta_b[i]);
+            !tol.is_violated(self.data.theta_b[i] - v[i], scale)
+        })
+    }
+
+    /// True when QP(theta) has a feasible point (an LP in z). The parameter
+    /// set is not consulted: combine with [`Mpqp::in_parameter_set`].
+    pub fn is_qp_feasible(&self, theta: &DVector<f64>, tol: &Tolerances) -> bool {
+        let b = self.rhs(theta);
+        for i in self.parameter_only_rows() {
+            if b[i] < -tol.primal_feasibility * Tolerances::row_scale(0.0, self.data.w[i]) {
+                return false;
+            }
+        }
+        let rows: Vec<usize> = self.qp_rows().collect();
+        if rows.is_empty() {
+            return true;
+        }
+        // Equalities as two inequalities.
+        let mut a_rows = Vec::new();
+        let mut b_rows = Vec::new();
+        for &i in &rows {
+            a_rows.push(self.data.g.row(i).into_owned());
+            b_rows.push(b[i]);
+            if self.row_kinds[i] == RowKind::Equality {
+                a_rows.push(-self.data.g.row(i).into_owned());
+                b_rows.push(-b[i]);
+            }
+        }
+        let a = DMatrix::from_rows(&a_rows);
+        let bv = DVector::from_vec(b_rows);
+        let c = DVector::zeros(self.n());
+        !matches!(
+            lp::minimize(&c, &a, &bv, tol.lp_feasibility),
+            LpOutcome::Infeasible
+        )
+    }
+
+    /// Chebyshev ball of the parameter set, radius capped at `radius_cap`.
+    pub fn parameter_set_summary(
+        &self,
+        radius_cap: f64,
+        tol: &Tolerances,
+    ) -> Option<ParameterSetSummary> {
+        let (center, radius) = lp::chebyshev_ball(
+            &self.data.theta_a,
+            &self.data.theta_b,
+            radius_cap,
+            tol.lp_feasibility,
+        )?;
+        Some(ParameterSetSummary {
+            center: center.iter().copied().collect(),
+            radius,
+            bounded: radius < radius_cap * (1.0 - 1e-9),
+        })
+    }
+
+    /// The feasible parameter set `{ theta in Theta : QP(theta) feasible }`,
+    /// as the Chebyshev ball of its lifted description
+    /// `{ (theta, z) : theta_A theta <= theta_b, G z - S theta <= w }`
+    /// projected on theta. `None` when no theta of Theta gives a feasible QP.
+    pub fn feasible_parameter_summary(
+        &self,
+        radius_cap: f64,
+        tol: &Tolerances,
+    ) -> Option<ParameterSetSummary> {
+        let (a, b) = self.lifted_feasible_set();
+        let (center, radius) = lp::chebyshev_ball(&a, &b, radius_cap, tol.lp_feasibility)?;
+        let p = self.p();
+        // The ball lives in (theta, z) space; its radius lower-bounds the
+        // parameter-space radius and is zero exactly when the lifted set has no
+        // interior (for example with equality rows, which are kept as pairs).
+        Some(ParameterSetSummary {
+            center: center.iter().take(p).copied().collect(),
+            radius,
+            bounded: radius < radius_cap * (1.0 - 1e-9),
+        })
+    }
+
+    /// `{ (theta, z) : theta_A theta <= theta_b, G z - S theta <= w }` as
+    /// `A [theta; z] <= b`, equalities as row pairs.
+    pub fn lifted_feasible_set(&self) -> (DMatrix<f64>, DVector<f64>) {
+        let p = self.p();
+        let n = self.n();
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        let mut rhs = Vec::new();
+        for i in 0..self.q() {
+            let mut r = vec![0.0; p + n];
+            for j in 0..p {
+                r[j] = self.data.theta_a[(i, j)];
+            }
+            rows.push(r);
+            rhs.push(self.data.theta_b[i]);
+        }
+        for i in 0..self.m() {
+            if self.row_kinds[i] == RowKind::AlwaysTrue {
+                continue;
+            }
+            let mut r = vec![0.0; p + n];
+            for j in 0..p {
+                r[j] = -self.data.s_theta[(i, j)];
+            }
+            for j in 0..n {
+                r[p + j] = self.data.g[(i, j)];
+            }
+            let equality = self.data.equalities.contains(&i);
+            if equality {
+                rows.push(r.iter().map(|v| -v).collect());
+                rhs.push(-self.data.w[i]);
+            }
+            rows.push(r);
+            rhs.push(self.data.w[i]);
+        }
+        let a = DMatrix::from_fn(rows.len(), p + n, |i, j| rows[i][j]);
+        (a, DVector::from_vec(rhs))
+    }
+
+    /// The 2-norm condition number of H (ratio of extreme eigenvalues).
+    pub fn condition_number(&self) -> f64 {
+        let eig = self.data.h.clone().symmetric_eigen();
+        let max = eig.eigenvalues.max();
+        let min = eig.eigenvalues.min();
+        max / min
+    }
+}
+
+fn check_shape(
+    field: &str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ProblemError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(ProblemError::DimensionMismatch {
+            field: field.into(),
+            expected: format!("{rows} x {cols}"),
+            got: format!("{} x {}", m.nrows(), m.ncols()),
+        });
+    }
+    Ok(())
+}
+
+fn check_len(field: &str, v: &DVector<f64>, len: usize) -> Result<(), ProblemError> {
+    if v.len() != len {
+        return Err(ProblemError::DimensionMismatch {
+            field: field.into(),
+            expected: format!("{len} entries"),
+            got: format!("{} entries", v.len()),
+        });
+    }
+    Ok(())
+}
+
+fn check_finite_matrix(field: &str, m: &DMatrix<f64>) -> Result<(), ProblemError> {
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            let v = m[(i, j)];
+            if !v.is_finite() {
+                return Err(ProblemError::NonFinite {
+                    field: field.into(),
+                    index: format!("({i}, {j})"),
+                    value: v,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_finite_vector(field: &str, v: &DVector<f64>) -> Result<(), ProblemError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ProblemError::NonFinite {
+                field: field.into(),
+                index: i.to_string(),
+                value: *x,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_symmetric(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemError> {
+    let scale = 1.0_f64.max(h.amax());
+    for i in 0..h.nrows() {
+        for j in (i + 1)..h.ncols() {
+            let d = (h[(i, j)] - h[(j, i)]).abs();
+            if d > tol.symmetry * scale {
+                return Err(ProblemError::NotSymmetric {
+                    row: i,
+                    col: j,
+                    asymmetry: d,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A plain Cholesky factorization that reports the failing pivot.
+fn check_positive_definite(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemError> {
+    let n = h.nrows();
+    let scale = 1.0_f64.max(h.amax());
+    let mut l = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let mut d = h[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if d.is_nan() || d <= tol.definiteness * scale {
+            return Err(ProblemError::NotPositiveDefinite { pivot: j, value: d });
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut v = h[(i, j)];
+            for k in 0..j {
+                v -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = v / d;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A 2-variable, 1-parameter problem used by several unit tests.
+    pub(crate) fn small() -> MpqpData {
+        MpqpData {
+            h: DMatrix::identity(2, 2),
+            f: DVector::zeros(2),
+            f_theta: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            g: DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+            w: DVector::from_vec(vec![1.0, 1.0, 2.0]),
+            s_theta: DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            theta_b: DVector::from_vec(vec![1.0, 1.0]),
+        }
+    }
+
+    #[test]
+    fn valid_problem_and_row_kinds() {
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        assert_eq!((qp.n(), qp.m(), qp.p(), qp.q()), (2, 3, 1, 2));
+        assert_eq!(qp.row_kind(2), RowKind::ParameterOnly);
+        assert_eq!(qp.qp_rows().collect::<Vec<_>>(), vec![0, 1]);
+        let theta = DVector::from_vec(vec![0.5]);
+        assert!(qp.in_parameter_set(&theta, &tol));
+        assert!(qp.is_qp_feasible(&theta, &tol));
+        assert!(!qp.is_qp_feasible(&DVector::from_vec(vec![-3.0]), &tol));
+    }
+
+    #[test]
+    fn each_defect_has_its_error() {
+        let tol = Tolerances::default();
+        let mut d = small();
+        d.h = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(matches!(
+            Mpqp::new(d, &tol),
+            Err(ProblemError::NotPositiveDefinite { .. })
+        ));
+        let mut d = small();
+        d.h[(0, 1)] = 0.5;
+        assert!(matches!(
+            Mpqp::new(d, &tol),
+            Err(ProblemError::NotSymmetric { .. })
+        ));
+        let mut d = small();
+        d.f[1] = f64::NAN;
+        assert!(
+            matches!(Mpqp::new(d, &tol), Err(ProblemError::NonFinite { ref field, .. }) if field == "f")
+        );
+        let mut d = small();
+        d.w = DVector::zeros(2);
+        assert!(
+            matches!(Mpqp::new(d, &tol), Err(ProblemError::DimensionMismatch { ref field, .. }) if field == "w")
+        );
+        let mut d = small();
+        d.theta_b = DVector::from_vec(vec![-1.0, -1.0]);
+        assert!(matches!(
+            Mpqp::new(d, &tol),
+            Err(ProblemError::EmptyParameterSet { .. })
+        ));
+        let mut d = small();
+        d.s_theta[(2, 0)] = 0.0;
+        d.w[2] = -1.0;
+        assert!(matches!(
+            Mpqp::new(d, &tol),
+            Err(ProblemError::InfeasibleZeroRow { row: 2, .. })
+        ));
+        let mut d = small();
+        d.equalities = vec![5];
+        assert!(matches!(
+            Mpqp::new(d, &tol),
+            Err(ProblemError::IndexOutOfRange { .. })
+        ));
+    }
+
+    #[test]
+    fn always_true_zero_row_is_kept_but_ignored() {
+        let tol = Tolerances::default();
+        let mut d = small();
+        d.s_theta[(2, 0)] = 0.0;
+        let qp = Mpqp::new(d, &tol).unwrap();
+        assert_eq!(qp.row_kind(2), RowKind::AlwaysTrue);
+        assert_eq!(qp.always_true_rows().collect::<Vec<_>>(), vec![2]);
+    }
+}

@@ -1,0 +1,52 @@
+//! Every shared problem and sequence file loads and validates.
+
+use std::path::PathBuf;
+
+use empc::{MpqpFile, Tolerances};
+
+fn shared(dir: &str) -> Vec<PathBuf> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared")
+        .join(dir);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
+        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_shared_problem_loads() {
+    let tol = Tolerances::default();
+    let files = shared("problems");
+    assert!(
+        files.len() >= 16,
+        "expected the shared problems, found {}",
+        files.len()
+    );
+    for path in files {
+        let file =
+            MpqpFile::read(&path, &tol).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(file.problem.n() > 0);
+        assert!(
+            file.warnings.is_empty(),
+            "{}: {:?}",
+            path.display(),
+            file.warnings
+        );
+    }
+}
+
+#[test]
+fn every_shared_sequence_loads_with_thetas() {
+    let tol = Tolerances::default();
+    for path in shared("sequences") {
+        let file =
+            MpqpFile::read(&path, &tol).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let thetas = file.thetas.as_ref().expect("sequence files have thetas");
+        assert!(!thetas.is_empty());
+        assert_eq!(file.z_ref.as_ref().map(|z| z.len()), Some(thetas.len()));
+    }
+}
