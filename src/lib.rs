@@ -31,6 +31,7 @@ pub mod mpqp;
 pub mod mpqp_file;
 pub mod serde_rows;
 pub mod tolerances;
+pub mod trace;
 
 pub use active_set::ActiveSet;
 pub use error::ProblemError;

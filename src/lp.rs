@@ -191,6 +191,20 @@ pub fn chebyshev_ball(
     radius_cap: f64,
     feasibility: f64,
 ) -> Option<(DVector<f64>, f64)> {
+    chebyshev_ball_in_leading(a, b, a.ncols(), radius_cap, feasibility)
+}
+
+/// Like [`chebyshev_ball`] for a lifted set `{ (x, y) : A [x; y] <= b }`:
+/// the largest radius r such that some point (x, y) stays feasible when x
+/// moves anywhere in a ball of radius r (y fixed). Only the first `leading`
+/// columns enter the row norms. The returned center holds x and y.
+pub fn chebyshev_ball_in_leading(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    leading: usize,
+    radius_cap: f64,
+    feasibility: f64,
+) -> Option<(DVector<f64>, f64)> {
     let (m, n) = a.shape();
     let mut ext = DMatrix::zeros(m + 1, n + 1);
     let mut rhs = DVector::zeros(m + 1);
@@ -198,7 +212,7 @@ pub fn chebyshev_ball(
         for j in 0..n {
             ext[(i, j)] = a[(i, j)];
         }
-        ext[(i, n)] = a.row(i).norm();
+        ext[(i, n)] = a.row(i).columns(0, leading).norm();
         rhs[i] = b[i];
     }
     ext[(m, n)] = 1.0;

@@ -1,0 +1,3 @@
+//! One module per subcommand: an `Args` struct (clap derive) and `run`.
+
+pub mod info;

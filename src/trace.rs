@@ -1,0 +1,249 @@
+//! The `empc-trace-v1` format: the steps of one homotopy, written by the
+//! online solver and read by the verifier. Another solver (qpOASES, DAQP, ...)
+//! can write the same file to have its path checked.
+//!
+//! A trace follows `theta(tau) = theta_from + tau (theta_to - theta_from)`.
+//! `initial` is the optimum at tau = 0. Step k covers `[tau_from, tau_to]`
+//! with the active set `active_set` in force on the open interval; `z` and
+//! `lambda` (ordered like `active_set`) are the optimum at `tau_to` for that
+//! active set; then `event` happens at `tau_to`: a row enters or leaves the
+//! active set, the target is reached, the QP turns infeasible, or the solver
+//! was interrupted (its change budget spent). Several events at one tau are
+//! consecutive steps with `tau_from == tau_to`.
+
+use std::path::Path;
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use crate::active_set::ActiveSet;
+use crate::error::ProblemError;
+
+/// The format tag of a trace file.
+pub const TRACE_FORMAT: &str = "empc-trace-v1";
+
+/// What ends a step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum TraceEvent {
+    /// Row `row` becomes active at `tau_to` (primal ratio test).
+    Added { row: usize },
+    /// Row `row` becomes inactive at `tau_to` (dual ratio test).
+    Removed { row: usize },
+    /// tau_to = 1: the target QP is solved.
+    Reached,
+    /// QP(theta(tau)) is infeasible just beyond `tau_to`; `rows` block.
+    Infeasible { rows: Vec<usize> },
+    /// The solver stopped at `tau_to` (budget spent); the point is optimal.
+    Interrupted,
+}
+
+/// An optimum: active set, z, and the multipliers of the active rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TracePoint {
+    pub active_set: ActiveSet,
+    #[serde(with = "crate::serde_rows::vector")]
+    pub z: DVector<f64>,
+    #[serde(with = "crate::serde_rows::vector")]
+    pub lambda: DVector<f64>,
+}
+
+/// One step of a homotopy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TraceStep {
+    pub tau_from: f64,
+    pub tau_to: f64,
+    /// The active set in force on (tau_from, tau_to).
+    pub active_set: ActiveSet,
+    /// Optimum at tau_to for `active_set`.
+    #[serde(with = "crate::serde_rows::vector")]
+    pub z: DVector<f64>,
+    /// Multipliers at tau_to, ordered like `active_set`.
+    #[serde(with = "crate::serde_rows::vector")]
+    pub lambda: DVector<f64>,
+    pub event: TraceEvent,
+}
+
+/// A whole homotopy from `theta_from` to `theta_to`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trace {
+    /// Always [`TRACE_FORMAT`].
+    pub format: String,
+    /// Who wrote the trace (free text, e.g. "empc-oass 0.1.0").
+    pub solver: String,
+    /// The name of the mpQP it belongs to (informational).
+    #[serde(default)]
+    pub problem: String,
+    #[serde(with = "crate::serde_rows::vector")]
+    pub theta_from: DVector<f64>,
+    #[serde(with = "crate::serde_rows::vector")]
+    pub theta_to: DVector<f64>,
+    pub initial: TracePoint,
+    pub steps: Vec<TraceStep>,
+}
+
+impl Trace {
+    /// theta at tau.
+    pub fn theta_at(&self, tau: f64) -> DVector<f64> {
+        &self.theta_from + (&self.theta_to - &self.theta_from) * tau
+    }
+
+    /// Checks the format tag, dimensions against (n, p), and that taus are
+    /// finite, within [0, 1] and nondecreasing.
+    pub fn validate(&self, n: usize, p: usize) -> Result<(), ProblemError> {
+        if self.format != TRACE_FORMAT {
+            return Err(ProblemError::Invalid {
+                field: "format".into(),
+                reason: format!("expected \"{TRACE_FORMAT}\", got \"{}\"", self.format),
+            });
+        }
+        for (field, v, len) in [
+            ("theta_from", &self.theta_from, p),
+            ("theta_to", &self.theta_to, p),
+            ("initial.z", &self.initial.z, n),
+        ] {
+            if v.len() != len {
+                return Err(ProblemError::DimensionMismatch {
+                    field: field.into(),
+                    expected: format!("{len} entries"),
+                    got: format!("{} entries", v.len()),
+                });
+            }
+        }
+        if self.initial.lambda.len() != self.initial.active_set.len() {
+            return Err(ProblemError::DimensionMismatch {
+                field: "initial.lambda".into(),
+                expected: format!(
+                    "{} entries (one per active row)",
+                    self.initial.active_set.len()
+                ),
+                got: format!("{} entries", self.initial.lambda.len()),
+            });
+        }
+        let mut last = 0.0;
+        for (k, s) in self.steps.iter().enumerate() {
+            let ok = s.tau_from.is_finite()
+                && s.tau_to.is_finite()
+                && (0.0..=1.0).contains(&s.tau_from)
+                && (0.0..=1.0).contains(&s.tau_to)
+                && s.tau_from <= s.tau_to
+                && s.tau_from >= last;
+            if !ok {
+                return Err(ProblemError::Invalid {
+                    field: format!("steps[{k}]"),
+                    reason: format!(
+                        "tau_from = {}, tau_to = {}: taus must be in [0, 1] and nondecreasing (previous end {last})",
+                        s.tau_from, s.tau_to
+                    ),
+                });
+            }
+            if s.z.len() != n {
+                return Err(ProblemError::DimensionMismatch {
+                    field: format!("steps[{k}].z"),
+                    expected: format!("{n} entries"),
+                    got: format!("{} entries", s.z.len()),
+                });
+            }
+            if s.lambda.len() != s.active_set.len() {
+                return Err(ProblemError::DimensionMismatch {
+                    field: format!("steps[{k}].lambda"),
+                    expected: format!("{} entries (one per active row)", s.active_set.len()),
+                    got: format!("{} entries", s.lambda.len()),
+                });
+            }
+            last = s.tau_to;
+        }
+        Ok(())
+    }
+
+    /// Reads a trace file (validation against a problem is the caller's).
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, ProblemError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ProblemError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        serde_json::from_str(&text).map_err(|e| ProblemError::Parse {
+            what: format!("{}: {TRACE_FORMAT}", path.display()),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Writes the trace as pretty JSON.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<(), ProblemError> {
+        let path = path.as_ref();
+        let text = serde_json::to_string_pretty(self).map_err(|e| ProblemError::Parse {
+            what: TRACE_FORMAT.into(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(path, text + "\n").map_err(|e| ProblemError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Trace {
+        Trace {
+            format: TRACE_FORMAT.into(),
+            solver: "test".into(),
+            problem: "p".into(),
+            theta_from: DVector::from_vec(vec![0.0]),
+            theta_to: DVector::from_vec(vec![1.0]),
+            initial: TracePoint {
+                active_set: ActiveSet::empty(),
+                z: DVector::from_vec(vec![0.0, 0.0]),
+                lambda: DVector::zeros(0),
+            },
+            steps: vec![
+                TraceStep {
+                    tau_from: 0.0,
+                    tau_to: 0.5,
+                    active_set: ActiveSet::empty(),
+                    z: DVector::from_vec(vec![0.5, 0.0]),
+                    lambda: DVector::zeros(0),
+                    event: TraceEvent::Added { row: 3 },
+                },
+                TraceStep {
+                    tau_from: 0.5,
+                    tau_to: 1.0,
+                    active_set: ActiveSet::from_rows([3]),
+                    z: DVector::from_vec(vec![0.5, 0.0]),
+                    lambda: DVector::from_vec(vec![0.5]),
+                    event: TraceEvent::Reached,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn json_shape_is_stable() {
+        let t = sample();
+        let text = serde_json::to_string(&t).unwrap();
+        assert!(
+            text.contains(r#""event":{"kind":"added","row":3}"#),
+            "{text}"
+        );
+        assert!(text.contains(r#""active_set":[3]"#));
+        let back: Trace = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, t);
+        back.validate(2, 1).unwrap();
+    }
+
+    #[test]
+    fn decreasing_tau_is_rejected() {
+        let mut t = sample();
+        t.steps[1].tau_from = 0.2;
+        assert!(
+            matches!(t.validate(2, 1), Err(ProblemError::Invalid { ref field, .. }) if field == "steps[1]")
+        );
+        let mut t = sample();
+        t.steps[0].lambda = DVector::zeros(1);
+        assert!(t.validate(2, 1).is_err());
+    }
+}
