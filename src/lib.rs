@@ -29,6 +29,7 @@ pub mod kkt;
 pub mod lp;
 pub mod mpqp;
 pub mod mpqp_file;
+pub mod oass;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;

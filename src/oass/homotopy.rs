@@ -1,0 +1,702 @@
+//! The homotopy loop of the online active set strategy (Ferreau, Bock and
+//! Diehl 2008, Algorithm "online active set strategy"; the paper's Algorithm 1).
+//!
+//! The call moves the data of the QP along a straight line from the current
+//! point to the target: `g(tau) = f + F theta(tau)`, `b(tau) = w + S theta(tau)`.
+//! For the active set in force, the optimum at the target (`z*`, `lambda*`)
+//! is one O(n^2) solve with the updated factors, and the optimum at fraction
+//! `t` of the remaining interval is `(1 - t) z + t z*` (the KKT solution is
+//! affine in the data). The primal ratio test over inactive rows uses the
+//! slacks `s + t (s* - s)`, the dual ratio test the active multipliers
+//! `lambda + t (lambda* - lambda)`; both need O(m n) for `G z*`.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::factorization::KktFactor;
+use super::{
+    Budget, Counters, Event, Homotopy, OassError, Ratio, Solution, SolverOptions, Status, Step,
+};
+use crate::active_set::ActiveSet;
+use crate::mpqp::{Mpqp, RowKind};
+use crate::tolerances::Tolerances;
+
+/// The outcome of a call that keeps no step records ([`OnlineSolver::advance`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Advance {
+    pub status: Status,
+    pub changes: usize,
+    pub counters: Counters,
+}
+
+/// An online solver for one mpQP: the current optimum, the updated KKT
+/// factors and a preallocated workspace. One solver serves any number of
+/// homotopy calls without allocating in the loop.
+#[derive(Debug, Clone)]
+pub struct OnlineSolver {
+    pub(super) qp: Mpqp,
+    pub(super) tol: Tolerances,
+    pub(super) options: SolverOptions,
+    /// G' (n x m): row i of G is a contiguous column.
+    pub(super) gt: DMatrix<f64>,
+    pub(super) kinds: Vec<RowKind>,
+    pub(super) factor: KktFactor,
+    pub(super) initialized: bool,
+    /// The current point: theta, z, multipliers (factor order), slacks
+    /// `b(theta) - G z` of every row, and which rows are active.
+    pub(super) theta: DVector<f64>,
+    pub(super) z: DVector<f64>,
+    pub(super) lambda: DVector<f64>,
+    pub(super) slack: DVector<f64>,
+    pub(super) active: Vec<bool>,
+    pub(super) updates_since_refactorization: usize,
+    /// The target of the call: `theta1 - theta`, `g(theta1)`, `b(theta1)`.
+    pub(super) dtheta: DVector<f64>,
+    pub(super) theta_target: DVector<f64>,
+    pub(super) g1: DVector<f64>,
+    pub(super) b1: DVector<f64>,
+    /// Workspace.
+    pub(super) zstar: DVector<f64>,
+    pub(super) lamstar: DVector<f64>,
+    pub(super) slack_star: DVector<f64>,
+    b_a: DVector<f64>,
+    alpha: DVector<f64>,
+    jg: DVector<f64>,
+    y: DVector<f64>,
+    /// Changes made since tau last advanced: (row, true = added).
+    chain: Vec<(usize, bool)>,
+    order: Vec<usize>,
+    solution: Solution,
+}
+
+/// A chosen blocking event of one iteration.
+#[derive(Debug, Clone, Copy)]
+enum Blocking {
+    Primal { row: usize, t: f64 },
+    Dual { pos: usize, t: f64 },
+}
+
+impl OnlineSolver {
+    /// A solver for `qp` (cloned) with the default options. Factors H once.
+    pub fn new(qp: &Mpqp, tol: Tolerances) -> Self {
+        Self::with_options(qp, tol, SolverOptions::default())
+    }
+
+    /// A solver with explicit options.
+    pub fn with_options(qp: &Mpqp, tol: Tolerances, options: SolverOptions) -> Self {
+        let (n, m, p) = (qp.n(), qp.m(), qp.p());
+        let factor = KktFactor::new(qp.h()).expect("Mpqp::new checked H positive definite");
+        Self {
+            gt: qp.g().transpose(),
+            kinds: qp.row_kinds().to_vec(),
+            qp: qp.clone(),
+            tol,
+            options,
+            factor,
+            initialized: false,
+            theta: DVector::zeros(p),
+            z: DVector::zeros(n),
+            lambda: DVector::zeros(n),
+            slack: DVector::zeros(m),
+            active: vec![false; m],
+            updates_since_refactorization: 0,
+            dtheta: DVector::zeros(p),
+            theta_target: DVector::zeros(p),
+            g1: DVector::zeros(n),
+            b1: DVector::zeros(m),
+            zstar: DVector::zeros(n),
+            lamstar: DVector::zeros(n),
+            slack_star: DVector::zeros(m),
+            b_a: DVector::zeros(n),
+            alpha: DVector::zeros(n),
+            jg: DVector::zeros(n),
+            y: DVector::zeros(n),
+            chain: Vec::with_capacity(2 * (m + 1)),
+            order: Vec::with_capacity(n),
+            solution: Solution {
+                active_set: ActiveSet::empty(),
+                z: DVector::zeros(n),
+                lambda: DVector::zeros(0),
+                theta: DVector::zeros(p),
+            },
+        }
+    }
+
+    pub fn qp(&self) -> &Mpqp {
+        &self.qp
+    }
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
+    }
+    pub fn options(&self) -> &SolverOptions {
+        &self.options
+    }
+    pub fn set_options(&mut self, options: SolverOptions) {
+        self.options = options;
+    }
+    /// True after a successful cold start (and until a failed one).
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// The current optimum (meaningful once [`OnlineSolver::is_initialized`]).
+    pub fn solution(&self) -> &Solution {
+        &self.solution
+    }
+
+    /// How far the updated factors are from reconstructing the KKT matrix
+    /// (see [`KktFactor::reconstruction_error`]); O(n^3), for tests.
+    pub fn factor_reconstruction_error(&self) -> f64 {
+        self.factor.reconstruction_error(self.qp.h(), &self.gt)
+    }
+
+    /// Follows the straight line from the current theta to `theta_target`,
+    /// recording every step.
+    pub fn homotopy(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+    ) -> Result<Homotopy, OassError> {
+        self.begin(theta_target)?;
+        let mut steps = Vec::new();
+        let mut counters = Counters::default();
+        let (status, changes) = self.run(budget, Some(&mut steps), &mut counters)?;
+        self.finish();
+        Ok(Homotopy {
+            steps,
+            status,
+            changes,
+            counters,
+        })
+    }
+
+    /// The same path as [`OnlineSolver::homotopy`] without step records: the
+    /// allocation-free form for closed loops and benchmarks.
+    pub fn advance(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+    ) -> Result<Advance, OassError> {
+        self.begin(theta_target)?;
+        let mut counters = Counters::default();
+        let (status, changes) = self.run(budget, None, &mut counters)?;
+        self.finish();
+        Ok(Advance {
+            status,
+            changes,
+            counters,
+        })
+    }
+
+    /// Checks the target and sets the call's data `g(theta1)`, `b(theta1)`.
+    fn begin(&mut self, theta_target: &DVector<f64>) -> Result<(), OassError> {
+        if !self.initialized {
+            return Err(OassError::NotInitialized);
+        }
+        self.qp.check_theta(theta_target)?;
+        self.dtheta.copy_from(theta_target);
+        self.dtheta -= &self.theta;
+        self.set_target_data(theta_target);
+        Ok(())
+    }
+
+    pub(super) fn set_target_data(&mut self, theta_target: &DVector<f64>) {
+        self.theta_target.copy_from(theta_target);
+        self.g1.copy_from(self.qp.f());
+        self.g1.gemv(1.0, self.qp.f_theta(), theta_target, 1.0);
+        self.b1.copy_from(self.qp.w());
+        self.b1.gemv(1.0, self.qp.s_theta(), theta_target, 1.0);
+    }
+
+    /// The optimum at the target data for the active set in force: `z*`,
+    /// `lambda*` (factor order) and the slacks `s* = b1 - G z*`.
+    pub(super) fn target_solution(&mut self) {
+        let k = self.factor.len();
+        for (p, &row) in self.factor.rows().iter().enumerate() {
+            self.b_a[p] = self.b1[row];
+        }
+        debug_assert!(k <= self.b_a.len());
+        self.factor.solve(
+            &self.g1,
+            &self.b_a,
+            &mut self.zstar,
+            &mut self.lamstar,
+            &mut self.jg,
+            &mut self.y,
+        );
+        self.slack_star.copy_from(&self.b1);
+        self.slack_star.gemv_tr(-1.0, &self.gt, &self.zstar, 1.0);
+    }
+
+    /// Rebuilds the factors of the active set from `L^-T`.
+    pub(super) fn refactorize(&mut self, counters: &mut Counters) {
+        let rows: Vec<usize> = self.factor.rows().to_vec();
+        self.factor.reset();
+        for row in rows {
+            self.factor.project(self.gt.column(row).as_slice());
+            self.factor.add_projected(row);
+        }
+        self.updates_since_refactorization = 0;
+        counters.refactorizations += 1;
+    }
+
+    /// Moves theta to the reached point and refreshes the public solution.
+    pub(super) fn finish(&mut self) {
+        self.sync_solution();
+    }
+
+    pub(super) fn sync_solution(&mut self) {
+        let rows = self.factor.rows();
+        self.order.clear();
+        self.order.extend(0..rows.len());
+        self.order.sort_unstable_by_key(|&p| rows[p]);
+        self.solution.active_set = ActiveSet::from_rows(self.order.iter().map(|&p| rows[p]));
+        self.solution.lambda =
+            DVector::from_iterator(rows.len(), self.order.iter().map(|&p| self.lambda[p]));
+        self.solution.z.copy_from(&self.z);
+        self.solution.theta.copy_from(&self.theta);
+    }
+
+    /// The active set in force and its multipliers, sorted by row (for step records).
+    fn sorted_point(&self) -> (ActiveSet, DVector<f64>) {
+        let rows = self.factor.rows();
+        let mut order: Vec<usize> = (0..rows.len()).collect();
+        order.sort_unstable_by_key(|&p| rows[p]);
+        (
+            ActiveSet::from_rows(order.iter().map(|&p| rows[p])),
+            DVector::from_iterator(rows.len(), order.iter().map(|&p| self.lambda[p])),
+        )
+    }
+
+    /// Primal ratio test: the first inactive row (inequality or
+    /// parameter-only) whose slack reaches zero before the target.
+    fn primal_ratio(&mut self, tau: f64, counters: &mut Counters) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64, f64)> = None;
+        for i in 0..self.kinds.len() {
+            if self.active[i]
+                || !matches!(self.kinds[i], RowKind::Inequality | RowKind::ParameterOnly)
+            {
+                continue;
+            }
+            let num = self.slack[i].max(0.0);
+            let den = num - self.slack_star[i];
+            if !self.tol.is_blocking(num, den) {
+                continue;
+            }
+            let t = num / den;
+            if t >= 1.0 {
+                continue;
+            }
+            if self.options.anti_cycling
+                && self.tol.is_tie(t * (1.0 - tau), 0.0)
+                && self.chain.contains(&(i, false))
+            {
+                counters.guard_skips += 1;
+                continue;
+            }
+            // Ties: the row approached fastest (per unit row norm), then the
+            // smallest index: deterministic, and the steepest row is the one
+            // a dual method would pick.
+            let rate = den / self.qp.row_norm(i).max(f64::MIN_POSITIVE);
+            best = match best {
+                None => Some((i, t, rate)),
+                Some((bi, bt, br)) => {
+                    if self.tol.is_tie(t, bt) {
+                        if rate > br {
+                            Some((i, t.min(bt), rate))
+                        } else {
+                            Some((bi, t.min(bt), br))
+                        }
+                    } else if t < bt {
+                        Some((i, t, rate))
+                    } else {
+                        Some((bi, bt, br))
+                    }
+                }
+            };
+        }
+        best.map(|(i, t, _)| (i, t))
+    }
+
+    /// Dual ratio test: the first active inequality row whose multiplier
+    /// reaches zero before the target (position in factor order).
+    fn dual_ratio(&mut self, tau: f64, counters: &mut Counters) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        let rows = self.factor.rows();
+        for (p, &row) in rows.iter().enumerate() {
+            if self.kinds[row] == RowKind::Equality {
+                continue;
+            }
+            let num = self.lambda[p].max(0.0);
+            let den = num - self.lamstar[p];
+            if !self.tol.is_blocking(num, den) {
+                continue;
+            }
+            let t = num / den;
+            if t >= 1.0 {
+                continue;
+            }
+            if self.options.anti_cycling
+                && self.tol.is_tie(t * (1.0 - tau), 0.0)
+                && self.chain.contains(&(row, true))
+            {
+                counters.guard_skips += 1;
+                continue;
+            }
+            best = match best {
+                None => Some((p, t)),
+                Some((bp, bt)) => {
+                    if (t < bt && !self.tol.is_tie(t, bt))
+                        || (self.tol.is_tie(t, bt) && row < rows[bp])
+                    {
+                        Some((p, t.min(bt)))
+                    } else {
+                        Some((bp, bt))
+                    }
+                }
+            };
+        }
+        best
+    }
+
+    /// The homotopy loop from tau = 0 (the current point) toward the target
+    /// data `g1`, `b1`. Returns the status and the number of changes.
+    pub(super) fn run(
+        &mut self,
+        budget: Budget,
+        mut record: Option<&mut Vec<Step>>,
+        counters: &mut Counters,
+    ) -> Result<(Status, usize), OassError> {
+        let (n, m) = (self.qp.n(), self.qp.m());
+        let max_steps = self.options.max_steps.unwrap_or(10 * (m + n) + 10);
+        let rotations_before = self.factor.rotations();
+        self.chain.clear();
+        let mut tau = 0.0_f64;
+        let mut changes = 0usize;
+        let status = loop {
+            counters.steps += 1;
+            if counters.steps > max_steps {
+                return Err(OassError::StepLimit { steps: max_steps });
+            }
+            // 1. Optimum at the target for the active set in force.
+            self.target_solution();
+            // 2. Ratio tests; ties go to the removal.
+            let primal = self.primal_ratio(tau, counters);
+            let dual = self.dual_ratio(tau, counters);
+            let ratios = |tau: f64, solver: &Self| {
+                (
+                    primal.map(|(row, t)| Ratio {
+                        row,
+                        tau: tau + t * (1.0 - tau),
+                    }),
+                    dual.map(|(pos, t)| Ratio {
+                        row: solver.factor.rows()[pos],
+                        tau: tau + t * (1.0 - tau),
+                    }),
+                )
+            };
+            let blocking = match (primal, dual) {
+                (None, None) => None,
+                (Some((row, t)), None) => Some(Blocking::Primal { row, t }),
+                (None, Some((pos, t))) => Some(Blocking::Dual { pos, t }),
+                (Some((row, tp)), Some((pos, td))) => {
+                    if td < tp || self.tol.is_tie(td, tp) {
+                        Some(Blocking::Dual { pos, t: td })
+                    } else {
+                        Some(Blocking::Primal { row, t: tp })
+                    }
+                }
+            };
+            // 3. No blocking row before the target: take the full step.
+            let Some(blocking) = blocking else {
+                self.accept_target(counters);
+                if let Some(steps) = record.as_deref_mut() {
+                    let (primal_ratio, dual_ratio) = ratios(tau, self);
+                    let step = self.step_record(tau, 1.0, Event::Reached, primal_ratio, dual_ratio);
+                    steps.push(step);
+                }
+                tau = 1.0;
+                break Status::Reached;
+            };
+            let t = match blocking {
+                Blocking::Primal { t, .. } | Blocking::Dual { t, .. } => t,
+            };
+            // 4. Move to the blocking point; the active set stays optimal there.
+            let tau_to = (tau + t * (1.0 - tau)).min(1.0);
+            self.z.axpy(t, &self.zstar, 1.0 - t);
+            let k = self.factor.len();
+            for p in 0..k {
+                self.lambda[p] += t * (self.lamstar[p] - self.lambda[p]);
+            }
+            self.slack.axpy(t, &self.slack_star, 1.0 - t);
+            if self.tol.is_tie(tau_to, tau) {
+                counters.zero_length_steps += 1;
+            } else {
+                self.chain.clear();
+            }
+            match blocking {
+                Blocking::Primal { row, .. } => self.slack[row] = 0.0,
+                Blocking::Dual { pos, .. } => self.lambda[pos] = 0.0,
+            }
+            let (primal_ratio, dual_ratio) = ratios(tau, self);
+            // 5. Budget: stop at the blocking point, which is optimal.
+            let needed = match blocking {
+                Blocking::Dual { .. } => 1,
+                Blocking::Primal { row, .. } => {
+                    let proj = self.factor.project(self.gt.column(row).as_slice());
+                    if self.tol.is_dependent(proj.residual, proj.norm) {
+                        2
+                    } else {
+                        1
+                    }
+                }
+            };
+            if budget.max_changes.is_some_and(|max| changes + needed > max) {
+                if let Some(steps) = record.as_deref_mut() {
+                    let step =
+                        self.step_record(tau, tau_to, Event::Interrupted, primal_ratio, dual_ratio);
+                    steps.push(step);
+                }
+                tau = tau_to;
+                break Status::BudgetSpent { at_tau: tau };
+            }
+            // 6. Change the active set.
+            match blocking {
+                Blocking::Dual { pos, .. } => {
+                    let row = self.factor.rows()[pos];
+                    if let Some(steps) = record.as_deref_mut() {
+                        let step = self.step_record(
+                            tau,
+                            tau_to,
+                            Event::Removed { row },
+                            primal_ratio,
+                            dual_ratio,
+                        );
+                        steps.push(step);
+                    }
+                    self.remove_position(pos);
+                    self.chain.push((row, false));
+                    counters.removed += 1;
+                    changes += 1;
+                }
+                Blocking::Primal { row, .. } if needed == 1 => {
+                    if let Some(steps) = record.as_deref_mut() {
+                        let step = self.step_record(
+                            tau,
+                            tau_to,
+                            Event::Added { row },
+                            primal_ratio,
+                            dual_ratio,
+                        );
+                        steps.push(step);
+                    }
+                    // The projection of step 5 is still in the factor.
+                    let k = self.factor.len();
+                    self.factor.add_projected(row);
+                    self.lambda[k] = 0.0;
+                    self.active[row] = true;
+                    self.chain.push((row, true));
+                    counters.added += 1;
+                    changes += 1;
+                }
+                Blocking::Primal { row, .. } => {
+                    // 7. Dependent row: exchange, or infeasible beyond tau_to.
+                    match self.exchange_candidate() {
+                        None => {
+                            let rows = self.dependence_rows(row);
+                            if let Some(steps) = record.as_deref_mut() {
+                                let step = self.step_record(
+                                    tau,
+                                    tau_to,
+                                    Event::Infeasible { rows: rows.clone() },
+                                    primal_ratio,
+                                    dual_ratio,
+                                );
+                                steps.push(step);
+                            }
+                            tau = tau_to;
+                            break Status::Infeasible { at_tau: tau, rows };
+                        }
+                        Some((out_pos, s)) => {
+                            let out_row = self.factor.rows()[out_pos];
+                            if let Some(steps) = record.as_deref_mut() {
+                                let step = self.step_record(
+                                    tau,
+                                    tau_to,
+                                    Event::Added { row },
+                                    primal_ratio,
+                                    dual_ratio,
+                                );
+                                steps.push(step);
+                            }
+                            let k = self.factor.len();
+                            for p in 0..k {
+                                self.lambda[p] -= s * self.alpha[p];
+                            }
+                            self.lambda[out_pos] = 0.0;
+                            if let Some(steps) = record.as_deref_mut() {
+                                steps.push(self.exchange_record(tau_to, row, s, out_row));
+                            }
+                            self.remove_position(out_pos);
+                            self.factor.project(self.gt.column(row).as_slice());
+                            let k = self.factor.len();
+                            self.factor.add_projected(row);
+                            self.lambda[k] = s;
+                            self.active[row] = true;
+                            self.chain.push((row, true));
+                            self.chain.push((out_row, false));
+                            counters.exchanges += 1;
+                            counters.added += 1;
+                            counters.removed += 1;
+                            changes += 2;
+                        }
+                    }
+                }
+            }
+            tau = tau_to;
+            // 8. Refactorize on schedule to bound the drift of the updates.
+            self.updates_since_refactorization += 1;
+            if self.updates_since_refactorization >= self.options.refactorization_interval {
+                self.refactorize(counters);
+            }
+        };
+        if status == Status::Reached {
+            // Exactly the target, not theta + 1.0 * (target - theta).
+            self.theta.copy_from(&self.theta_target);
+        } else {
+            self.theta.axpy(tau, &self.dtheta, 1.0);
+        }
+        counters.rotations += self.factor.rotations() - rotations_before;
+        Ok((status, changes))
+    }
+
+    /// Takes the target optimum; refactorizes when the active rows' residual
+    /// shows that the updated factors drifted.
+    fn accept_target(&mut self, counters: &mut Counters) {
+        if self.active_residual_too_large() {
+            self.refactorize(counters);
+            self.target_solution();
+        }
+        self.z.copy_from(&self.zstar);
+        let k = self.factor.len();
+        for p in 0..k {
+            self.lambda[p] = self.lamstar[p];
+        }
+        self.slack.copy_from(&self.slack_star);
+    }
+
+    fn active_residual_too_large(&self) -> bool {
+        self.factor.rows().iter().any(|&row| {
+            let scale = Tolerances::row_scale(self.qp.row_norm(row), self.b1[row]);
+            self.slack_star[row].abs() > self.tol.refactorization * scale
+        })
+    }
+
+    pub(super) fn remove_position(&mut self, pos: usize) {
+        let row = self.factor.rows()[pos];
+        let k = self.factor.len();
+        self.factor.remove(pos);
+        for p in pos..(k - 1) {
+            self.lambda[p] = self.lambda[p + 1];
+        }
+        self.active[row] = false;
+    }
+
+    /// After a dependent projection: `alpha` with `a = N alpha`, and the
+    /// active inequality row whose multiplier `lambda_p - s alpha_p` reaches
+    /// zero first as the new multiplier s grows (ties: smallest row).
+    fn exchange_candidate(&mut self) -> Option<(usize, f64)> {
+        self.factor.dependence(&mut self.alpha);
+        let rows = self.factor.rows();
+        let k = rows.len();
+        let scale = 1.0_f64.max(self.alpha.rows(0, k).amax());
+        let mut best: Option<(usize, f64)> = None;
+        for p in 0..k {
+            if self.kinds[rows[p]] == RowKind::Equality
+                || self.tol.is_dependent(self.alpha[p], scale)
+            {
+                continue;
+            }
+            let s = self.lambda[p].max(0.0) / self.alpha[p];
+            best = match best {
+                None => Some((p, s)),
+                Some((bp, bs)) => {
+                    if (s < bs && !self.tol.is_tie(s, bs))
+                        || (self.tol.is_tie(s, bs) && rows[p] < rows[bp])
+                    {
+                        Some((p, s.min(bs)))
+                    } else {
+                        Some((bp, bs))
+                    }
+                }
+            };
+        }
+        best
+    }
+
+    /// The blocking row and the active rows it depends on.
+    fn dependence_rows(&self, row: usize) -> Vec<usize> {
+        let rows = self.factor.rows();
+        let k = rows.len();
+        let scale = 1.0_f64.max(self.alpha.rows(0, k).amax());
+        let mut out: Vec<usize> = (0..k)
+            .filter(|&p| !self.tol.is_dependent(self.alpha[p].abs(), scale))
+            .map(|p| rows[p])
+            .collect();
+        out.push(row);
+        out.sort_unstable();
+        out
+    }
+
+    fn theta_at(&self, tau: f64) -> DVector<f64> {
+        &self.theta + &self.dtheta * tau
+    }
+
+    fn step_record(
+        &self,
+        tau_from: f64,
+        tau_to: f64,
+        event: Event,
+        primal_ratio: Option<Ratio>,
+        dual_ratio: Option<Ratio>,
+    ) -> Step {
+        let (active_set, lambda) = self.sorted_point();
+        Step {
+            tau_from,
+            tau_to,
+            theta_from: self.theta_at(tau_from),
+            theta_to: self.theta_at(tau_to),
+            event,
+            active_set,
+            z: self.z.clone(),
+            lambda,
+            primal_ratio,
+            dual_ratio,
+        }
+    }
+
+    /// The zero-length step of an exchange: the dependent row is in, with
+    /// multiplier s, and the leaving row's multiplier has reached zero.
+    fn exchange_record(&self, tau: f64, row: usize, s: f64, out_row: usize) -> Step {
+        let (active_set, lambda) = self.sorted_point();
+        let mut pairs: Vec<(usize, f64)> = active_set
+            .rows()
+            .iter()
+            .copied()
+            .zip(lambda.iter().copied())
+            .collect();
+        pairs.push((row, s));
+        pairs.sort_unstable_by_key(|&(r, _)| r);
+        Step {
+            tau_from: tau,
+            tau_to: tau,
+            theta_from: self.theta_at(tau),
+            theta_to: self.theta_at(tau),
+            event: Event::Removed { row: out_row },
+            active_set: ActiveSet::from_rows(pairs.iter().map(|&(r, _)| r)),
+            z: self.z.clone(),
+            lambda: DVector::from_iterator(pairs.len(), pairs.iter().map(|&(_, l)| l)),
+            primal_ratio: None,
+            dual_ratio: None,
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The online solver on the shared sequences: warm, cold and split solutions
+//! match the files' `z_ref` (quadprog optima) to 1e-8, and every reported
+//! optimum satisfies the KKT conditions.
+
+use std::path::PathBuf;
+
+use empc::kkt::kkt_residuals;
+use empc::oass::sequence::{run_sequence, Strategy};
+use empc::oass::{Budget, OnlineSolver, SolverOptions, Status};
+use empc::{MpqpFile, Tolerances};
+
+fn sequence(name: &str) -> MpqpFile {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/sequences")
+        .join(format!("{name}.json"));
+    MpqpFile::read(&path, &Tolerances::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn check_strategy(name: &str, strategy: Strategy) -> empc::oass::sequence::SequenceReport {
+    let file = sequence(name);
+    let thetas = file.thetas.as_ref().unwrap();
+    let z_ref = file.z_ref.as_deref();
+    let report = run_sequence(
+        &file.problem,
+        thetas,
+        z_ref,
+        strategy,
+        &Tolerances::default(),
+        SolverOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(report.changes.len(), thetas.len());
+    assert!(
+        report.z_ref_disagreements.is_empty(),
+        "{name} {strategy:?}: feasibility disagrees with z_ref at {:?}",
+        report.z_ref_disagreements
+    );
+    if let Some(err) = report.max_err_z_ref {
+        assert!(err < 1e-8, "{name} {strategy:?}: max |z - z_ref| = {err:e}");
+    }
+    report
+}
+
+#[test]
+fn warm_matches_z_ref_on_every_sequence() {
+    for name in [
+        "traffic2d-N3-strict-walk",
+        "traffic2d-N3-inputonly-random",
+        "traffic2d-N20-inputonly-random",
+        "traffic2d-N3-strict-random",
+        "randmpqp-n40-m120-p6",
+    ] {
+        let report = check_strategy(name, Strategy::Warm);
+        let total: usize = report.changes.iter().skip(1).sum();
+        eprintln!(
+            "{name}: warm changes after the first QP {total}, infeasible {}",
+            report.infeasible.len()
+        );
+    }
+}
+
+#[test]
+fn cold_and_split_match_z_ref() {
+    for name in ["traffic2d-N3-strict-walk", "traffic2d-N3-inputonly-random"] {
+        check_strategy(name, Strategy::Cold);
+        let split = check_strategy(name, Strategy::Split { ns: 4 });
+        let totals = split.changes_total.unwrap();
+        assert!(split
+            .changes
+            .iter()
+            .zip(&totals)
+            .all(|(last, total)| last <= total));
+    }
+}
+
+#[test]
+fn every_warm_breakpoint_satisfies_kkt() {
+    let file = sequence("traffic2d-N3-strict-walk");
+    let qp = &file.problem;
+    let tol = Tolerances::default();
+    let thetas = file.thetas.as_ref().unwrap();
+    let mut solver = OnlineSolver::new(qp, tol);
+    solver.cold_start(&thetas[0]).unwrap();
+    for theta in &thetas[1..100] {
+        let h = solver.homotopy(theta, Budget::unlimited()).unwrap();
+        assert_eq!(h.status, Status::Reached);
+        for step in &h.steps {
+            let r = kkt_residuals(qp, &step.theta_to, &step.z, &step.active_set, &step.lambda);
+            assert!(r.max() < 1e-8, "{r:?} at {step:?}");
+        }
+    }
+}
