@@ -52,6 +52,13 @@ pub struct Tolerances {
     /// Verifier: largest `|z - z_ref|_inf / max(1, |z_ref|_inf)` accepted
     /// between two solvers. Default 1e-5.
     pub agreement: f64,
+    /// Verifier, scaled like `active` for slacks and absolute for
+    /// multipliers: an inequality row whose scaled slack and multiplier are
+    /// both below this at an interior-point solution is a weak-activity
+    /// candidate (on a weakly active row an interior-point method leaves both
+    /// near the square root of its gap tolerance, about 1e-5 for Clarabel's
+    /// defaults). Default 1e-4.
+    pub weak_activity: f64,
 }
 
 impl Default for Tolerances {
@@ -70,6 +77,7 @@ impl Default for Tolerances {
             refactorization: 1e-9,
             kkt: 1e-6,
             agreement: 1e-5,
+            weak_activity: 1e-4,
         }
     }
 }
@@ -118,6 +126,7 @@ impl Tolerances {
             ("refactorization", self.refactorization),
             ("kkt", self.kkt),
             ("agreement", self.agreement),
+            ("weak_activity", self.weak_activity),
         ];
         for (name, value) in fields {
             if !(value.is_finite() && value > 0.0 && value < 1.0) {

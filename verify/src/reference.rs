@@ -1,0 +1,697 @@
+//! The reference solver: QP(theta) through the interior-point solver Clarabel
+//! (Goulart and Chen, "Clarabel: an interior-point solver for conic programs
+//! with quadratic objectives", 2024).
+//!
+//! QP(theta) is `min 1/2 z'Hz + (f + F theta)'z  s.t.  G z <= w + S theta`.
+//! Clarabel's standard form is `min 1/2 x'Px + q'x  s.t.  A x + s = b,
+//! s in K`, with dual `y in K*` and stationarity `P x + q + A'y = 0`, so
+//! `P = H` (passed upper-triangular, as Clarabel reads only that triangle),
+//! `q = f + F theta`, `A` = the QP rows of G, `b = w + S theta` on those rows,
+//! and the dual `y` is our multiplier lambda with the sign convention of
+//! `empc::kkt` (`H z + q + G_A' lambda = 0`, `lambda >= 0`). Equality rows go
+//! to the zero cone, inequality rows to the nonnegative cone. Rows of kind
+//! `AlwaysTrue` are not passed; a `ParameterOnly` row `0 <= w_i + s_i'theta`
+//! is tested directly, and a violated one makes QP(theta) infeasible without
+//! a solve. The parameter set Theta is not consulted: QP(theta) is defined
+//! for every theta.
+//!
+//! ## Active-set rule for weakly active rows
+//!
+//! An interior-point solution has a slack `s_i` and a multiplier `lambda_i`
+//! for each inequality row with `s_i lambda_i` near zero, but neither is
+//! exactly zero. With `s_i` scaled as in the feasibility tests,
+//! `s_hat = (w_i + s_i'theta - g_i'z) / max(1, |g_i|, |b_i|)`, and lambda
+//! absolute (as in `Tolerances::dual_feasibility`):
+//!
+//! - equality rows are always active;
+//! - a row with `s_hat <= weak_activity` and `lambda_i <= weak_activity`
+//!   is **weakly active**: at the solver's accuracy it is both on its bound and
+//!   without force, and may or may not be in an optimal active set; it is
+//!   reported in `weakly_active`, not in `active_set`;
+//! - otherwise the row is **active** when `lambda_i > s_hat` (the larger
+//!   member of the complementary pair is the nonzero one) and inactive else.
+//!
+//! The raw interior-point iterate is then **polished** (as OSQP does): the
+//! equality-constrained KKT system of `active_set` (then of `active_set ∪
+//! weakly_active`) is solved by a dense LU of the full KKT matrix (SVD when
+//! the active rows are dependent) for z, lambda is Clarabel's plus the
+//! least-norm correction that restores stationarity, and this point
+//! replaces the iterate when all its KKT residuals are within
+//! `Tolerances::kkt`. On the exact point weak rows are judged again: a slack
+//! beyond `Tolerances::active` makes a row inactive, a multiplier beyond
+//! `Tolerances::dual_feasibility` makes it active, the rest stay weakly
+//! active. Without polishing a weakly active row leaves z off by about the
+//! square root of Clarabel's gap tolerance (4e-5 in the unit test below),
+//! more than `Tolerances::agreement`. `polished` says which one you got.
+//!
+//! So `active_set` holds the rows that are certainly active, and
+//! `active_set ∪ weakly_active` the rows on their bound. Comparing active
+//! sets across solvers is only meaningful when `weakly_active` is empty.
+//!
+//! Repeated solves of one mpQP at many theta reuse one Clarabel solver
+//! ([`ReferenceSolver`]): only q and b change, through `update_q` and
+//! `update_b`, which Clarabel allows when its presolve is off (it is, here)
+//! and structural zeros are kept (the default). The KKT matrix keeps its
+//! symbolic factorization; each solve restarts from Clarabel's default
+//! initial point.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use empc::kkt::{full_multipliers, kkt_residuals};
+use empc::{ActiveSet, Mpqp, RowKind, Tolerances};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use crate::error::VerifyError;
+
+/// How a reference solve ended, in Clarabel's terms plus the one verdict
+/// taken before any solve (a violated parameter-only row).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ReferenceStatus {
+    /// Clarabel: solved to full accuracy.
+    Solved,
+    /// Clarabel: solved to reduced accuracy only.
+    AlmostSolved,
+    /// Clarabel: certificate of primal infeasibility.
+    PrimalInfeasible,
+    /// Clarabel: certificate of primal infeasibility, reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// Clarabel: certificate of dual infeasibility (an unbounded QP; cannot
+    /// happen with H positive definite, so it signals numerical trouble).
+    DualInfeasible,
+    /// Clarabel: dual infeasibility at reduced accuracy.
+    AlmostDualInfeasible,
+    /// Clarabel: iteration limit reached.
+    MaxIterations,
+    /// Clarabel: time limit reached.
+    MaxTime,
+    /// Clarabel: numerical error (a failed factorization, say).
+    NumericalError,
+    /// Clarabel: no progress.
+    InsufficientProgress,
+    /// Clarabel: stopped by a callback (none is installed here).
+    CallbackTerminated,
+    /// Clarabel: did not run.
+    Unsolved,
+    /// Row `row` has `G_i = 0` and `w_i + S_i theta = value < 0`: no z can
+    /// satisfy it, so QP(theta) is infeasible; Clarabel was not called.
+    ParameterRowViolated { row: usize, value: f64 },
+}
+
+impl ReferenceStatus {
+    fn from_clarabel(status: SolverStatus) -> Self {
+        match status {
+            SolverStatus::Unsolved => Self::Unsolved,
+            SolverStatus::Solved => Self::Solved,
+            SolverStatus::PrimalInfeasible => Self::PrimalInfeasible,
+            SolverStatus::DualInfeasible => Self::DualInfeasible,
+            SolverStatus::AlmostSolved => Self::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible => Self::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible => Self::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => Self::MaxIterations,
+            SolverStatus::MaxTime => Self::MaxTime,
+            SolverStatus::NumericalError => Self::NumericalError,
+            SolverStatus::InsufficientProgress => Self::InsufficientProgress,
+            SolverStatus::CallbackTerminated => Self::CallbackTerminated,
+        }
+    }
+}
+
+impl std::fmt::Display for ReferenceStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::ParameterRowViolated { row, value } => write!(
+                f,
+                "row {row} of G is zero and its right-hand side w + S theta = {value:.6e} is negative"
+            ),
+            other => write!(f, "Clarabel status {other:?}"),
+        }
+    }
+}
+
+/// An optimum of QP(theta) as Clarabel found it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReferenceSolution {
+    /// The optimizer (n).
+    #[serde(serialize_with = "empc::serde_rows::vector::serialize")]
+    pub z: DVector<f64>,
+    /// One multiplier per row of G, in the user's row order; zero for rows
+    /// that were not passed to Clarabel (`ParameterOnly`, `AlwaysTrue`).
+    #[serde(serialize_with = "empc::serde_rows::vector::serialize")]
+    pub lambda_full: DVector<f64>,
+    /// Rows certainly active (module docs: the weak-activity rule).
+    pub active_set: ActiveSet,
+    /// Rows on their bound with a negligible multiplier.
+    pub weakly_active: ActiveSet,
+    /// `1/2 z'Hz + (f + F theta)'z` at `z`.
+    pub objective: f64,
+    /// Clarabel's interior-point iterations.
+    pub iterations: u32,
+    /// True when z and lambda are the polished KKT point of the identified
+    /// active set (module docs), false when they are Clarabel's raw iterate.
+    pub polished: bool,
+}
+
+impl ReferenceSolution {
+    /// The multipliers of the rows of `active`, ordered like the set (the
+    /// layout `empc::kkt::kkt_residuals` expects).
+    pub fn lambda_of(&self, active: &ActiveSet) -> DVector<f64> {
+        DVector::from_iterator(
+            active.len(),
+            active.rows().iter().map(|&r| self.lambda_full[r]),
+        )
+    }
+}
+
+/// The verdict of one reference solve. Only `Solved` is a success.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "verdict", rename_all = "snake_case")]
+pub enum ReferenceOutcome {
+    /// Clarabel status `Solved`.
+    Solved(ReferenceSolution),
+    /// `PrimalInfeasible`, `AlmostPrimalInfeasible`, or a violated
+    /// parameter-only row.
+    Infeasible { status: ReferenceStatus },
+    /// Every other status: the reference cannot judge this theta.
+    Inconclusive { status: ReferenceStatus },
+}
+
+impl ReferenceOutcome {
+    /// The solution when the solve succeeded.
+    pub fn solution(&self) -> Option<&ReferenceSolution> {
+        match self {
+            Self::Solved(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// A Clarabel solver set up once for one mpQP and re-solved at many theta.
+///
+/// Not `Sync` by design of its use: run one per thread (rayon's
+/// `map_init`) when solving in parallel.
+pub struct ReferenceSolver<'a> {
+    qp: &'a Mpqp,
+    tol: Tolerances,
+    /// User row of each Clarabel row: equality rows first, then inequalities.
+    rows: Vec<usize>,
+    equality_count: usize,
+    solver: DefaultSolver<f64>,
+    /// Solves done so far (for checks-per-second figures).
+    solves: usize,
+}
+
+impl<'a> ReferenceSolver<'a> {
+    /// Builds Clarabel's problem for `qp` (at theta = 0; every solve
+    /// overwrites q and b).
+    pub fn new(qp: &'a Mpqp, tol: &Tolerances) -> Result<Self, VerifyError> {
+        tol.validate()?;
+        let mut rows: Vec<usize> = qp.equality_rows().collect();
+        let equality_count = rows.len();
+        rows.extend((0..qp.m()).filter(|&i| qp.row_kind(i) == RowKind::Inequality));
+        let p = upper_triangle_csc(qp.h());
+        let a = rows_csc(qp.g(), &rows);
+        let q: Vec<f64> = qp.f().iter().copied().collect();
+        let b: Vec<f64> = rows.iter().map(|&i| qp.w()[i]).collect();
+        let mut cones = Vec::new();
+        if equality_count > 0 {
+            cones.push(SupportedConeT::ZeroConeT(equality_count));
+        }
+        if rows.len() > equality_count {
+            cones.push(SupportedConeT::NonnegativeConeT(
+                rows.len() - equality_count,
+            ));
+        }
+        let settings = DefaultSettings {
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            ..DefaultSettings::default()
+        };
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| {
+            VerifyError::ReferenceSetup {
+                reason: e.to_string(),
+            }
+        })?;
+        Ok(Self {
+            qp,
+            tol: *tol,
+            rows,
+            equality_count,
+            solver,
+            solves: 0,
+        })
+    }
+
+    /// The problem this solver was built for.
+    pub fn problem(&self) -> &'a Mpqp {
+        self.qp
+    }
+
+    /// Number of solves run so far.
+    pub fn solves(&self) -> usize {
+        self.solves
+    }
+
+    /// Solves QP(theta). Errors only on a malformed theta or a refused data
+    /// update; every solver ending is an outcome.
+    pub fn solve(&mut self, theta: &DVector<f64>) -> Result<ReferenceOutcome, VerifyError> {
+        let qp = self.qp;
+        qp.check_theta(theta)?;
+        let rhs = qp.rhs(theta);
+        // 1. Parameter-only rows decide feasibility without z.
+        for i in qp.parameter_only_rows() {
+            let scale = Tolerances::row_scale(0.0, qp.w()[i]);
+            if self.tol.is_violated(rhs[i], scale) {
+                return Ok(ReferenceOutcome::Infeasible {
+                    status: ReferenceStatus::ParameterRowViolated {
+                        row: i,
+                        value: rhs[i],
+                    },
+                });
+            }
+        }
+        // 2. Overwrite q and b, keeping Clarabel's factorization structure.
+        let q: Vec<f64> = qp.gradient(theta).iter().copied().collect();
+        let b: Vec<f64> = self.rows.iter().map(|&i| rhs[i]).collect();
+        self.solver
+            .update_q(&q)
+            .and_then(|_| self.solver.update_b(&b))
+            .map_err(|e| VerifyError::ReferenceUpdate {
+                reason: e.to_string(),
+            })?;
+        // 3. Solve and map the status: only Solved is a success.
+        self.solver.solve();
+        self.solves += 1;
+        let sol = &self.solver.solution;
+        let status = ReferenceStatus::from_clarabel(sol.status);
+        match status {
+            ReferenceStatus::Solved => {}
+            ReferenceStatus::PrimalInfeasible | ReferenceStatus::AlmostPrimalInfeasible => {
+                return Ok(ReferenceOutcome::Infeasible { status })
+            }
+            ReferenceStatus::AlmostSolved
+            | ReferenceStatus::DualInfeasible
+            | ReferenceStatus::AlmostDualInfeasible
+            | ReferenceStatus::MaxIterations
+            | ReferenceStatus::MaxTime
+            | ReferenceStatus::NumericalError
+            | ReferenceStatus::InsufficientProgress
+            | ReferenceStatus::CallbackTerminated
+            | ReferenceStatus::Unsolved
+            | ReferenceStatus::ParameterRowViolated { .. } => {
+                return Ok(ReferenceOutcome::Inconclusive { status })
+            }
+        }
+        // 4. Multipliers back in user row order, and the active-set rule.
+        let mut z = DVector::from_column_slice(&sol.x);
+        let mut lambda_full = DVector::zeros(qp.m());
+        for (k, &i) in self.rows.iter().enumerate() {
+            lambda_full[i] = sol.z[k];
+        }
+        let iterations = sol.iterations;
+        let gz = qp.g() * &z;
+        let mut active = Vec::new();
+        let mut weak = Vec::new();
+        for (k, &i) in self.rows.iter().enumerate() {
+            if k < self.equality_count {
+                active.push(i);
+                continue;
+            }
+            let scale = Tolerances::row_scale(qp.row_norm(i), rhs[i]);
+            let slack = (rhs[i] - gz[i]) / scale;
+            let lambda = lambda_full[i];
+            if slack <= self.tol.weak_activity && lambda <= self.tol.weak_activity {
+                weak.push(i);
+            } else if lambda > slack {
+                active.push(i);
+            }
+        }
+        let mut active_set = ActiveSet::from_rows(active);
+        let mut weakly_active = ActiveSet::from_rows(weak);
+        // 5. Polish: the exact KKT point of the identified active set, kept
+        // only when it satisfies every KKT condition.
+        let polished = polish(
+            qp,
+            theta,
+            &lambda_full,
+            &active_set,
+            &weakly_active,
+            &self.tol,
+        );
+        let is_polished = polished.is_some();
+        if let Some(p) = polished {
+            z = p.z;
+            lambda_full = p.lambda_full;
+            active_set = p.active_set;
+            weakly_active = p.weakly_active;
+        }
+        let objective = qp.objective(&z, theta);
+        Ok(ReferenceOutcome::Solved(ReferenceSolution {
+            z,
+            lambda_full,
+            active_set,
+            weakly_active,
+            objective,
+            iterations,
+            polished: is_polished,
+        }))
+    }
+}
+
+struct Polished {
+    z: DVector<f64>,
+    lambda_full: DVector<f64>,
+    active_set: ActiveSet,
+    weakly_active: ActiveSet,
+}
+
+/// Solves the equality-constrained KKT system of `active` (then of
+/// `active ∪ weak`) by a dense LU of the full KKT matrix (an SVD
+/// minimum-norm solve when it is singular) and returns the
+/// first solution whose KKT residuals are all within `tol.kkt`. Weak rows
+/// are then re-judged on the exact point: one with slack beyond
+/// `tol.active` is inactive, one with multiplier beyond
+/// `tol.dual_feasibility` is active, the others stay weakly active.
+fn polish(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    lambda_raw: &DVector<f64>,
+    active: &ActiveSet,
+    weak: &ActiveSet,
+    tol: &Tolerances,
+) -> Option<Polished> {
+    let n = qp.n();
+    let grad = qp.gradient(theta);
+    let rhs = qp.rhs(theta);
+    let mut candidates = vec![active.clone()];
+    if !weak.is_empty() {
+        candidates.push(ActiveSet::from_rows(
+            active.rows().iter().chain(weak.rows()).copied(),
+        ));
+    }
+    for set in candidates {
+        let k = set.len();
+        let mut kkt = DMatrix::zeros(n + k, n + k);
+        kkt.view_mut((0, 0), (n, n)).copy_from(qp.h());
+        let mut b = DVector::zeros(n + k);
+        b.rows_mut(0, n).copy_from(&(-&grad));
+        for (r, &row) in set.rows().iter().enumerate() {
+            for j in 0..n {
+                kkt[(n + r, j)] = qp.g()[(row, j)];
+                kkt[(j, n + r)] = qp.g()[(row, j)];
+            }
+            b[n + r] = rhs[row];
+        }
+        // LU first; when the active rows are linearly dependent (primal
+        // degeneracy, LICQ fails) z is still unique and the minimum-norm
+        // solution of the singular system gives it.
+        let x = match kkt.clone().lu().solve(&b) {
+            Some(x) => x,
+            None => {
+                let svd = kkt.svd(true, true);
+                let cutoff = tol.linear_independence * svd.singular_values.max();
+                match svd.solve(&b, cutoff) {
+                    Ok(x) => x,
+                    Err(_) => continue,
+                }
+            }
+        };
+        if !x.iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        let z = x.rows(0, n).into_owned();
+        // lambda: the interior-point multipliers plus the least-norm
+        // correction that restores stationarity at the exact z. With LICQ
+        // this is the unique lambda; without it, the correction stays small
+        // and keeps the multipliers nonnegative, where the minimum-norm
+        // solution of the singular system could make some negative.
+        let ga = DMatrix::from_fn(k, n, |r, j| qp.g()[(set.rows()[r], j)]);
+        let lambda_ipm = DVector::from_iterator(k, set.rows().iter().map(|&row| lambda_raw[row]));
+        let stationarity = -(qp.h() * &z + &grad + ga.transpose() * &lambda_ipm);
+        let lambda = if k == 0 {
+            lambda_ipm
+        } else {
+            let svd = ga.transpose().svd(true, true);
+            let cutoff = tol.linear_independence * svd.singular_values.max();
+            match svd.solve(&stationarity, cutoff) {
+                Ok(delta) => lambda_ipm + delta,
+                Err(_) => continue,
+            }
+        };
+        if kkt_residuals(qp, theta, &z, &set, &lambda).max() > tol.kkt {
+            continue;
+        }
+        let lambda_full = full_multipliers(qp.m(), &set, &lambda);
+        let gz = qp.g() * &z;
+        let mut active_rows: Vec<usize> = active.rows().to_vec();
+        let mut weak_rows = Vec::new();
+        for &i in weak.rows() {
+            let scale = Tolerances::row_scale(qp.row_norm(i), rhs[i]);
+            if set.contains(i) && lambda_full[i] > tol.dual_feasibility {
+                active_rows.push(i);
+            } else if !tol.is_active(rhs[i] - gz[i], scale) {
+                // Inactive: strictly inside its bound at the exact point.
+            } else {
+                weak_rows.push(i);
+            }
+        }
+        return Some(Polished {
+            z,
+            lambda_full,
+            active_set: ActiveSet::from_rows(active_rows),
+            weakly_active: ActiveSet::from_rows(weak_rows),
+        });
+    }
+    None
+}
+
+/// One-shot reference solve of QP(theta).
+pub fn solve_reference(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    tol: &Tolerances,
+) -> Result<ReferenceOutcome, VerifyError> {
+    ReferenceSolver::new(qp, tol)?.solve(theta)
+}
+
+/// The upper triangle of a symmetric matrix in compressed sparse columns.
+/// Zero entries are structural zeros and are left out; the diagonal of a
+/// positive definite H is never zero.
+fn upper_triangle_csc(h: &DMatrix<f64>) -> CscMatrix<f64> {
+    let n = h.ncols();
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for j in 0..n {
+        for i in 0..=j {
+            if h[(i, j)] != 0.0 {
+                rowval.push(i);
+                nzval.push(h[(i, j)]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+/// The listed rows of G (in that order) in compressed sparse columns.
+fn rows_csc(g: &DMatrix<f64>, rows: &[usize]) -> CscMatrix<f64> {
+    let n = g.ncols();
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for j in 0..n {
+        for (k, &i) in rows.iter().enumerate() {
+            if g[(i, j)] != 0.0 {
+                rowval.push(k);
+                nzval.push(g[(i, j)]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows.len(), n, colptr, rowval, nzval)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use empc::MpqpData;
+
+    /// min 1/2 |z|^2 - theta'z  s.t.  z1 <= 1, z2 <= 1, z1 + z2 = c (row 2
+    /// optional), theta in [-5, 5]^2.
+    fn box_qp(with_equality: bool) -> Mpqp {
+        let (g, w, s, eq) = if with_equality {
+            (
+                DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]),
+                DVector::from_vec(vec![1.0, 1.0, 0.5]),
+                DMatrix::zeros(3, 2),
+                vec![2],
+            )
+        } else {
+            (
+                DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1.0]),
+                DVector::from_vec(vec![1.0, 1.0]),
+                DMatrix::zeros(2, 2),
+                vec![],
+            )
+        };
+        let data = MpqpData {
+            h: DMatrix::identity(2, 2),
+            f: DVector::zeros(2),
+            f_theta: -DMatrix::identity(2, 2),
+            g,
+            w,
+            s_theta: s,
+            equalities: eq,
+            theta_a: DMatrix::from_row_slice(4, 2, &[1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0]),
+            theta_b: DVector::from_element(4, 5.0),
+        };
+        Mpqp::new(data, &Tolerances::default()).unwrap()
+    }
+
+    fn solved(outcome: ReferenceOutcome) -> ReferenceSolution {
+        match outcome {
+            ReferenceOutcome::Solved(s) => s,
+            other => panic!("expected Solved, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn box_qp_known_solutions() {
+        let tol = Tolerances::default();
+        let qp = box_qp(false);
+        let mut solver = ReferenceSolver::new(&qp, &tol).unwrap();
+        // theta = (0.5, 3): z = (0.5, 1), row 1 active with lambda = 2.
+        let theta = DVector::from_vec(vec![0.5, 3.0]);
+        let s = solved(solver.solve(&theta).unwrap());
+        assert!(
+            (s.z[0] - 0.5).abs() < 1e-7 && (s.z[1] - 1.0).abs() < 1e-7,
+            "{}",
+            s.z
+        );
+        assert!((s.lambda_full[1] - 2.0).abs() < 1e-6);
+        assert!(s.lambda_full[0].abs() < 1e-6);
+        assert_eq!(s.active_set, ActiveSet::from_rows([1]));
+        assert!(s.weakly_active.is_empty());
+        assert!((s.objective - (0.5 * (0.25 + 1.0) - 0.25 - 3.0)).abs() < 1e-6);
+        let r = kkt_residuals(
+            &qp,
+            &theta,
+            &s.z,
+            &s.active_set,
+            &s.lambda_of(&s.active_set),
+        );
+        assert!(r.max() < tol.kkt, "{r:?}");
+        // The same solver at another theta (update_q / update_b path).
+        let theta = DVector::from_vec(vec![-2.0, 0.25]);
+        let s = solved(solver.solve(&theta).unwrap());
+        assert!((s.z[0] + 2.0).abs() < 1e-7 && (s.z[1] - 0.25).abs() < 1e-7);
+        assert!(s.active_set.is_empty());
+        assert_eq!(solver.solves(), 2);
+    }
+
+    #[test]
+    fn weakly_active_row_is_reported_apart() {
+        // theta1 = 1 puts z1 exactly on its bound with a zero multiplier.
+        let tol = Tolerances::default();
+        let qp = box_qp(false);
+        let s = solved(solve_reference(&qp, &DVector::from_vec(vec![1.0, 0.0]), &tol).unwrap());
+        assert!(s.polished);
+        assert!(
+            (s.z[0] - 1.0).abs() < 1e-12 && s.z[1].abs() < 1e-12,
+            "{}",
+            s.z
+        );
+        assert_eq!(s.weakly_active, ActiveSet::from_rows([0]));
+        assert!(s.active_set.is_empty());
+    }
+
+    #[test]
+    fn equality_row_uses_zero_cone() {
+        let tol = Tolerances::default();
+        let qp = box_qp(true);
+        // z1 + z2 = 0.5 with z = theta projected: theta = (2, 0) gives
+        // z = (1.25, -0.75) unconstrained by the bounds -> z1 <= 1 binds:
+        // z = (1, -0.5), lambda_eq = theta2 - z2 = 0.5, lambda_0 = 2 - 1 - 0.5 = 0.5.
+        let theta = DVector::from_vec(vec![2.0, 0.0]);
+        let s = solved(solve_reference(&qp, &theta, &tol).unwrap());
+        assert!(
+            (s.z[0] - 1.0).abs() < 1e-7 && (s.z[1] + 0.5).abs() < 1e-7,
+            "{}",
+            s.z
+        );
+        assert_eq!(s.active_set, ActiveSet::from_rows([0, 2]));
+        assert!((s.lambda_full[2] - 0.5).abs() < 1e-6);
+        assert!((s.lambda_full[0] - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn infeasible_qp_and_parameter_row() {
+        let tol = Tolerances::default();
+        // z1 <= theta, -z1 <= -1 - theta... infeasible for every theta:
+        // z1 <= theta and z1 >= theta + 1.
+        let data = MpqpData {
+            h: DMatrix::identity(1, 1),
+            f: DVector::zeros(1),
+            f_theta: DMatrix::zeros(1, 1),
+            g: DMatrix::from_row_slice(3, 1, &[1.0, -1.0, 0.0]),
+            w: DVector::from_vec(vec![0.0, -1.0, 1.0]),
+            s_theta: DMatrix::from_row_slice(3, 1, &[1.0, -1.0, 1.0]),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            theta_b: DVector::from_vec(vec![3.0, 3.0]),
+        };
+        let qp = Mpqp::new(data, &tol).unwrap();
+        let mut solver = ReferenceSolver::new(&qp, &tol).unwrap();
+        match solver.solve(&DVector::from_vec(vec![0.0])).unwrap() {
+            ReferenceOutcome::Infeasible { status } => assert!(matches!(
+                status,
+                ReferenceStatus::PrimalInfeasible | ReferenceStatus::AlmostPrimalInfeasible
+            )),
+            other => panic!("expected Infeasible, got {other:?}"),
+        }
+        // Row 2 is 0 <= 1 + theta: violated at theta = -2 before any solve.
+        match solver.solve(&DVector::from_vec(vec![-2.0])).unwrap() {
+            ReferenceOutcome::Infeasible {
+                status: ReferenceStatus::ParameterRowViolated { row, value },
+            } => {
+                assert_eq!(row, 2);
+                assert!((value + 1.0).abs() < 1e-12);
+            }
+            other => panic!("expected ParameterRowViolated, got {other:?}"),
+        }
+        assert_eq!(solver.solves(), 1);
+    }
+
+    #[test]
+    fn unconstrained_qp_solves() {
+        let tol = Tolerances::default();
+        let data = MpqpData {
+            h: DMatrix::from_row_slice(2, 2, &[2.0, 0.5, 0.5, 1.0]),
+            f: DVector::from_vec(vec![1.0, -1.0]),
+            f_theta: DMatrix::zeros(2, 1),
+            g: DMatrix::zeros(0, 2),
+            w: DVector::zeros(0),
+            s_theta: DMatrix::zeros(0, 1),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            theta_b: DVector::from_vec(vec![1.0, 1.0]),
+        };
+        let qp = Mpqp::new(data, &tol).unwrap();
+        let s = solved(solve_reference(&qp, &DVector::from_vec(vec![0.0]), &tol).unwrap());
+        let exact = qp.h().clone().cholesky().unwrap().solve(&(-qp.f()));
+        assert!((&s.z - exact).amax() < 1e-7);
+    }
+
+    #[test]
+    fn wrong_theta_length_is_an_error() {
+        let tol = Tolerances::default();
+        let qp = box_qp(false);
+        let err = solve_reference(&qp, &DVector::from_vec(vec![1.0]), &tol).unwrap_err();
+        assert!(err.to_string().contains("theta"), "{err}");
+    }
+}
