@@ -25,8 +25,10 @@
 
 pub mod active_set;
 pub mod error;
+pub mod examples;
 pub mod kkt;
 pub mod lp;
+pub mod mpc;
 pub mod mpqp;
 pub mod mpqp_file;
 pub mod serde_rows;
