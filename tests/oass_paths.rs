@@ -260,3 +260,49 @@ fn bad_theta_is_named() {
     assert!(err.to_string().contains("theta"), "{err}");
     solver.cold_start(&v(&[0.0])).unwrap();
 }
+
+/// Regression (found by tests/oass_properties.rs): a cold start adds rows 1
+/// and 2 at zero length, after which row 1's multiplier must leave. An early
+/// anti-cycling rule forbade removing a row added in the same run of
+/// zero-length steps and returned a point with a negative multiplier; the
+/// guard now acts only after an active set repeats.
+#[test]
+fn regression_cold_start_removes_a_row_it_just_added() {
+    let data = MpqpData {
+        h: DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                1.0824194343323017,
+                0.7852012040206985,
+                0.7852012040206985,
+                0.8292064657128602,
+            ],
+        ),
+        f: DVector::zeros(2),
+        f_theta: DMatrix::from_row_slice(2, 1, &[0.0, 0.5032762929465123]),
+        g: DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                -0.9732360580830132,
+                0.7407249109209597,
+                -0.24565909673747108,
+                -0.09632811360118747,
+            ],
+        ),
+        w: v(&[0.1, 0.8469052121250399]),
+        s_theta: DMatrix::from_row_slice(2, 1, &[0.35817871426810566, 0.9011503736889596]),
+        equalities: vec![],
+        theta_a: DMatrix::zeros(0, 1),
+        theta_b: DVector::zeros(0),
+    };
+    let tol = Tolerances::default();
+    let qp = Mpqp::new(data, &tol).unwrap();
+    let theta = v(&[-1.974032440101699]);
+    let (sol, changes, _) = cold_solve(&qp, &theta, &tol).unwrap();
+    let r = kkt_residuals(&qp, &theta, &sol.z, &sol.active_set, &sol.lambda);
+    assert!(r.max() < 1e-12, "{r:?}");
+    assert_eq!(sol.active_set, ActiveSet::from_rows([1]));
+    assert_eq!(changes, 3);
+}

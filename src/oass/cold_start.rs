@@ -42,6 +42,7 @@ impl OnlineSolver {
         // 1. Equality rows, then the equality-constrained optimum.
         self.factor.reset();
         self.active.iter_mut().for_each(|a| *a = false);
+        self.reset_hash();
         self.updates_since_refactorization = 0;
         self.theta.copy_from(theta);
         self.dtheta.fill(0.0);
@@ -55,7 +56,7 @@ impl OnlineSolver {
                 return Err(OassError::DependentEqualities { row });
             }
             self.factor.add_projected(row);
-            self.active[row] = true;
+            self.mark_active(row);
         }
         self.target_solution();
         self.z.copy_from(&self.zstar);

@@ -64,6 +64,11 @@ pub struct OnlineSolver {
     y: DVector<f64>,
     /// Changes made since tau last advanced: (row, true = added).
     chain: Vec<(usize, bool)>,
+    /// Zobrist hash of the active set, and the hashes of the sets visited
+    /// since tau last advanced: a repeat is a cycle.
+    set_hash: u64,
+    chain_hashes: Vec<u64>,
+    cycling: bool,
     order: Vec<usize>,
     solution: Solution,
 }
@@ -111,6 +116,9 @@ impl OnlineSolver {
             jg: DVector::zeros(n),
             y: DVector::zeros(n),
             chain: Vec::with_capacity(2 * (m + 1)),
+            set_hash: 0,
+            chain_hashes: Vec::with_capacity(2 * (m + 1)),
+            cycling: false,
             order: Vec::with_capacity(n),
             solution: Solution {
                 active_set: ActiveSet::empty(),
@@ -286,7 +294,7 @@ impl OnlineSolver {
             if t >= 1.0 {
                 continue;
             }
-            if self.options.anti_cycling
+            if self.cycling
                 && self.tol.is_tie(t * (1.0 - tau), 0.0)
                 && self.chain.contains(&(i, false))
             {
@@ -335,7 +343,7 @@ impl OnlineSolver {
             if t >= 1.0 {
                 continue;
             }
-            if self.options.anti_cycling
+            if self.cycling
                 && self.tol.is_tie(t * (1.0 - tau), 0.0)
                 && self.chain.contains(&(row, true))
             {
@@ -369,7 +377,7 @@ impl OnlineSolver {
         let (n, m) = (self.qp.n(), self.qp.m());
         let max_steps = self.options.max_steps.unwrap_or(10 * (m + n) + 10);
         let rotations_before = self.factor.rotations();
-        self.chain.clear();
+        self.clear_chain();
         let mut tau = 0.0_f64;
         let mut changes = 0usize;
         let status = loop {
@@ -431,7 +439,7 @@ impl OnlineSolver {
             if self.tol.is_tie(tau_to, tau) {
                 counters.zero_length_steps += 1;
             } else {
-                self.chain.clear();
+                self.clear_chain();
             }
             match blocking {
                 Blocking::Primal { row, .. } => self.slack[row] = 0.0,
@@ -474,7 +482,7 @@ impl OnlineSolver {
                         steps.push(step);
                     }
                     self.remove_position(pos);
-                    self.chain.push((row, false));
+                    self.note_change(row, false, counters);
                     counters.removed += 1;
                     changes += 1;
                 }
@@ -494,7 +502,8 @@ impl OnlineSolver {
                     self.factor.add_projected(row);
                     self.lambda[k] = 0.0;
                     self.active[row] = true;
-                    self.chain.push((row, true));
+                    self.set_hash ^= zobrist(row);
+                    self.note_change(row, true, counters);
                     counters.added += 1;
                     changes += 1;
                 }
@@ -542,8 +551,9 @@ impl OnlineSolver {
                             self.factor.add_projected(row);
                             self.lambda[k] = s;
                             self.active[row] = true;
-                            self.chain.push((row, true));
-                            self.chain.push((out_row, false));
+                            self.set_hash ^= zobrist(row);
+                            self.note_change(out_row, false, counters);
+                            self.note_change(row, true, counters);
                             counters.exchanges += 1;
                             counters.added += 1;
                             counters.removed += 1;
@@ -599,6 +609,40 @@ impl OnlineSolver {
             self.lambda[p] = self.lambda[p + 1];
         }
         self.active[row] = false;
+        self.set_hash ^= zobrist(row);
+    }
+
+    /// Starts a new run of zero-length steps at the current active set.
+    fn clear_chain(&mut self) {
+        self.chain.clear();
+        self.chain_hashes.clear();
+        self.chain_hashes.push(self.set_hash);
+        self.cycling = false;
+    }
+
+    /// Records a change made at the current tau; an active set seen before
+    /// at this tau means the ratio tests cycle, and (with the guard on) the
+    /// candidates that would undo a change of this run are skipped from now on.
+    fn note_change(&mut self, row: usize, added: bool, counters: &mut Counters) {
+        self.chain.push((row, added));
+        if self.chain_hashes.contains(&self.set_hash) && self.options.anti_cycling {
+            if !self.cycling {
+                counters.cycles_detected += 1;
+            }
+            self.cycling = true;
+        }
+        self.chain_hashes.push(self.set_hash);
+    }
+
+    /// Resets the active-set hash (the factor was reset).
+    pub(super) fn reset_hash(&mut self) {
+        self.set_hash = 0;
+    }
+
+    /// Marks a row active outside the loop (equality rows of the cold start).
+    pub(super) fn mark_active(&mut self, row: usize) {
+        self.active[row] = true;
+        self.set_hash ^= zobrist(row);
     }
 
     /// After a dependent projection: `alpha` with `a = N alpha`, and the
@@ -699,4 +743,13 @@ impl OnlineSolver {
             dual_ratio: None,
         }
     }
+}
+
+/// A fixed pseudo-random key per row (splitmix64), so that the XOR of the
+/// keys of the active rows identifies the set with high probability.
+fn zobrist(row: usize) -> u64 {
+    let mut x = (row as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
 }

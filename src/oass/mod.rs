@@ -16,10 +16,13 @@
 //!   exchanged with the active row whose multiplier reaches zero first when
 //!   the new row's multiplier grows (qpOASES' `ensureLI`); when no active
 //!   inequality row can leave, the QP is infeasible beyond that tau (Farkas).
-//!   Ties go to removals, then to the smallest row index. Within a run of
-//!   zero-length steps a row that just left is not re-added, nor one that
-//!   just entered removed ([`SolverOptions::anti_cycling`]); a step cap ends
-//!   any remaining cycle with an error instead of a hang.
+//!   Ties go to removals; among primal ties to the row approached fastest
+//!   per unit norm, then to the smallest row index. Cycling guard
+//!   ([`SolverOptions::anti_cycling`]): the solver hashes the active set
+//!   after each change; when a run of zero-length steps returns to a set it
+//!   already visited at that tau, candidates that would undo a change of the
+//!   run are skipped until tau advances. A step cap ends any remaining cycle
+//!   with an error instead of a hang.
 //! - Interruption: [`Budget`] caps the active-set changes of one call; the
 //!   point reached is optimal for theta(tau) and the next call may aim
 //!   anywhere.
@@ -170,6 +173,9 @@ pub struct Counters {
     pub refactorizations: usize,
     /// Givens rotations applied to the factors (O(n) each).
     pub rotations: usize,
+    /// Runs of zero-length steps that returned to an active set already
+    /// visited at the same tau (detected only with the guard on).
+    pub cycles_detected: usize,
     /// Ratio-test candidates skipped by the anti-cycling rule.
     pub guard_skips: usize,
 }
@@ -184,6 +190,7 @@ impl Counters {
         self.zero_length_steps += other.zero_length_steps;
         self.refactorizations += other.refactorizations;
         self.rotations += other.rotations;
+        self.cycles_detected += other.cycles_detected;
         self.guard_skips += other.guard_skips;
     }
 }
@@ -234,8 +241,9 @@ impl Homotopy {
 /// Settings of the online solver that are counts, not tolerances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SolverOptions {
-    /// Skip ratio-test candidates that would undo a change made in the same
-    /// run of zero-length steps. Default true; false only to show cycling.
+    /// Once a run of zero-length steps revisits an active set, skip
+    /// ratio-test candidates that would undo a change of that run. Default
+    /// true; false only to show cycling.
     pub anti_cycling: bool,
     /// Largest number of loop iterations of one call; `None` for
     /// `10 (m + n) + 10`. Ends a cycle with [`OassError::StepLimit`].

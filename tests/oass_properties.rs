@@ -1,0 +1,119 @@
+//! Properties of the online solver on random well-posed mpQPs (seeded):
+//! `H = M'M + delta I`, random G and S, `w > 0` so that QP(0) is feasible.
+//!
+//! - the end of every homotopy equals Clarabel's solution of QP(theta1)
+//!   (`empc_verify::reference`) and the region law of the reached active set;
+//! - every breakpoint satisfies the KKT conditions of QP(theta(tau));
+//! - the updated factorization reconstructs the KKT matrix;
+//! - an infeasible status is confirmed by Clarabel at the target (the
+//!   feasible parameter set is convex and theta0 lies in it).
+
+use empc::kkt::{affine_law, kkt_residuals, HessianFactor};
+use empc::oass::{cold_solve, Budget, OnlineSolver, Status};
+use empc::{Mpqp, MpqpData, Tolerances};
+use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+
+#[derive(Debug, Clone)]
+struct Case {
+    qp: Mpqp,
+    thetas: Vec<DVector<f64>>,
+}
+
+fn matrix(rows: usize, cols: usize, values: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows, cols, |i, j| values[i * cols + j])
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    (2usize..7, 1usize..12, 1usize..4, 0.05f64..1.0).prop_flat_map(|(n, m, p, delta)| {
+        let values = prop::collection::vec(-1.0f64..1.0, n * n + n + n * p + m * n + m * p);
+        let w = prop::collection::vec(0.1f64..1.0, m);
+        let thetas = prop::collection::vec(prop::collection::vec(-2.0f64..2.0, p), 4);
+        (values, w, thetas).prop_map(move |(values, w, thetas)| {
+            let mut at = 0;
+            let mut take = |rows: usize, cols: usize| {
+                let out = matrix(rows, cols, &values[at..at + rows * cols]);
+                at += rows * cols;
+                out
+            };
+            let mroot = take(n, n);
+            let h = mroot.transpose() * &mroot + DMatrix::identity(n, n) * delta;
+            let f = take(n, 1).column(0).into_owned();
+            let f_theta = take(n, p);
+            let g = take(m, n);
+            let s_theta = take(m, p);
+            let data = MpqpData {
+                h,
+                f,
+                f_theta,
+                g,
+                w: DVector::from_vec(w),
+                s_theta,
+                equalities: vec![],
+                theta_a: DMatrix::zeros(0, p),
+                theta_b: DVector::zeros(0),
+            };
+            Case {
+                qp: Mpqp::new(data, &Tolerances::default()).expect("well-posed by construction"),
+                thetas: thetas.into_iter().map(DVector::from_vec).collect(),
+            }
+        })
+    })
+}
+
+fn config() -> Config {
+    Config {
+        cases: 96,
+        rng_seed: RngSeed::Fixed(20081203),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn homotopy_ends_at_the_reference_optimum(case in case()) {
+        let tol = Tolerances::default();
+        let qp = &case.qp;
+        let hf = HessianFactor::new(qp);
+        let mut reference = ReferenceSolver::new(qp, &tol).unwrap();
+        let mut solver = OnlineSolver::new(qp, tol);
+        solver.cold_start(&DVector::zeros(qp.p())).unwrap();
+        for theta1 in &case.thetas {
+            let h = solver.homotopy(theta1, Budget::unlimited()).unwrap();
+            for step in &h.steps {
+                let r = kkt_residuals(qp, &step.theta_to, &step.z, &step.active_set, &step.lambda);
+                prop_assert!(r.max() < 1e-7, "breakpoint KKT {:?} at {:?}", r, step);
+            }
+            prop_assert!(solver.factor_reconstruction_error() < 1e-9);
+            let outcome = reference.solve(theta1).unwrap();
+            match (&h.status, &outcome) {
+                (Status::Reached, ReferenceOutcome::Solved(sol)) => {
+                    let z = &solver.solution().z;
+                    let scale = 1.0f64.max(sol.z.amax());
+                    prop_assert!((z - &sol.z).amax() / scale < tol.agreement,
+                        "z {} vs Clarabel {}", z, sol.z);
+                    let law = affine_law(qp, &hf, &solver.solution().active_set, &tol).unwrap();
+                    prop_assert!((law.primal(theta1) - z).amax() < 1e-8);
+                    let (cold, _, _) = cold_solve(qp, theta1, &tol).unwrap();
+                    prop_assert!((&cold.z - z).amax() < 1e-8, "cold {} warm {} clarabel {} cold set {} warm set {}", cold.z, z, sol.z, cold.active_set, solver.solution().active_set);
+                }
+                (Status::Infeasible { .. }, ReferenceOutcome::Infeasible { .. }) => {
+                    // The solver stays at the edge of the feasible set;
+                    // come back to theta = 0, which is feasible.
+                    let back = solver.homotopy(&DVector::zeros(qp.p()), Budget::unlimited()).unwrap();
+                    prop_assert_eq!(back.status, Status::Reached);
+                }
+                (Status::Reached, ReferenceOutcome::Infeasible { .. })
+                | (Status::Infeasible { .. }, ReferenceOutcome::Solved(_)) => {
+                    prop_assert!(false, "feasibility disagrees: {:?} vs {:?}", h.status, outcome);
+                }
+                _ => {}
+            }
+        }
+    }
+}
