@@ -44,6 +44,11 @@ pub struct Tolerances {
     pub min_radius: f64,
     /// Scaled by the row norm: feasibility tolerance of the LPs on polytopes. Default 1e-9.
     pub lp_feasibility: f64,
+    /// Relative to `max(1, |theta|_inf)`: how far beyond a facet's
+    /// relative-interior point the region explorer probes for the neighbour.
+    /// Must exceed the activity tolerances' reach in parameter space and stay
+    /// below the thickness of the thinnest region to be found. Default 1e-6.
+    pub facet_step: f64,
     /// Relative growth of the updated factor's residual that triggers a
     /// refactorization in the online solver. Default 1e-9.
     pub refactorization: f64,
@@ -67,6 +72,7 @@ impl Default for Tolerances {
             blocking: 1e-12,
             min_radius: 1e-7,
             lp_feasibility: 1e-9,
+            facet_step: 1e-6,
             refactorization: 1e-9,
             kkt: 1e-6,
             agreement: 1e-5,
@@ -115,6 +121,7 @@ impl Tolerances {
             ("blocking", self.blocking),
             ("min_radius", self.min_radius),
             ("lp_feasibility", self.lp_feasibility),
+            ("facet_step", self.facet_step),
             ("refactorization", self.refactorization),
             ("kkt", self.kkt),
             ("agreement", self.agreement),

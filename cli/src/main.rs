@@ -23,12 +23,15 @@ struct Cli {
 enum Command {
     /// Describe an mpQP file: dimensions, conditioning, parameter sets.
     Info(commands::info::InfoArgs),
+    /// Enumerate the critical regions of an mpQP and write the partition.
+    Regions(commands::regions::RegionsArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
+        Command::Regions(args) => commands::regions::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,4 +1,40 @@
 //! # empc-regions: critical regions of an mpQP
 //!
 //! Polytopes, the critical region of an active set, the enumeration of the
-//! partition, its adjacency graph, point location and export.
+//! partition (graph exploration and combinatorial), its adjacency graph,
+//! point location and the `empc-partition-v1` export.
+//!
+//! ## Architecture
+//!
+//! | module | role |
+//! |---|---|
+//! | [`lp`] | dense simplex on the dual, tuned for LPs with few variables |
+//! | [`polytope`] | `Polytope` with row origins: Chebyshev ball, facets, redundancy, 2D vertices |
+//! | [`qp`] | cold-start primal active-set QP solve at one theta |
+//! | [`region`] | `CriticalRegion` of an active set: law and polytope |
+//! | [`explore`] | graph (facet-stepping) exploration, rayon over the frontier |
+//! | [`combinatorial`] | active-set enumeration with pruning (cross-check) |
+//! | [`partition`] | `Partition`: stats, point location, JSON format |
+//!
+//! Call sequence: `explore` -> first region (`qp::solve` at a center point,
+//! `CriticalRegion::build`) -> per layer, per facet: facet-to-facet proposal
+//! or `qp::solve` beyond the facet -> deterministic merge -> `Partition`.
+//!
+//! Notation as in the core crate: the region of active set A is
+//! `{ theta : A_R theta <= b_R }`, with the law `z = K theta + k`,
+//! `lambda_A = L theta + l`.
+
+pub mod combinatorial;
+pub mod error;
+pub mod explore;
+pub mod lp;
+pub mod partition;
+pub mod polytope;
+pub mod qp;
+pub mod region;
+
+pub use error::RegionsError;
+pub use explore::{explore, explore_file, Algorithm, ExploreOptions, Progress};
+pub use partition::{ExploreStats, Partition, PARTITION_FORMAT};
+pub use polytope::{Facet, Polytope, RowOrigin};
+pub use region::CriticalRegion;

@@ -1,0 +1,122 @@
+//! `empc regions FILE -o partition.json`: enumerate the critical regions of
+//! an mpQP and write the partition (empc-partition-v1).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+use empc::{MpqpFile, Tolerances};
+use empc_regions::{explore_file, Algorithm, ExploreOptions, Progress, RegionsError};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::output::{bad_input, failed, print_json, CliError};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum AlgorithmArg {
+    Graph,
+    Combinatorial,
+}
+
+#[derive(Args)]
+pub struct RegionsArgs {
+    /// An mpqp-v1 file.
+    pub file: PathBuf,
+    /// Where to write the partition (empc-partition-v1 JSON).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Enumeration algorithm.
+    #[arg(long, value_enum, default_value = "graph")]
+    pub algorithm: AlgorithmArg,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Print only `{"regions", "seconds", "lps", "qps", "threads"}` on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    regions: usize,
+    seconds: f64,
+    lps: usize,
+    qps: usize,
+    threads: usize,
+}
+
+pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
+    let tol = Tolerances::default();
+    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
+    let options = ExploreOptions {
+        algorithm: match args.algorithm {
+            AlgorithmArg::Graph => Algorithm::Graph,
+            AlgorithmArg::Combinatorial => Algorithm::Combinatorial,
+        },
+        threads: args.threads,
+        tolerances: tol,
+        ..ExploreOptions::default()
+    };
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let bar_handle = bar.clone();
+    let mut report = move |p: Progress| {
+        bar_handle.set_message(format!(
+            "{} regions, frontier {}, {:.2} s",
+            p.regions, p.frontier, p.seconds
+        ));
+    };
+    let result = explore_file(&file, &options, &mut report);
+    bar.finish_and_clear();
+    let partition = result.map_err(|e| match e {
+        RegionsError::Problem(_)
+        | RegionsError::EmptyFeasibleSet
+        | RegionsError::BadOption { .. }
+        | RegionsError::TooManyCandidates { .. } => bad_input(e),
+        other => failed(other),
+    })?;
+    if let Some(path) = &args.output {
+        partition.write(path).map_err(failed)?;
+    }
+    let s = &partition.stats;
+    if args.json {
+        print_json(&Summary {
+            regions: s.regions,
+            seconds: s.seconds,
+            lps: s.lps,
+            qps: s.qps,
+            threads: s.threads,
+        })?;
+    } else {
+        println!(
+            "{}: {} regions ({}), {:.4} s, {} LPs, {} QPs, {} threads",
+            if file.name.is_empty() {
+                "problem"
+            } else {
+                &file.name
+            },
+            s.regions,
+            s.algorithm,
+            s.seconds,
+            s.lps,
+            s.qps,
+            s.threads
+        );
+        println!(
+            "facets crossed {}, by the facet-to-facet rule {}, duplicates merged {}, unresolved {}",
+            s.facets_crossed, s.facet_to_facet, s.merged_duplicates, s.unresolved_facets
+        );
+        if let Some(truth) = file.truth.as_ref().and_then(|t| t.get("regions")) {
+            println!("truth.regions in the file: {truth}");
+        }
+        if let Some(path) = &args.output {
+            println!("partition written to {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

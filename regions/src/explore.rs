@@ -1,0 +1,517 @@
+//! Enumeration of the critical regions by graph (facet-stepping) exploration
+//! (Tondel, Johansen, Bemporad 2003; Spjotvold et al. 2006 on the
+//! facet-to-facet property).
+//!
+//! 1. A first region at a point of the feasible parameter set: the
+//!    Chebyshev center of the lifted set `{(theta, z)}`, else a fixed
+//!    schedule of probes around it; at each probe a cold QP solve gives a
+//!    linearly independent optimal active set.
+//! 2. The frontier, processed layer by layer: for every facet of every region
+//!    in the layer (in parallel with rayon), a probe a small step
+//!    (`tol.facet_step`) beyond the facet's relative-interior point. Across a
+//!    `Primal(j)` facet the facet-to-facet rule proposes `A + {j}`, across a
+//!    `Dual(j)` facet `A - {j}`; the proposal is accepted when its region is
+//!    full-dimensional and contains the probe. Otherwise a QP solved at the
+//!    probe gives the neighbour (or shows that the QP is infeasible beyond:
+//!    the boundary of the feasible parameter set).
+//! 3. A sequential, deterministic merge of the layer's findings in region and
+//!    facet order: an active set seen before maps to its region; a new region
+//!    whose interior meets a region with the same tight rows (hence the same
+//!    law) is the same critical region under another active set and is merged
+//!    (degenerate problems: duplicate rows, LICQ violated, weakly active rows);
+//!    any other is a new region for the next layer.
+//!
+//! Region ids, neighbours and counts do not depend on the thread count: the
+//! parallel step only computes, the merge decides, always in the same order.
+//! The feasible parameter set of a convex mpQP is convex, hence connected,
+//! so the graph reaches every full-dimensional region.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+use empc::kkt::HessianFactor;
+use empc::{ActiveSet, Mpqp, MpqpFile, Tolerances};
+
+use crate::combinatorial;
+use crate::error::RegionsError;
+use crate::lp;
+use crate::partition::{ExploreStats, Partition};
+use crate::polytope::{Facet, RowOrigin, RADIUS_CAP};
+use crate::qp::{self, QpOutcome};
+use crate::region::{BuiltRegion, CriticalRegion};
+
+/// Which enumeration to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Facet-stepping graph exploration (the default).
+    #[default]
+    Graph,
+    /// Combinatorial enumeration of active sets (Gupta et al. 2011).
+    Combinatorial,
+}
+
+impl Algorithm {
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Graph => "graph",
+            Algorithm::Combinatorial => "combinatorial",
+        }
+    }
+}
+
+/// Options of [`explore`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExploreOptions {
+    pub algorithm: Algorithm,
+    /// Worker threads; 0 means rayon's default (one per core).
+    pub threads: usize,
+    pub tolerances: Tolerances,
+    /// Stop with an error beyond this many regions.
+    pub max_regions: usize,
+    /// Combinatorial only: stop with an error beyond this many active sets tested.
+    pub max_candidates: usize,
+}
+
+impl Default for ExploreOptions {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::Graph,
+            threads: 1,
+            tolerances: Tolerances::default(),
+            max_regions: 1_000_000,
+            max_candidates: 2_000_000,
+        }
+    }
+}
+
+/// A progress report, sent after each layer (graph) or level (combinatorial).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub regions: usize,
+    pub frontier: usize,
+    pub seconds: f64,
+}
+
+/// Enumerates the partition of an mpQP.
+pub fn explore(qp: &Mpqp, options: &ExploreOptions) -> Result<Partition, RegionsError> {
+    let file = MpqpFile::new("", "", qp.clone());
+    explore_file(&file, options, &mut |_| {})
+}
+
+/// Enumerates the partition of an mpQP file (the partition keeps the file's
+/// name and information keys), reporting progress.
+pub fn explore_file(
+    file: &MpqpFile,
+    options: &ExploreOptions,
+    progress: &mut (dyn FnMut(Progress) + Send),
+) -> Result<Partition, RegionsError> {
+    options.tolerances.validate()?;
+    if options.max_regions == 0 {
+        return Err(RegionsError::BadOption {
+            field: "max_regions",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| RegionsError::BadOption {
+            field: "threads",
+            reason: e.to_string(),
+        })?;
+    let threads = pool.current_num_threads();
+    let start = Instant::now();
+    let (regions, mut stats) = pool.install(|| match options.algorithm {
+        Algorithm::Graph => graph(&file.problem, options, &start, progress),
+        Algorithm::Combinatorial => {
+            combinatorial::enumerate(&file.problem, options, &start, progress)
+        }
+    })?;
+    stats.seconds = start.elapsed().as_secs_f64();
+    stats.threads = threads;
+    stats.algorithm = options.algorithm.name().to_string();
+    stats.regions = regions.len();
+    Ok(Partition {
+        problem: file.clone(),
+        regions,
+        stats,
+    })
+}
+
+/// The accepted regions and the maps that decide whether a finding is new.
+pub(crate) struct Collector {
+    pub built: Vec<BuiltRegion>,
+    /// Active set (including merged aliases) -> region id.
+    pub ids: HashMap<ActiveSet, usize>,
+    /// Tight rows -> regions with them.
+    by_tight: HashMap<ActiveSet, Vec<usize>>,
+    pub merged: usize,
+}
+
+impl Collector {
+    pub fn new() -> Self {
+        Self {
+            built: Vec::new(),
+            ids: HashMap::new(),
+            by_tight: HashMap::new(),
+            merged: 0,
+        }
+    }
+
+    /// Accepts a region or maps it to the region it duplicates; returns the id.
+    /// A duplicate has the same tight rows (so the same law) and an interior
+    /// that meets the other's: one contains the other's Chebyshev center.
+    pub fn add(&mut self, b: BuiltRegion, tol: &Tolerances) -> (usize, bool) {
+        if let Some(&id) = self.ids.get(&b.region.active_set) {
+            return (id, false);
+        }
+        if let Some(list) = self.by_tight.get(&b.tight_rows) {
+            for &id in list {
+                let other = &self.built[id].region;
+                let inside = other.polytope.interior_distance(&b.region.chebyshev_center)
+                    > tol.min_radius
+                    || b.region.polytope.interior_distance(&other.chebyshev_center)
+                        > tol.min_radius;
+                if inside {
+                    self.ids.insert(b.region.active_set.clone(), id);
+                    self.merged += 1;
+                    return (id, false);
+                }
+            }
+        }
+        let id = self.built.len();
+        self.ids.insert(b.region.active_set.clone(), id);
+        self.by_tight
+            .entry(b.tight_rows.clone())
+            .or_default()
+            .push(id);
+        let mut b = b;
+        b.region.id = id;
+        self.built.push(b);
+        (id, true)
+    }
+}
+
+/// What lies beyond one facet.
+enum Crossing {
+    Boundary,
+    Known(usize),
+    New(Box<BuiltRegion>),
+    Unresolved,
+}
+
+/// Work counts of one facet crossing.
+#[derive(Default, Clone, Copy)]
+struct Work {
+    lps: usize,
+    qps: usize,
+    facet_to_facet: usize,
+}
+
+fn graph(
+    qp: &Mpqp,
+    options: &ExploreOptions,
+    start: &Instant,
+    progress: &mut (dyn FnMut(Progress) + Send),
+) -> Result<(Vec<CriticalRegion>, ExploreStats), RegionsError> {
+    let tol = &options.tolerances;
+    let hf = HessianFactor::new(qp);
+    let mut stats = ExploreStats::default();
+    let first = first_region(qp, &hf, tol, &mut stats)?;
+    let mut collector = Collector::new();
+    let Some(first) = first else {
+        return Ok((Vec::new(), stats));
+    };
+    stats.lps += first.lps;
+    let (id, _) = collector.add(first, tol);
+    let mut frontier = vec![id];
+    while !frontier.is_empty() {
+        // Parallel: cross every facet of the layer against a read-only view.
+        let view = &collector;
+        let results: Vec<Vec<(Crossing, Work)>> = frontier
+            .par_iter()
+            .map(|&rid| {
+                let b = &view.built[rid];
+                b.facets
+                    .iter()
+                    .map(|f| cross(qp, &hf, view, &b.region, f, tol))
+                    .collect()
+            })
+            .collect();
+        // Sequential merge in region, then facet order.
+        let mut next = Vec::new();
+        for (&rid, crossings) in frontier.iter().zip(results) {
+            for (k, (crossing, work)) in crossings.into_iter().enumerate() {
+                stats.lps += work.lps;
+                stats.qps += work.qps;
+                stats.facet_to_facet += work.facet_to_facet;
+                stats.facets_crossed += 1;
+                let neighbor = match crossing {
+                    Crossing::Boundary => None,
+                    Crossing::Known(id) => Some(id),
+                    Crossing::Unresolved => {
+                        stats.unresolved_facets += 1;
+                        None
+                    }
+                    Crossing::New(b) => {
+                        stats.lps += b.lps;
+                        let (id, fresh) = collector.add(*b, tol);
+                        if fresh {
+                            next.push(id);
+                            if collector.built.len() > options.max_regions {
+                                return Err(RegionsError::TooManyRegions {
+                                    limit: options.max_regions,
+                                });
+                            }
+                        }
+                        Some(id)
+                    }
+                };
+                collector.built[rid].region.neighbors[k] = neighbor;
+            }
+        }
+        frontier = next;
+        progress(Progress {
+            regions: collector.built.len(),
+            frontier: frontier.len(),
+            seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+    stats.merged_duplicates = collector.merged;
+    Ok((
+        collector.built.into_iter().map(|b| b.region).collect(),
+        stats,
+    ))
+}
+
+/// The probe beyond a facet: `point + step * normal`.
+pub(crate) fn probe_point(
+    region: &CriticalRegion,
+    facet: &Facet,
+    tol: &Tolerances,
+) -> DVector<f64> {
+    let normal = region.polytope.a.row(facet.row).transpose();
+    let step = tol.facet_step * 1.0_f64.max(facet.point.amax());
+    &facet.point + normal * step
+}
+
+/// True when a region holds the probe within the feasibility tolerance.
+fn holds(region: &CriticalRegion, probe: &DVector<f64>, tol: &Tolerances) -> bool {
+    region.polytope.contains(probe, tol)
+}
+
+fn cross(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    view: &Collector,
+    region: &CriticalRegion,
+    facet: &Facet,
+    tol: &Tolerances,
+) -> (Crossing, Work) {
+    let mut work = Work::default();
+    let origin = region.polytope.origins[facet.row];
+    if let RowOrigin::ParamSet(_) = origin {
+        return (Crossing::Boundary, work);
+    }
+    let probe = probe_point(region, facet, tol);
+    if !qp.in_parameter_set(&probe, tol) {
+        return (Crossing::Boundary, work);
+    }
+    // 1. The facet-to-facet rule.
+    let mut proposal = region.active_set.clone();
+    match origin {
+        RowOrigin::Primal(j) if qp.row_kind(j).is_qp_row() => {
+            proposal.insert(j);
+        }
+        // A parameter-only row: beyond it no z is feasible.
+        RowOrigin::Primal(_) => return (Crossing::Boundary, work),
+        RowOrigin::Dual(j) => {
+            proposal.remove(j);
+        }
+        RowOrigin::ParamSet(_) => unreachable!("handled above"),
+    }
+    if let Some(found) = try_active_set(qp, hf, view, &proposal, &probe, tol, &mut work) {
+        work.facet_to_facet += 1;
+        return (found, work);
+    }
+    // 2. A QP at the probe.
+    work.qps += 1;
+    match qp::solve(qp, hf, &probe, tol) {
+        QpOutcome::Infeasible => (Crossing::Boundary, work),
+        QpOutcome::Failed => (Crossing::Unresolved, work),
+        QpOutcome::Optimal(sol) => {
+            for candidate in candidates_from_solution(qp, &sol, tol) {
+                if let Some(found) =
+                    try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work)
+                {
+                    return (found, work);
+                }
+            }
+            (Crossing::Unresolved, work)
+        }
+    }
+}
+
+/// The QP's working set, and the same without rows whose multiplier is zero
+/// at the probe (weakly active there).
+pub(crate) fn candidates_from_solution(
+    qp: &Mpqp,
+    sol: &qp::QpSolution,
+    tol: &Tolerances,
+) -> Vec<ActiveSet> {
+    let strong: ActiveSet = sol
+        .active_set
+        .rows()
+        .iter()
+        .enumerate()
+        .filter(|&(k, &row)| {
+            qp.row_kind(row) == empc::RowKind::Equality || sol.lambda[k] > tol.dual_feasibility
+        })
+        .map(|(_, &row)| row)
+        .collect();
+    if strong == sol.active_set {
+        vec![strong]
+    } else {
+        vec![sol.active_set.clone(), strong]
+    }
+}
+
+/// A known region holding the probe under this active set, or a new one.
+fn try_active_set(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    view: &Collector,
+    active: &ActiveSet,
+    probe: &DVector<f64>,
+    tol: &Tolerances,
+    work: &mut Work,
+) -> Option<Crossing> {
+    if let Some(&id) = view.ids.get(active) {
+        return holds(&view.built[id].region, probe, tol).then_some(Crossing::Known(id));
+    }
+    let built = CriticalRegion::build(qp, hf, active, tol).ok()?;
+    work.lps += built.lps;
+    holds(&built.region, probe, tol).then(|| Crossing::New(Box::new(built)))
+}
+
+/// Probe schedule for the first region: fractions of the way from the lifted
+/// set's Chebyshev center toward Theta's, and offsets of these relative sizes
+/// (times Theta's Chebyshev radius) in fixed pseudo-random directions.
+const START_FRACTIONS: [f64; 4] = [0.0, 0.05, 0.25, 0.5];
+const START_OFFSETS: [f64; 4] = [0.0, 1e-3, 1e-2, 1e-1];
+const START_DIRECTIONS: usize = 4;
+
+fn first_region(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    tol: &Tolerances,
+    stats: &mut ExploreStats,
+) -> Result<Option<BuiltRegion>, RegionsError> {
+    let p = qp.p();
+    let (a, b) = qp.lifted_feasible_set();
+    stats.lps += 1;
+    let Some(lifted) = lifted_center(&a, &b, p, tol) else {
+        return Err(RegionsError::EmptyFeasibleSet);
+    };
+    let (theta_center, theta_radius) = if qp.q() > 0 {
+        stats.lps += 1;
+        lp::chebyshev_ball(qp.theta_a(), qp.theta_b(), RADIUS_CAP, tol.lp_feasibility)
+            .unwrap_or((lifted.clone(), 0.0))
+    } else {
+        (lifted.clone(), 1.0)
+    };
+    // A fixed linear congruential sequence: deterministic directions.
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next_unit = || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut directions = Vec::new();
+    for _ in 0..START_DIRECTIONS {
+        let d = DVector::from_fn(p, |_, _| next_unit());
+        let norm = d.norm().max(f64::MIN_POSITIVE);
+        directions.push(d / norm);
+    }
+    let mut failed_at = None;
+    for &fraction in &START_FRACTIONS {
+        let base = &lifted + (&theta_center - &lifted) * fraction;
+        for &offset in &START_OFFSETS {
+            for d in &directions {
+                let probe = &base + d * (offset * theta_radius);
+                if !qp.in_parameter_set(&probe, tol) {
+                    continue;
+                }
+                stats.qps += 1;
+                let sol = match qp::solve(qp, hf, &probe, tol) {
+                    QpOutcome::Optimal(sol) => sol,
+                    QpOutcome::Infeasible => continue,
+                    QpOutcome::Failed => {
+                        failed_at = Some(probe.clone());
+                        continue;
+                    }
+                };
+                for candidate in candidates_from_solution(qp, &sol, tol) {
+                    if let Ok(built) = CriticalRegion::build(qp, hf, &candidate, tol) {
+                        stats.lps += built.lps;
+                        if holds(&built.region, &probe, tol) {
+                            return Ok(Some(built));
+                        }
+                    }
+                }
+                if offset == 0.0 {
+                    break;
+                }
+            }
+        }
+    }
+    if let Some(theta) = failed_at {
+        return Err(RegionsError::QpFailed {
+            theta: theta.iter().copied().collect(),
+        });
+    }
+    // Feasible, but no probe found a full-dimensional region: the feasible
+    // parameter set has no interior (equality rows pinning theta, say).
+    Ok(None)
+}
+
+/// The theta part of the lifted set's Chebyshev center, the ball taken in
+/// theta only (z fixed), rows scaled by the norm of their theta part.
+fn lifted_center(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    p: usize,
+    tol: &Tolerances,
+) -> Option<DVector<f64>> {
+    let (m, d) = a.shape();
+    let mut ext = DMatrix::zeros(m + 1, d + 1);
+    let mut rhs = DVector::zeros(m + 1);
+    for i in 0..m {
+        let norm = a.row(i).norm();
+        if norm == 0.0 {
+            if b[i] < 0.0 {
+                return None;
+            }
+            continue;
+        }
+        for j in 0..d {
+            ext[(i, j)] = a[(i, j)] / norm;
+        }
+        ext[(i, d)] = a.row(i).columns(0, p).norm() / norm;
+        rhs[i] = b[i] / norm;
+    }
+    ext[(m, d)] = 1.0;
+    rhs[m] = RADIUS_CAP;
+    let mut c = DVector::zeros(d + 1);
+    c[d] = -1.0;
+    match lp::minimize(&c, &ext, &rhs, tol.lp_feasibility) {
+        lp::LpOutcome::Optimal { x, .. } if x[d] >= -tol.lp_feasibility => {
+            Some(x.rows(0, p).into_owned())
+        }
+        _ => None,
+    }
+}

@@ -1,0 +1,341 @@
+//! A dense LP kernel for the many tiny LPs of region exploration.
+//!
+//! The LPs here have few variables (the p parameters plus a radius) and many
+//! rows: `minimize c'x subject to A x <= b`, x free, A of size m x d with
+//! d = p + 1 small. Instead of a tableau over the m rows (the core crate's
+//! `empc::lp`, O(m (m + d)) per pivot) this kernel runs the primal simplex
+//! method on the dual in standard form,
+//!
+//! ```text
+//! minimize b'y   subject to   A'y = -c,  y >= 0,
+//! ```
+//!
+//! whose tableau has only d rows, so a pivot costs O(d m). The primal optimum
+//! is the dual's simplex multiplier vector pi: the reduced cost of column j is
+//! `b_j - A_j pi`, nonnegative exactly when x = pi is primal feasible
+//! (Dantzig, Linear Programming and Extensions, ch. 6). An unbounded dual
+//! means an infeasible primal; an infeasible dual an unbounded (or infeasible)
+//! primal. Pivoting uses Dantzig's rule and falls back to Bland's rule, which
+//! cannot cycle, after a run of degenerate pivots.
+//!
+//! `regions/benches/lp.rs` compares this kernel with good_lp (microlp
+//! backend) on the Chebyshev LPs of real regions; the README records why the
+//! explorer uses this kernel.
+
+use nalgebra::{DMatrix, DVector};
+
+/// The end of one LP solve.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LpOutcome {
+    /// An optimal point and its objective value.
+    Optimal { x: DVector<f64>, value: f64 },
+    /// No x satisfies `A x <= b`.
+    Infeasible,
+    /// The objective is unbounded below (or the problem is both infeasible
+    /// and dual infeasible; the explorer never poses such LPs).
+    Unbounded,
+}
+
+/// Consecutive degenerate pivots after which the kernel switches from
+/// Dantzig's rule to Bland's rule for the rest of the solve.
+const DEGENERATE_RUN_BEFORE_BLAND: usize = 8;
+
+/// Minimizes `c'x` subject to `A x <= b` with x free. `tol` is the absolute
+/// pivot and optimality tolerance; callers scale rows to unit norm first.
+pub fn minimize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> LpOutcome {
+    let (m, d) = a.shape();
+    if d == 0 {
+        return if b.iter().all(|&bi| bi >= -tol) {
+            LpOutcome::Optimal {
+                x: DVector::zeros(0),
+                value: 0.0,
+            }
+        } else {
+            LpOutcome::Infeasible
+        };
+    }
+    // Tableau: d rows; columns y_0..y_{m-1}, artificials a_0..a_{d-1}, rhs.
+    let cols = m + d;
+    let rhs = cols;
+    let width = cols + 1;
+    let mut t = vec![0.0; d * width];
+    let mut sign = vec![1.0; d];
+    for r in 0..d {
+        sign[r] = if -c[r] < 0.0 { -1.0 } else { 1.0 };
+        for j in 0..m {
+            t[r * width + j] = sign[r] * a[(j, r)];
+        }
+        t[r * width + m + r] = 1.0;
+        t[r * width + rhs] = sign[r] * -c[r];
+    }
+    let mut basis: Vec<usize> = (m..m + d).collect();
+
+    // Phase 1: minimize the sum of artificials. Reduced costs of the
+    // artificial-basis start: -sum of rows for y columns, 0 for artificials.
+    let mut rc = vec![0.0; width];
+    for r in 0..d {
+        for j in 0..m {
+            rc[j] -= t[r * width + j];
+        }
+        rc[rhs] -= t[r * width + rhs];
+    }
+    if run(&mut t, &mut rc, &mut basis, d, width, m, tol).is_err() {
+        // Phase 1 is bounded below by zero; an unbounded ray means round-off.
+        return LpOutcome::Unbounded;
+    }
+    let infeasibility = -rc[rhs];
+    let scale = 1.0_f64.max(c.amax());
+    if infeasibility > tol * scale * (d as f64) {
+        return LpOutcome::Unbounded;
+    }
+    // Drive artificials out of the basis; a row with no y entry is a
+    // redundant equation and keeps its artificial at zero.
+    for r in 0..d {
+        if basis[r] >= m {
+            let row = &t[r * width..r * width + m];
+            if let Some(j) = (0..m).max_by(|&i, &k| row[i].abs().total_cmp(&row[k].abs())) {
+                if row[j].abs() > tol {
+                    pivot(&mut t, &mut rc, &mut basis, d, width, r, j);
+                }
+            }
+        }
+    }
+    // Phase 2: cost b on y, zero on artificials, artificials barred.
+    let mut rc = vec![0.0; width];
+    for j in 0..m {
+        rc[j] = b[j];
+    }
+    for r in 0..d {
+        let cb = if basis[r] < m { b[basis[r]] } else { 0.0 };
+        if cb != 0.0 {
+            for j in 0..width {
+                rc[j] -= cb * t[r * width + j];
+            }
+        }
+    }
+    if run(&mut t, &mut rc, &mut basis, d, width, m, tol).is_err() {
+        return LpOutcome::Infeasible;
+    }
+    // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
+    let x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
+    let value = c.dot(&x);
+    LpOutcome::Optimal { x, value }
+}
+
+struct Unbounded;
+
+/// Simplex iterations on the tableau; only the first `allowed` columns may
+/// enter. Ends when every allowed reduced cost is at least `-tol`.
+fn run(
+    t: &mut [f64],
+    rc: &mut [f64],
+    basis: &mut [usize],
+    d: usize,
+    width: usize,
+    allowed: usize,
+    tol: f64,
+) -> Result<(), Unbounded> {
+    let rhs = width - 1;
+    let max_pivots = 100 * (d + allowed) + 100;
+    let mut degenerate_run = 0;
+    for _ in 0..max_pivots {
+        let bland = degenerate_run >= DEGENERATE_RUN_BEFORE_BLAND;
+        // 1. Entering column.
+        let mut entering = None;
+        let mut best = -tol;
+        for j in 0..allowed {
+            if rc[j] < best {
+                entering = Some(j);
+                if bland {
+                    break;
+                }
+                best = rc[j];
+            }
+        }
+        let Some(j) = entering else {
+            return Ok(());
+        };
+        // 2. Ratio test, ties to the smallest basic index (Bland).
+        let mut leaving: Option<(usize, f64)> = None;
+        for r in 0..d {
+            let e = t[r * width + j];
+            if e > tol {
+                let ratio = t[r * width + rhs] / e;
+                leaving = match leaving {
+                    None => Some((r, ratio)),
+                    Some((k, q))
+                        if ratio < q - tol || (ratio <= q + tol && basis[r] < basis[k]) =>
+                    {
+                        Some((r, ratio))
+                    }
+                    keep => keep,
+                };
+            }
+        }
+        let Some((r, ratio)) = leaving else {
+            return Err(Unbounded);
+        };
+        degenerate_run = if ratio.abs() <= tol {
+            degenerate_run + 1
+        } else {
+            0
+        };
+        pivot(t, rc, basis, d, width, r, j);
+    }
+    Ok(())
+}
+
+fn pivot(
+    t: &mut [f64],
+    rc: &mut [f64],
+    basis: &mut [usize],
+    d: usize,
+    width: usize,
+    row: usize,
+    col: usize,
+) {
+    let p = t[row * width + col];
+    for j in 0..width {
+        t[row * width + j] /= p;
+    }
+    let (before, rest) = t.split_at_mut(row * width);
+    let (pivot_row, after) = rest.split_at_mut(width);
+    for other in before.chunks_mut(width).chain(after.chunks_mut(width)) {
+        let factor = other[col];
+        if factor != 0.0 {
+            for j in 0..width {
+                other[j] -= factor * pivot_row[j];
+            }
+        }
+    }
+    let factor = rc[col];
+    if factor != 0.0 {
+        for j in 0..width {
+            rc[j] -= factor * pivot_row[j];
+        }
+    }
+    debug_assert!(row < d);
+    basis[row] = col;
+}
+
+/// The largest ball `{ x : |x - center| <= radius }` inside `A x <= b` (rows
+/// need not be normalized), radius capped at `radius_cap`. The LP is always
+/// feasible because the radius is free; a negative optimal radius means the
+/// set is empty and gives `None`.
+pub fn chebyshev_ball(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    radius_cap: f64,
+    tol: f64,
+) -> Option<(DVector<f64>, f64)> {
+    let (m, p) = a.shape();
+    let mut ext = DMatrix::zeros(m + 1, p + 1);
+    let mut rhs = DVector::zeros(m + 1);
+    for i in 0..m {
+        let norm = a.row(i).norm();
+        let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+        for j in 0..p {
+            ext[(i, j)] = a[(i, j)] * scale;
+        }
+        ext[(i, p)] = if norm > 0.0 { 1.0 } else { 0.0 };
+        rhs[i] = b[i] * scale;
+    }
+    ext[(m, p)] = 1.0;
+    rhs[m] = radius_cap;
+    let mut c = DVector::zeros(p + 1);
+    c[p] = -1.0;
+    match minimize(&c, &ext, &rhs, tol) {
+        LpOutcome::Optimal { x, .. } => {
+            let radius = x[p];
+            if radius < -tol {
+                None
+            } else {
+                Some((x.rows(0, p).into_owned(), radius.max(0.0)))
+            }
+        }
+        LpOutcome::Infeasible | LpOutcome::Unbounded => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn box_and_phase_one() {
+        let a = DMatrix::from_row_slice(5, 2, &[1., 0., 0., 1., -1., 0., 0., -1., 1., 1.]);
+        let b = DVector::from_vec(vec![1., 2., 0., 0., 2.5]);
+        let c = DVector::from_vec(vec![-1., -1.]);
+        match minimize(&c, &a, &b, 1e-10) {
+            LpOutcome::Optimal { value, .. } => assert!((value + 2.5).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+        // x >= 3, x <= 5, min x -> 3.
+        let a = DMatrix::from_row_slice(2, 1, &[-1., 1.]);
+        let b = DVector::from_vec(vec![-3., 5.]);
+        let c = DVector::from_vec(vec![1.]);
+        match minimize(&c, &a, &b, 1e-10) {
+            LpOutcome::Optimal { x, .. } => assert!((x[0] - 3.0).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn infeasible_and_unbounded() {
+        let a = DMatrix::from_row_slice(2, 1, &[1., -1.]);
+        let b = DVector::from_vec(vec![1., -2.]);
+        let c = DVector::from_vec(vec![1.]);
+        assert_eq!(minimize(&c, &a, &b, 1e-10), LpOutcome::Infeasible);
+        let a = DMatrix::from_row_slice(1, 1, &[1.]);
+        let b = DVector::from_vec(vec![1.]);
+        assert_eq!(minimize(&c, &a, &b, 1e-10), LpOutcome::Unbounded);
+    }
+
+    #[test]
+    fn chebyshev_square_and_empty() {
+        let a = DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]);
+        let b = DVector::from_vec(vec![2., 2., 0., 0.]);
+        let (center, radius) = chebyshev_ball(&a, &b, 1e6, 1e-10).unwrap();
+        assert!((radius - 1.0).abs() < 1e-9);
+        assert!((center[0] - 1.0).abs() < 1e-9 && (center[1] - 1.0).abs() < 1e-9);
+        let b = DVector::from_vec(vec![-1., 2., 0., 0.]);
+        assert!(chebyshev_ball(&a, &b, 1e6, 1e-10).is_none());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(4), ..ProptestConfig::default() })]
+        /// Agrees with the core crate's tableau simplex on random bounded LPs.
+        #[test]
+        fn agrees_with_core_tableau(
+            rows in proptest::collection::vec(proptest::collection::vec(-1.0f64..1.0, 3), 1..12),
+            rhs in proptest::collection::vec(-0.5f64..1.0, 12),
+            c in proptest::collection::vec(-1.0f64..1.0, 3),
+        ) {
+            let m = rows.len();
+            // A box |x_i| <= 2 keeps every LP bounded.
+            let mut a = DMatrix::zeros(m + 6, 3);
+            let mut b = DVector::zeros(m + 6);
+            for i in 0..m {
+                for j in 0..3 { a[(i, j)] = rows[i][j]; }
+                b[i] = rhs[i];
+            }
+            for j in 0..3 {
+                a[(m + 2 * j, j)] = 1.0; b[m + 2 * j] = 2.0;
+                a[(m + 2 * j + 1, j)] = -1.0; b[m + 2 * j + 1] = 2.0;
+            }
+            let c = DVector::from_vec(c);
+            let ours = minimize(&c, &a, &b, 1e-10);
+            let core = empc::lp::minimize(&c, &a, &b, 1e-10);
+            match (ours, core) {
+                (LpOutcome::Optimal { x, value }, empc::lp::LpOutcome::Optimal { value: v2, .. }) => {
+                    prop_assert!((value - v2).abs() < 1e-7, "{value} vs {v2}");
+                    let slack = &b - &a * &x;
+                    prop_assert!(slack.min() > -1e-7, "infeasible x {x}");
+                }
+                (LpOutcome::Infeasible, empc::lp::LpOutcome::Infeasible) => {}
+                (o, c) => prop_assert!(false, "ours {o:?} core {c:?}"),
+            }
+        }
+    }
+}

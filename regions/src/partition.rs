@@ -1,0 +1,419 @@
+//! The partition: regions with laws and neighbours, work statistics, point
+//! location, and the `empc-partition-v1` JSON format.
+//!
+//! Point location: [`Partition::locate_linear`] scans every region;
+//! [`Partition::locate`] walks the adjacency graph from a fixed start region,
+//! each step crossing the facet that theta violates most (a straight walk in
+//! the spirit of the neighbour search of Tondel et al. 2003), and falls back
+//! to the scan when the walk leaves the partition or exceeds its step budget,
+//! so both always agree on which law applies.
+//!
+//! The format (documented in notes/readme-regions.md):
+//!
+//! ```text
+//! { "format": "empc-partition-v1",
+//!   "problem": { ...the mpqp-v1 object... },
+//!   "regions": [ { "id", "active_set", "polytope": {"A", "b", "origins"},
+//!                  "primal": {"K", "k"}, "dual": {"L", "l"},
+//!                  "neighbors", "chebyshev": {"center", "radius"} } ],
+//!   "stats": { "regions", "lps", "qps", "seconds", "threads", ... } }
+//! ```
+
+use std::path::Path;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use empc::kkt::AffineLaw;
+use empc::{ActiveSet, MpqpFile, Tolerances};
+
+use crate::error::RegionsError;
+use crate::polytope::{Polytope, RowOrigin};
+use crate::region::CriticalRegion;
+
+/// The format tag of partition files.
+pub const PARTITION_FORMAT: &str = "empc-partition-v1";
+
+/// Work counts and timing of one exploration. Counts are exact and do not
+/// depend on the thread count; `seconds` is wall time.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ExploreStats {
+    pub algorithm: String,
+    pub regions: usize,
+    pub lps: usize,
+    pub qps: usize,
+    pub seconds: f64,
+    pub threads: usize,
+    /// Facets probed (graph).
+    pub facets_crossed: usize,
+    /// Facets whose neighbour the facet-to-facet rule gave without a QP.
+    pub facet_to_facet: usize,
+    /// Active sets found that duplicate an accepted region (same law, meeting
+    /// interiors), merged into it.
+    pub merged_duplicates: usize,
+    /// Facets where neither rule nor QP found a neighbour (should be 0).
+    pub unresolved_facets: usize,
+    /// Active sets tested (combinatorial).
+    pub candidates: usize,
+}
+
+/// A partition of the feasible parameter set into critical regions.
+#[derive(Debug, Clone)]
+pub struct Partition {
+    pub problem: MpqpFile,
+    pub regions: Vec<CriticalRegion>,
+    pub stats: ExploreStats,
+}
+
+#[derive(Serialize, Deserialize)]
+struct PolytopeJson {
+    #[serde(rename = "A")]
+    a: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    origins: Vec<OriginJson>,
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum OriginJson {
+    Primal(usize),
+    Dual(usize),
+    ParamSet(usize),
+}
+
+#[derive(Serialize, Deserialize)]
+struct PrimalJson {
+    #[serde(rename = "K")]
+    gain: Vec<Vec<f64>>,
+    k: Vec<f64>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct DualJson {
+    #[serde(rename = "L")]
+    gain: Vec<Vec<f64>>,
+    l: Vec<f64>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ChebyshevJson {
+    center: Vec<f64>,
+    radius: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RegionJson {
+    id: usize,
+    active_set: Vec<usize>,
+    polytope: PolytopeJson,
+    primal: PrimalJson,
+    dual: DualJson,
+    neighbors: Vec<Option<usize>>,
+    chebyshev: ChebyshevJson,
+}
+
+#[derive(Serialize, Deserialize)]
+struct PartitionJson {
+    format: String,
+    problem: Value,
+    regions: Vec<RegionJson>,
+    #[serde(default)]
+    stats: ExploreStats,
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
+}
+
+fn format_error(field: impl Into<String>, reason: impl Into<String>) -> RegionsError {
+    RegionsError::Format {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+/// A matrix from rows, checked against `ncols` (needed when there are no rows).
+fn matrix(field: &str, data: &[Vec<f64>], ncols: usize) -> Result<DMatrix<f64>, RegionsError> {
+    for (i, r) in data.iter().enumerate() {
+        if r.len() != ncols {
+            return Err(format_error(
+                field,
+                format!("row {i} has {} entries, expected {ncols}", r.len()),
+            ));
+        }
+        if let Some(x) = r.iter().find(|x| !x.is_finite()) {
+            return Err(format_error(field, format!("row {i}: {x} is not finite")));
+        }
+    }
+    Ok(DMatrix::from_fn(data.len(), ncols, |i, j| data[i][j]))
+}
+
+fn vector(field: &str, data: &[f64], len: usize) -> Result<DVector<f64>, RegionsError> {
+    if data.len() != len {
+        return Err(format_error(
+            field,
+            format!("{} entries, expected {len}", data.len()),
+        ));
+    }
+    Ok(DVector::from_column_slice(data))
+}
+
+impl Partition {
+    /// The partition as a JSON value.
+    pub fn to_value(&self) -> Value {
+        let regions: Vec<RegionJson> = self
+            .regions
+            .iter()
+            .map(|r| RegionJson {
+                id: r.id,
+                active_set: r.active_set.rows().to_vec(),
+                polytope: PolytopeJson {
+                    a: rows(&r.polytope.a),
+                    b: r.polytope.b.iter().copied().collect(),
+                    origins: r
+                        .polytope
+                        .origins
+                        .iter()
+                        .map(|o| match *o {
+                            RowOrigin::Primal(i) => OriginJson::Primal(i),
+                            RowOrigin::Dual(i) => OriginJson::Dual(i),
+                            RowOrigin::ParamSet(i) => OriginJson::ParamSet(i),
+                        })
+                        .collect(),
+                },
+                primal: PrimalJson {
+                    gain: rows(&r.law.gain),
+                    k: r.law.offset.iter().copied().collect(),
+                },
+                dual: DualJson {
+                    gain: rows(&r.law.dual_gain),
+                    l: r.law.dual_offset.iter().copied().collect(),
+                },
+                neighbors: r.neighbors.clone(),
+                chebyshev: ChebyshevJson {
+                    center: r.chebyshev_center.iter().copied().collect(),
+                    radius: r.chebyshev_radius,
+                },
+            })
+            .collect();
+        let doc = PartitionJson {
+            format: PARTITION_FORMAT.into(),
+            problem: self.problem.to_value(),
+            regions,
+            stats: self.stats.clone(),
+        };
+        serde_json::to_value(doc).expect("partition values are finite")
+    }
+
+    /// The partition as pretty JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.to_value()).expect("partition values are finite")
+    }
+
+    /// Reads a partition from JSON text, checking every shape and index.
+    pub fn from_json(text: &str, tol: &Tolerances) -> Result<Self, RegionsError> {
+        let value = empc::mpqp_file::parse_json_lenient(text)?;
+        match value.get("format") {
+            Some(Value::String(s)) if s == PARTITION_FORMAT => {}
+            Some(other) => {
+                return Err(format_error(
+                    "format",
+                    format!("expected \"{PARTITION_FORMAT}\", got {other}"),
+                ))
+            }
+            None => return Err(format_error("format", "missing")),
+        }
+        let doc: PartitionJson =
+            serde_json::from_value(value).map_err(|e| format_error("(document)", e.to_string()))?;
+        let problem = MpqpFile::from_value(doc.problem, tol)?;
+        let (n, p, m, q) = (
+            problem.problem.n(),
+            problem.problem.p(),
+            problem.problem.m(),
+            problem.problem.q(),
+        );
+        let count = doc.regions.len();
+        let mut regions = Vec::with_capacity(count);
+        for (index, r) in doc.regions.into_iter().enumerate() {
+            let at = |field: &str| format!("regions[{index}].{field}");
+            if r.id != index {
+                return Err(format_error(
+                    at("id"),
+                    format!("{} should equal its position {index}", r.id),
+                ));
+            }
+            if let Some(&bad) = r.active_set.iter().find(|&&i| i >= m) {
+                return Err(format_error(
+                    at("active_set"),
+                    format!("row {bad} out of range (m = {m})"),
+                ));
+            }
+            let active = ActiveSet::from_rows(r.active_set.iter().copied());
+            if active.len() != r.active_set.len() || active.rows() != r.active_set.as_slice() {
+                return Err(format_error(
+                    at("active_set"),
+                    "rows must be ascending and distinct",
+                ));
+            }
+            let rows_count = r.polytope.b.len();
+            let a = matrix(&at("polytope.A"), &r.polytope.a, p)?;
+            if a.nrows() != rows_count {
+                return Err(format_error(
+                    at("polytope.A"),
+                    format!("{} rows but b has {rows_count}", a.nrows()),
+                ));
+            }
+            let b = vector(&at("polytope.b"), &r.polytope.b, rows_count)?;
+            if r.polytope.origins.len() != rows_count {
+                return Err(format_error(
+                    at("polytope.origins"),
+                    format!(
+                        "{} entries, expected {rows_count}",
+                        r.polytope.origins.len()
+                    ),
+                ));
+            }
+            let mut origins = Vec::with_capacity(rows_count);
+            for o in &r.polytope.origins {
+                origins.push(match *o {
+                    OriginJson::Primal(i) if i < m => RowOrigin::Primal(i),
+                    OriginJson::Dual(i) if i < m => RowOrigin::Dual(i),
+                    OriginJson::ParamSet(i) if i < q => RowOrigin::ParamSet(i),
+                    _ => {
+                        return Err(format_error(
+                            at("polytope.origins"),
+                            "row index out of range",
+                        ))
+                    }
+                });
+            }
+            let gain = matrix(&at("primal.K"), &r.primal.gain, p)?;
+            if gain.nrows() != n {
+                return Err(format_error(
+                    at("primal.K"),
+                    format!("{} rows, expected n = {n}", gain.nrows()),
+                ));
+            }
+            let offset = vector(&at("primal.k"), &r.primal.k, n)?;
+            let dual_gain = matrix(&at("dual.L"), &r.dual.gain, p)?;
+            if dual_gain.nrows() != active.len() {
+                return Err(format_error(
+                    at("dual.L"),
+                    format!(
+                        "{} rows, expected |active_set| = {}",
+                        dual_gain.nrows(),
+                        active.len()
+                    ),
+                ));
+            }
+            let dual_offset = vector(&at("dual.l"), &r.dual.l, active.len())?;
+            if r.neighbors.len() != rows_count {
+                return Err(format_error(
+                    at("neighbors"),
+                    format!(
+                        "{} entries, expected one per polytope row ({rows_count})",
+                        r.neighbors.len()
+                    ),
+                ));
+            }
+            if let Some(bad) = r.neighbors.iter().flatten().find(|&&id| id >= count) {
+                return Err(format_error(
+                    at("neighbors"),
+                    format!("region {bad} does not exist ({count} regions)"),
+                ));
+            }
+            let center = vector(&at("chebyshev.center"), &r.chebyshev.center, p)?;
+            regions.push(CriticalRegion {
+                id: index,
+                active_set: active,
+                polytope: Polytope::new(a, b, origins),
+                law: AffineLaw {
+                    gain,
+                    offset,
+                    dual_gain,
+                    dual_offset,
+                },
+                neighbors: r.neighbors,
+                chebyshev_center: center,
+                chebyshev_radius: r.chebyshev.radius,
+            });
+        }
+        Ok(Self {
+            problem,
+            regions,
+            stats: doc.stats,
+        })
+    }
+
+    /// Reads a partition file.
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, RegionsError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| RegionsError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_json(&text, &Tolerances::default())
+    }
+
+    /// Writes the partition as pretty JSON.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<(), RegionsError> {
+        let path = path.as_ref();
+        std::fs::write(path, self.to_json() + "\n").map_err(|e| RegionsError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The region holding theta by a scan of all regions: of those that hold
+    /// it within tolerance, the one where theta is deepest inside.
+    pub fn locate_linear(&self, theta: &DVector<f64>) -> Option<usize> {
+        let tol = Tolerances::default();
+        let mut best: Option<(usize, f64)> = None;
+        for r in &self.regions {
+            if r.polytope.contains(theta, &tol) {
+                let depth = r.polytope.interior_distance(theta);
+                if best.is_none_or(|(_, d)| depth > d) {
+                    best = Some((r.id, depth));
+                }
+            }
+        }
+        best.map(|(id, _)| id)
+    }
+
+    /// The region holding theta by a walk over the adjacency graph from
+    /// region 0 (the explorer's first region, found near the center of the
+    /// feasible parameter set); the scan decides when the walk reaches the
+    /// boundary or runs out of steps.
+    pub fn locate(&self, theta: &DVector<f64>) -> Option<usize> {
+        if self.regions.is_empty() {
+            return None;
+        }
+        let start = 0;
+        let tol = Tolerances::default();
+        let mut current = start;
+        for _ in 0..self.regions.len() {
+            let r = &self.regions[current];
+            let v = &r.polytope.a * theta;
+            let mut worst: Option<(usize, f64)> = None;
+            for i in 0..r.polytope.len() {
+                let slack = r.polytope.b[i] - v[i];
+                let scale = Tolerances::row_scale(1.0, r.polytope.b[i]);
+                if tol.is_violated(slack, scale) && worst.is_none_or(|(_, s)| slack < s) {
+                    worst = Some((i, slack));
+                }
+            }
+            match worst {
+                None => return Some(current),
+                Some((row, _)) => match r.neighbors[row] {
+                    Some(next) => current = next,
+                    None => break,
+                },
+            }
+        }
+        self.locate_linear(theta)
+    }
+}

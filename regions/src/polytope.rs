@@ -1,0 +1,444 @@
+//! Polytopes in H-representation `{ theta : A theta <= b }` whose rows
+//! remember where they came from.
+//!
+//! A critical region's rows come from three places (Bemporad et al. 2002,
+//! Section 4): primal feasibility of an inactive row of G under the region's
+//! law, dual feasibility of an active row's multiplier, and the parameter set
+//! Theta. [`RowOrigin`] names them in the user's row indices, so a facet of a
+//! region says which constraint becomes active (primal) or inactive (dual)
+//! beyond it (the facet-to-facet rule of Tondel et al. 2003).
+//!
+//! Geometry: the Chebyshev ball (largest inscribed ball, an LP), facets with
+//! a relative-interior point each (the Chebyshev ball of the polytope
+//! restricted to the row's hyperplane: a row is a facet exactly when that ball
+//! has positive radius), redundancy removal (keep the facet rows), and for
+//! p = 2 the ordered vertices. In one and two dimensions the facets come from
+//! clipping each row's line against the others, without LPs.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use empc::Tolerances;
+
+use crate::lp::{self, LpOutcome};
+
+/// Radius cap of every Chebyshev LP, so that unbounded sets have an answer.
+/// Parameter-space units; far above any region of a bounded parameter set
+/// (mpqp-v1 generators bound |theta_i| by 1e7).
+pub const RADIUS_CAP: f64 = 1e8;
+
+/// Where a polytope row comes from, in the user's indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum RowOrigin {
+    /// Primal feasibility of row `i` of G (an inactive row, or a
+    /// parameter-only row): beyond this facet row i becomes active.
+    Primal(usize),
+    /// Dual feasibility of active row `i`: beyond this facet its multiplier
+    /// turns negative and row i leaves the active set.
+    Dual(usize),
+    /// Row `i` of the parameter set `theta_A theta <= theta_b`.
+    ParamSet(usize),
+}
+
+/// `{ theta : a theta <= b }`, one origin per row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Polytope {
+    #[serde(rename = "A", with = "empc::serde_rows::matrix")]
+    pub a: DMatrix<f64>,
+    #[serde(with = "empc::serde_rows::vector")]
+    pub b: DVector<f64>,
+    pub origins: Vec<RowOrigin>,
+}
+
+/// A facet: a row whose hyperplane meets the polytope in a (p-1)-dimensional
+/// face, with a relative-interior point of that face.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Facet {
+    /// Index of the row in the polytope.
+    pub row: usize,
+    /// A point of the face's relative interior (its Chebyshev center within
+    /// the hyperplane).
+    pub point: DVector<f64>,
+    /// Radius of the largest (p-1)-ball around `point` inside the face.
+    pub radius: f64,
+}
+
+impl Polytope {
+    /// A polytope from rows; `origins` must have one entry per row.
+    pub fn new(a: DMatrix<f64>, b: DVector<f64>, origins: Vec<RowOrigin>) -> Self {
+        debug_assert_eq!(a.nrows(), b.len());
+        debug_assert_eq!(a.nrows(), origins.len());
+        Self { a, b, origins }
+    }
+
+    /// Number of parameters.
+    pub fn dim(&self) -> usize {
+        self.a.ncols()
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// True when the polytope has no rows (it is all of R^p).
+    pub fn is_empty(&self) -> bool {
+        self.a.nrows() == 0
+    }
+
+    /// True when theta satisfies every row within `tol.primal_feasibility`
+    /// scaled by the row (see [`Tolerances::row_scale`]).
+    pub fn contains(&self, theta: &DVector<f64>, tol: &Tolerances) -> bool {
+        let v = &self.a * theta;
+        (0..self.len()).all(|i| {
+            let scale = Tolerances::row_scale(self.a.row(i).norm(), self.b[i]);
+            !tol.is_violated(self.b[i] - v[i], scale)
+        })
+    }
+
+    /// The smallest scaled slack `(b_i - a_i theta) / |a_i|` over rows with
+    /// a nonzero normal: positive inside, the distance to the nearest
+    /// hyperplane; negative outside. `+inf` without such rows.
+    pub fn interior_distance(&self, theta: &DVector<f64>) -> f64 {
+        let v = &self.a * theta;
+        let mut best = f64::INFINITY;
+        for i in 0..self.len() {
+            let norm = self.a.row(i).norm();
+            if norm > 0.0 {
+                best = best.min((self.b[i] - v[i]) / norm);
+            }
+        }
+        best
+    }
+
+    /// Chebyshev ball with the default tolerances.
+    pub fn chebyshev(&self) -> Option<(DVector<f64>, f64)> {
+        self.chebyshev_with(&Tolerances::default())
+    }
+
+    /// Chebyshev ball: center and radius (capped at [`RADIUS_CAP`]); `None`
+    /// when the polytope is empty.
+    pub fn chebyshev_with(&self, tol: &Tolerances) -> Option<(DVector<f64>, f64)> {
+        for i in 0..self.len() {
+            if self.a.row(i).norm() == 0.0 && self.b[i] < 0.0 {
+                return None;
+            }
+        }
+        lp::chebyshev_ball(&self.a, &self.b, RADIUS_CAP, tol.lp_feasibility)
+    }
+
+    /// True when the Chebyshev radius exceeds `tol.min_radius`.
+    pub fn is_full_dimensional(&self, tol: &Tolerances) -> bool {
+        self.chebyshev_with(tol)
+            .is_some_and(|(_, r)| tol.is_full_dimensional(r))
+    }
+
+    /// The facets, in row order. Rows with a zero normal are never facets; of
+    /// two rows describing the same hyperplane only the first is.
+    /// The count of LPs solved is added to `lps`.
+    pub fn facets(&self, tol: &Tolerances, lps: &mut usize) -> Vec<Facet> {
+        let (m, p) = self.a.shape();
+        // Unit normals and offsets, so that slacks are distances.
+        let mut normal = DMatrix::zeros(m, p);
+        let mut offset = DVector::zeros(m);
+        let mut usable = vec![true; m];
+        for i in 0..m {
+            let norm = self.a.row(i).norm();
+            if norm <= tol.linear_independence {
+                usable[i] = false;
+                continue;
+            }
+            for j in 0..p {
+                normal[(i, j)] = self.a[(i, j)] / norm;
+            }
+            offset[i] = self.b[i] / norm;
+        }
+        // Duplicate hyperplanes: keep the first.
+        for i in 0..m {
+            if !usable[i] {
+                continue;
+            }
+            for k in (i + 1)..m {
+                if usable[k]
+                    && (normal.row(i) - normal.row(k)).amax() <= tol.active
+                    && (offset[i] - offset[k]).abs() <= tol.active * 1.0_f64.max(offset[i].abs())
+                {
+                    usable[k] = false;
+                }
+            }
+        }
+        let mut facets = Vec::new();
+        for i in 0..m {
+            if !usable[i] {
+                continue;
+            }
+            let found = if p <= 2 {
+                facet_by_clipping(&normal, &offset, &usable, i, tol)
+            } else {
+                *lps += 1;
+                facet_by_lp(&normal, &offset, &usable, i, tol)
+            };
+            if let Some((point, radius)) = found {
+                if tol.is_full_dimensional(radius) || p == 1 {
+                    facets.push(Facet {
+                        row: i,
+                        point,
+                        radius,
+                    });
+                }
+            }
+        }
+        facets
+    }
+
+    /// The polytope restricted to the given rows (in the given order).
+    pub fn select_rows(&self, rows: &[usize]) -> Self {
+        let p = self.dim();
+        let a = DMatrix::from_fn(rows.len(), p, |i, j| self.a[(rows[i], j)]);
+        let b = DVector::from_fn(rows.len(), |i, _| self.b[rows[i]]);
+        let origins = rows.iter().map(|&r| self.origins[r]).collect();
+        Self::new(a, b, origins)
+    }
+
+    /// The same set described by its facet rows only.
+    pub fn remove_redundant(&self, tol: &Tolerances) -> Self {
+        let mut lps = 0;
+        let rows: Vec<usize> = self.facets(tol, &mut lps).iter().map(|f| f.row).collect();
+        self.select_rows(&rows)
+    }
+
+    /// For p = 2: the vertices in counter-clockwise order (empty for other
+    /// dimensions and for sets without a bounded facet structure).
+    pub fn vertices_2d(&self) -> Vec<[f64; 2]> {
+        self.vertices_2d_with(&Tolerances::default())
+    }
+
+    /// [`Polytope::vertices_2d`] with explicit tolerances.
+    pub fn vertices_2d_with(&self, tol: &Tolerances) -> Vec<[f64; 2]> {
+        if self.dim() != 2 {
+            return Vec::new();
+        }
+        let mut lps = 0;
+        let facets = self.facets(tol, &mut lps);
+        let mut points: Vec<[f64; 2]> = Vec::new();
+        for f in &facets {
+            let norm = self.a.row(f.row).norm();
+            let dir = [-self.a[(f.row, 1)] / norm, self.a[(f.row, 0)] / norm];
+            for s in [-1.0, 1.0] {
+                let v = [
+                    f.point[0] + s * f.radius * dir[0],
+                    f.point[1] + s * f.radius * dir[1],
+                ];
+                let scale = 1.0_f64.max(v[0].abs()).max(v[1].abs());
+                let known = points
+                    .iter()
+                    .any(|q| (q[0] - v[0]).abs().max((q[1] - v[1]).abs()) <= tol.active * scale);
+                if !known && v.iter().all(|x| x.abs() < RADIUS_CAP) {
+                    points.push(v);
+                }
+            }
+        }
+        if points.is_empty() {
+            return points;
+        }
+        let cx = points.iter().map(|v| v[0]).sum::<f64>() / points.len() as f64;
+        let cy = points.iter().map(|v| v[1]).sum::<f64>() / points.len() as f64;
+        points.sort_by(|u, v| {
+            let au = (u[1] - cy).atan2(u[0] - cx);
+            let av = (v[1] - cy).atan2(v[0] - cx);
+            au.total_cmp(&av)
+        });
+        points
+    }
+
+    /// For p = 2: the area (shoelace formula over the ordered vertices).
+    pub fn area_2d(&self) -> f64 {
+        let v = self.vertices_2d();
+        let n = v.len();
+        let twice: f64 = (0..n)
+            .map(|i| v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1])
+            .sum();
+        0.5 * twice.abs()
+    }
+}
+
+/// In one or two dimensions: the segment (or point) where row i's line meets
+/// the others, as (midpoint, half-length). p = 1 gives radius 0 when the
+/// point is feasible.
+fn facet_by_clipping(
+    normal: &DMatrix<f64>,
+    offset: &DVector<f64>,
+    usable: &[bool],
+    i: usize,
+    tol: &Tolerances,
+) -> Option<(DVector<f64>, f64)> {
+    let p = normal.ncols();
+    let base = normal.row(i).transpose() * offset[i];
+    let dir = if p == 2 {
+        DVector::from_vec(vec![-normal[(i, 1)], normal[(i, 0)]])
+    } else {
+        DVector::zeros(p)
+    };
+    let (mut lo, mut hi) = (-RADIUS_CAP, RADIUS_CAP);
+    for k in 0..normal.nrows() {
+        if k == i || !usable[k] {
+            continue;
+        }
+        // normal_k (base + t dir) <= offset_k
+        let slope: f64 = (0..p).map(|j| normal[(k, j)] * dir[j]).sum();
+        let slack = offset[k] - (0..p).map(|j| normal[(k, j)] * base[j]).sum::<f64>();
+        if slope.abs() <= tol.linear_independence {
+            // Parallel to the line (or p = 1): either always or never satisfied.
+            if slack < -tol.lp_feasibility * 1.0_f64.max(offset[k].abs()) {
+                return None;
+            }
+        } else if slope > 0.0 {
+            hi = hi.min(slack / slope);
+        } else {
+            lo = lo.max(slack / slope);
+        }
+    }
+    if p == 1 {
+        return Some((base, 0.0));
+    }
+    if hi < lo {
+        return None;
+    }
+    let mid = 0.5 * (lo + hi);
+    Some((base + dir * mid, 0.5 * (hi - lo)))
+}
+
+/// The Chebyshev ball of `{ theta : normal theta <= offset }` within row i's
+/// hyperplane: maximize r subject to `n_k theta + |P n_k| r <= o_k` (k != i),
+/// `n_i theta = o_i`, where P projects on the hyperplane.
+fn facet_by_lp(
+    normal: &DMatrix<f64>,
+    offset: &DVector<f64>,
+    usable: &[bool],
+    i: usize,
+    tol: &Tolerances,
+) -> Option<(DVector<f64>, f64)> {
+    let p = normal.ncols();
+    let rows: Vec<usize> = (0..normal.nrows())
+        .filter(|&k| k != i && usable[k])
+        .collect();
+    let count = rows.len() + 3;
+    let mut a = DMatrix::zeros(count, p + 1);
+    let mut b = DVector::zeros(count);
+    let ni = normal.row(i);
+    for (r, &k) in rows.iter().enumerate() {
+        let nk = normal.row(k);
+        let along = nk.dot(&ni);
+        let projected = (nk - ni * along).norm();
+        for j in 0..p {
+            a[(r, j)] = nk[j];
+        }
+        a[(r, p)] = projected;
+        b[r] = offset[k];
+    }
+    let r = rows.len();
+    for j in 0..p {
+        a[(r, j)] = ni[j];
+        a[(r + 1, j)] = -ni[j];
+    }
+    b[r] = offset[i];
+    b[r + 1] = -offset[i];
+    a[(r + 2, p)] = 1.0;
+    b[r + 2] = RADIUS_CAP;
+    let mut c = DVector::zeros(p + 1);
+    c[p] = -1.0;
+    match lp::minimize(&c, &a, &b, tol.lp_feasibility) {
+        LpOutcome::Optimal { x, .. } if x[p] >= 0.0 => Some((x.rows(0, p).into_owned(), x[p])),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_with_redundant_rows() -> Polytope {
+        // 0 <= x <= 1, 0 <= y <= 1, x + y <= 5 (redundant), x <= 1 again.
+        let a = DMatrix::from_row_slice(6, 2, &[1., 0., 0., 1., -1., 0., 0., -1., 1., 1., 2., 0.]);
+        let b = DVector::from_vec(vec![1., 1., 0., 0., 5., 2.]);
+        let origins = (0..6).map(RowOrigin::ParamSet).collect();
+        Polytope::new(a, b, origins)
+    }
+
+    #[test]
+    fn facets_vertices_area_in_2d() {
+        let tol = Tolerances::default();
+        let poly = square_with_redundant_rows();
+        let mut lps = 0;
+        let rows: Vec<usize> = poly.facets(&tol, &mut lps).iter().map(|f| f.row).collect();
+        assert_eq!(rows, vec![0, 1, 2, 3]);
+        let v = poly.vertices_2d();
+        assert_eq!(v.len(), 4);
+        assert!((poly.area_2d() - 1.0).abs() < 1e-12);
+        let (c, r) = poly.chebyshev().unwrap();
+        assert!((r - 0.5).abs() < 1e-9 && (c[0] - 0.5).abs() < 1e-9);
+        let reduced = poly.remove_redundant(&tol);
+        assert_eq!(reduced.len(), 4);
+        assert_eq!(reduced.origins[3], RowOrigin::ParamSet(3));
+    }
+
+    #[test]
+    fn facets_by_lp_in_3d_match_the_cube() {
+        let tol = Tolerances::default();
+        // Unit cube plus the redundant x + y + z <= 4 and a duplicate of z <= 1.
+        let mut rows = Vec::new();
+        let mut rhs = Vec::new();
+        for j in 0..3 {
+            let mut r = [0.0; 3];
+            r[j] = 1.0;
+            rows.extend_from_slice(&r);
+            rhs.push(1.0);
+            r[j] = -1.0;
+            rows.extend_from_slice(&r);
+            rhs.push(0.0);
+        }
+        rows.extend_from_slice(&[1., 1., 1.]);
+        rhs.push(4.0);
+        rows.extend_from_slice(&[0., 0., 3.]);
+        rhs.push(3.0);
+        let n = rhs.len();
+        let poly = Polytope::new(
+            DMatrix::from_row_slice(n, 3, &rows),
+            DVector::from_vec(rhs),
+            (0..n).map(RowOrigin::ParamSet).collect(),
+        );
+        let mut lps = 0;
+        let facets = poly.facets(&tol, &mut lps);
+        assert_eq!(
+            facets.iter().map(|f| f.row).collect::<Vec<_>>(),
+            vec![0, 1, 2, 3, 4, 5]
+        );
+        assert!(lps >= 6);
+        for f in &facets {
+            assert!((f.radius - 0.5).abs() < 1e-9, "{f:?}");
+            assert!(poly.contains(&f.point, &tol));
+        }
+    }
+
+    #[test]
+    fn empty_and_lower_dimensional() {
+        let tol = Tolerances::default();
+        // x <= 0 and x >= 1: empty.
+        let a = DMatrix::from_row_slice(2, 1, &[1., -1.]);
+        let poly = Polytope::new(
+            a.clone(),
+            DVector::from_vec(vec![0., -1.]),
+            vec![RowOrigin::Primal(0), RowOrigin::Dual(1)],
+        );
+        assert!(poly.chebyshev().is_none());
+        // x <= 0 and x >= 0: a point, not full-dimensional.
+        let poly = Polytope::new(
+            a,
+            DVector::from_vec(vec![0., 0.]),
+            vec![RowOrigin::Primal(0), RowOrigin::Dual(1)],
+        );
+        assert!(!poly.is_full_dimensional(&tol));
+        assert!(poly.contains(&DVector::from_vec(vec![0.0]), &tol));
+        assert!(!poly.contains(&DVector::from_vec(vec![0.1]), &tol));
+    }
+}
