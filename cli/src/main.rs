@@ -23,12 +23,15 @@ struct Cli {
 enum Command {
     /// Describe an mpQP file: dimensions, conditioning, parameter sets.
     Info(commands::info::InfoArgs),
+    /// Solve QP(theta) through the Clarabel reference adapter.
+    Solve(commands::solve::SolveArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
+        Command::Solve(args) => commands::solve::run(args),
     };
     match result {
         Ok(code) => code,
