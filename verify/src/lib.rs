@@ -9,11 +9,17 @@
 //! | module | role |
 //! |---|---|
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
+//! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
+//! | [`report`] | counts per check, failures with details, worst measures |
 
 pub mod error;
+pub mod point;
 pub mod reference;
+pub mod report;
 
 pub use error::VerifyError;
+pub use point::{check_against_reference, check_kkt, check_point, Candidate};
 pub use reference::{
     solve_reference, ReferenceOutcome, ReferenceSolution, ReferenceSolver, ReferenceStatus,
 };
+pub use report::{CheckCount, Failure, Report};

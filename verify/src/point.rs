@@ -1,0 +1,342 @@
+//! Point checks: is a candidate `(z, lambda, A)` optimal for QP(theta)?
+//!
+//! Two independent tests. (1) The KKT conditions of the mpQP (notation of
+//! the `empc` crate docs), with the scaled residuals of
+//! `empc::kkt::kkt_residuals`: stationarity relative to `max(1, |f + F
+//! theta|_inf)`, primal feasibility and complementarity relative to each
+//! row's scale `max(1, |g_i|, |b_i|)`, dual feasibility absolute; each must
+//! be at most `Tolerances::kkt`. (2) Agreement with the Clarabel reference
+//! (see [`crate::reference`]): `|z - z_ref|_inf / max(1, |z_ref|_inf)` and
+//! `|J(z) - J(z_ref)| / max(1, |J(z_ref)|)` at most `Tolerances::agreement`.
+//! Active sets are not compared: in degenerate problems several are optimal.
+
+use empc::kkt::{kkt_residuals, KktResiduals};
+use empc::{ActiveSet, Mpqp, Tolerances};
+use nalgebra::DVector;
+
+use crate::reference::ReferenceOutcome;
+use crate::report::{FailureDetail, Report};
+
+/// A claimed optimum of QP(theta); `lambda` is ordered like `active_set`.
+#[derive(Debug, Clone, Copy)]
+pub struct Candidate<'a> {
+    pub theta: &'a DVector<f64>,
+    pub z: &'a DVector<f64>,
+    pub active_set: &'a ActiveSet,
+    pub lambda: &'a DVector<f64>,
+}
+
+/// Measure names in [`Report::worst`].
+pub mod measure {
+    pub const STATIONARITY: &str = "kkt.stationarity";
+    pub const PRIMAL: &str = "kkt.primal";
+    pub const DUAL: &str = "kkt.dual";
+    pub const COMPLEMENTARITY: &str = "kkt.complementarity";
+    pub const Z_DISTANCE: &str = "reference.z_distance";
+    pub const OBJECTIVE_DISTANCE: &str = "reference.objective_distance";
+}
+
+/// Check `{context}.kkt`: every scaled KKT residual of the candidate is at
+/// most `tol.kkt`. Records the worst residuals; returns them.
+pub fn check_kkt(
+    qp: &Mpqp,
+    tol: &Tolerances,
+    candidate: Candidate<'_>,
+    context: &str,
+    location: &str,
+    report: &mut Report,
+) -> KktResiduals {
+    let check = format!("{context}.kkt");
+    let shapes_ok = candidate.z.len() == qp.n()
+        && candidate.lambda.len() == candidate.active_set.len()
+        && candidate.theta.len() == qp.p()
+        && candidate.active_set.rows().iter().all(|&r| r < qp.m());
+    let finite = candidate
+        .z
+        .iter()
+        .chain(candidate.lambda.iter())
+        .all(|v| v.is_finite());
+    if !(shapes_ok && finite) {
+        report.fail(
+            &check,
+            location,
+            if shapes_ok {
+                "candidate has a non-finite entry"
+            } else {
+                "candidate has the wrong shape"
+            },
+            format!(
+                "z: {}, lambda: {}, active set {}",
+                candidate.z.len(),
+                candidate.lambda.len(),
+                candidate.active_set
+            ),
+            format!(
+                "z: {}, one lambda per active row, rows < {}",
+                qp.n(),
+                qp.m()
+            ),
+        );
+        return KktResiduals {
+            stationarity: f64::INFINITY,
+            primal: f64::INFINITY,
+            dual: f64::INFINITY,
+            complementarity: f64::INFINITY,
+        };
+    }
+    let r = kkt_residuals(
+        qp,
+        candidate.theta,
+        candidate.z,
+        candidate.active_set,
+        candidate.lambda,
+    );
+    for (measure, value) in [
+        (measure::STATIONARITY, r.stationarity),
+        (measure::PRIMAL, r.primal),
+        (measure::DUAL, r.dual),
+        (measure::COMPLEMENTARITY, r.complementarity),
+    ] {
+        report.observe(measure, value, || location.to_string());
+    }
+    // NaN fails: `max` would hide it.
+    let worst = [r.stationarity, r.primal, r.dual, r.complementarity]
+        .into_iter()
+        .fold(0.0_f64, |a, b| {
+            if b.is_nan() || a.is_nan() {
+                f64::NAN
+            } else {
+                a.max(b)
+            }
+        });
+    report.check(&check, worst <= tol.kkt, || {
+        FailureDetail::new(
+            location,
+            format!(
+                "KKT residuals (stationarity {:.2e}, primal {:.2e}, dual {:.2e}, complementarity {:.2e}) for active set {}",
+                r.stationarity, r.primal, r.dual, r.complementarity, candidate.active_set
+            ),
+            format!("{worst:.3e}"),
+            format!("<= {:.1e}", tol.kkt),
+        )
+    });
+    r
+}
+
+/// Checks `{context}.reference_z` and `{context}.reference_objective`
+/// (and `{context}.reference_conclusive` when Clarabel could not decide):
+/// the candidate's z and objective agree with Clarabel's at theta.
+pub fn check_against_reference(
+    qp: &Mpqp,
+    tol: &Tolerances,
+    theta: &DVector<f64>,
+    z: &DVector<f64>,
+    reference: &ReferenceOutcome,
+    context: &str,
+    location: &str,
+    report: &mut Report,
+) {
+    let z_check = format!("{context}.reference_z");
+    let objective_check = format!("{context}.reference_objective");
+    match reference {
+        ReferenceOutcome::Solved(s) => {
+            let z_distance = if z.len() == s.z.len() {
+                inf_norm(&(z - &s.z)) / s.z.amax().max(1.0)
+            } else {
+                f64::INFINITY
+            };
+            report.observe(measure::Z_DISTANCE, z_distance, || location.to_string());
+            // `<=` is false for NaN, so a NaN distance fails.
+            report.check(&z_check, z_distance <= tol.agreement, || {
+                FailureDetail::new(
+                    location,
+                    "z differs from Clarabel's optimum",
+                    format!("relative distance {z_distance:.3e}, z = {}", fmt_vector(z)),
+                    format!("z = {} (within {:.1e})", fmt_vector(&s.z), tol.agreement),
+                )
+            });
+            let objective = if z.len() == qp.n() {
+                qp.objective(z, theta)
+            } else {
+                f64::NAN
+            };
+            let distance = (objective - s.objective).abs() / s.objective.abs().max(1.0);
+            report.observe(measure::OBJECTIVE_DISTANCE, distance, || {
+                location.to_string()
+            });
+            report.check(&objective_check, distance <= tol.agreement, || {
+                FailureDetail::new(
+                    location,
+                    "objective differs from Clarabel's optimal value",
+                    format!("{objective:.10e}"),
+                    format!("{:.10e} (relative {:.1e})", s.objective, tol.agreement),
+                )
+            });
+        }
+        ReferenceOutcome::Infeasible { status } => {
+            report.fail(
+                &z_check,
+                location,
+                "a solution is claimed where Clarabel finds QP(theta) infeasible",
+                format!("z = {}", fmt_vector(z)),
+                format!("infeasible ({status})"),
+            );
+        }
+        ReferenceOutcome::Inconclusive { status } => {
+            report.fail(
+                &format!("{context}.reference_conclusive"),
+                location,
+                "the reference solver could not decide QP(theta); nothing is assumed",
+                status.to_string(),
+                "Clarabel status Solved or PrimalInfeasible",
+            );
+        }
+    }
+}
+
+/// KKT and reference checks of one candidate.
+pub fn check_point(
+    qp: &Mpqp,
+    tol: &Tolerances,
+    candidate: Candidate<'_>,
+    reference: &ReferenceOutcome,
+    context: &str,
+    location: &str,
+    report: &mut Report,
+) -> KktResiduals {
+    let r = check_kkt(qp, tol, candidate, context, location, report);
+    check_against_reference(
+        qp,
+        tol,
+        candidate.theta,
+        candidate.z,
+        reference,
+        context,
+        location,
+        report,
+    );
+    r
+}
+
+/// `|v|_inf`, NaN when any entry is NaN (nalgebra's `amax` skips NaN).
+pub fn inf_norm(v: &DVector<f64>) -> f64 {
+    v.iter().fold(0.0_f64, |a, x| {
+        if a.is_nan() || x.is_nan() {
+            f64::NAN
+        } else {
+            a.max(x.abs())
+        }
+    })
+}
+
+/// `[a, b, c]` with 6 significant digits, for messages.
+pub fn fmt_vector(v: &DVector<f64>) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.6e}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::solve_reference;
+    use empc::MpqpData;
+    use nalgebra::DMatrix;
+
+    fn qp() -> Mpqp {
+        // min 1/2|z|^2 - theta'z s.t. z <= 1, theta in [-5, 5]^2.
+        let data = MpqpData {
+            h: DMatrix::identity(2, 2),
+            f: DVector::zeros(2),
+            f_theta: -DMatrix::identity(2, 2),
+            g: DMatrix::identity(2, 2),
+            w: DVector::from_element(2, 1.0),
+            s_theta: DMatrix::zeros(2, 2),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(4, 2, &[1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0]),
+            theta_b: DVector::from_element(4, 5.0),
+        };
+        Mpqp::new(data, &Tolerances::default()).unwrap()
+    }
+
+    #[test]
+    fn exact_optimum_passes_and_perturbed_fails() {
+        let tol = Tolerances::default();
+        let qp = qp();
+        let theta = DVector::from_vec(vec![0.5, 3.0]);
+        let reference = solve_reference(&qp, &theta, &tol).unwrap();
+        let z = DVector::from_vec(vec![0.5, 1.0]);
+        let a = ActiveSet::from_rows([1]);
+        let lambda = DVector::from_vec(vec![2.0]);
+        let mut report = Report::new();
+        let c = Candidate {
+            theta: &theta,
+            z: &z,
+            active_set: &a,
+            lambda: &lambda,
+        };
+        check_point(&qp, &tol, c, &reference, "point", "here", &mut report);
+        assert!(report.ok(), "{report}");
+        assert_eq!(report.count("point.kkt").checked, 1);
+        assert_eq!(report.count("point.reference_z").checked, 1);
+
+        // A law off by 1e-3 in z: stationarity and the reference both object.
+        let z_bad = DVector::from_vec(vec![0.501, 1.0]);
+        let c = Candidate { z: &z_bad, ..c };
+        let mut report = Report::new();
+        check_point(&qp, &tol, c, &reference, "point", "there", &mut report);
+        assert_eq!(report.count("point.kkt").failed, 1);
+        assert_eq!(report.count("point.reference_z").failed, 1);
+        // The objective is flat at the optimum: a 1e-3 error in z moves it
+        // by 5e-7, inside the agreement tolerance; z and KKT catch it.
+        assert_eq!(report.count("point.reference_objective").failed, 0);
+        assert!(report.worst(measure::Z_DISTANCE).unwrap().value > 9e-4);
+
+        // A negative multiplier: the wrong active set at this theta.
+        let theta2 = DVector::from_vec(vec![0.5, 0.5]);
+        let z2 = DVector::from_vec(vec![0.5, 1.0]);
+        let lambda2 = DVector::from_vec(vec![-0.5]);
+        let c = Candidate {
+            theta: &theta2,
+            z: &z2,
+            active_set: &a,
+            lambda: &lambda2,
+        };
+        let mut report = Report::new();
+        let r = check_kkt(&qp, &tol, c, "point", "x", &mut report);
+        assert!((r.dual - 0.5).abs() < 1e-12);
+        assert_eq!(report.count("point.kkt").failed, 1);
+    }
+
+    #[test]
+    fn wrong_shapes_and_nan_fail_without_panic() {
+        let tol = Tolerances::default();
+        let qp = qp();
+        let theta = DVector::from_vec(vec![0.0, 0.0]);
+        let z = DVector::from_vec(vec![0.0]);
+        let a = ActiveSet::from_rows([7]);
+        let lambda = DVector::zeros(1);
+        let mut report = Report::new();
+        let c = Candidate {
+            theta: &theta,
+            z: &z,
+            active_set: &a,
+            lambda: &lambda,
+        };
+        check_kkt(&qp, &tol, c, "p", "x", &mut report);
+        assert_eq!(report.count("p.kkt").failed, 1);
+        let z = DVector::from_vec(vec![f64::NAN, 0.0]);
+        let a = ActiveSet::empty();
+        let lambda = DVector::zeros(0);
+        let c = Candidate {
+            theta: &theta,
+            z: &z,
+            active_set: &a,
+            lambda: &lambda,
+        };
+        let reference = solve_reference(&qp, &theta, &tol).unwrap();
+        let mut report = Report::new();
+        check_point(&qp, &tol, c, &reference, "p", "x", &mut report);
+        assert_eq!(report.count("p.kkt").failed, 1);
+        assert_eq!(report.count("p.reference_z").failed, 1);
+    }
+}
