@@ -155,14 +155,14 @@ impl Report {
             mine.checked += c.checked;
             mine.failed += c.failed;
             let room = Self::MAX_FAILURES - kept_before;
-            let mut taken = 0;
-            for f in other.failures.iter().filter(|f| f.check == name) {
-                if taken == room {
-                    break;
-                }
-                self.failures.push(f.clone());
-                taken += 1;
-            }
+            self.failures.extend(
+                other
+                    .failures
+                    .iter()
+                    .filter(|f| f.check == name)
+                    .take(room)
+                    .cloned(),
+            );
         }
         for (measure, w) in other.worst {
             let location = w.location;
