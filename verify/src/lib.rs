@@ -9,15 +9,20 @@
 //! | module | role |
 //! |---|---|
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
+//! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
+//! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
 //! | [`report`] | counts per check, failures with details, worst measures |
 
 pub mod error;
+pub mod homotopy;
 pub mod point;
 pub mod reference;
 pub mod report;
+pub mod sampling;
 
 pub use error::VerifyError;
+pub use homotopy::{check_trace, validate_trace};
 pub use point::{check_against_reference, check_kkt, check_point, Candidate};
 pub use reference::{
     solve_reference, ReferenceOutcome, ReferenceSolution, ReferenceSolver, ReferenceStatus,

@@ -1,0 +1,219 @@
+//! Homotopy checks on traces built from region laws: clean traces verify
+//! clean, and each injected fault (a wrong breakpoint tau, a wrong event
+//! row, a skipped step, a wrong terminal claim) is reported by the check
+//! meant for it.
+
+mod common;
+
+use common::{feasible_pair, law_trace, load};
+use empc::trace::{Trace, TraceEvent};
+use empc::Tolerances;
+use empc_verify::homotopy::check;
+use empc_verify::{check_trace, ReferenceSolver, Report};
+use nalgebra::DVector;
+
+fn verify(file: &empc::MpqpFile, trace: &Trace) -> Report {
+    let tol = Tolerances::default();
+    let mut solver = ReferenceSolver::new(&file.problem, &tol).unwrap();
+    let mut report = Report::new();
+    check_trace(
+        &file.problem,
+        trace,
+        &tol,
+        &mut solver,
+        "path 0",
+        &mut report,
+    )
+    .unwrap();
+    report
+}
+
+/// A traffic2d-N2 trace with at least two active-set changes.
+fn traffic_trace() -> (empc::MpqpFile, Trace) {
+    let file = load("traffic2d-N2.json");
+    let (a, b) = feasible_pair(&file.problem, 0);
+    let trace = law_trace(&file.problem, &a, &b);
+    assert!(trace.steps.len() >= 3, "{} steps", trace.steps.len());
+    (file, trace)
+}
+
+fn first_added_step(trace: &Trace) -> usize {
+    trace
+        .steps
+        .iter()
+        .position(|s| matches!(s.event, TraceEvent::Added { .. }) && s.tau_to > s.tau_from)
+        .expect("a step that adds a row")
+}
+
+#[test]
+fn clean_traces_verify_clean_on_shared_problems() {
+    for name in [
+        "traffic2d-N2.json",
+        "traffic2d-N3.json",
+        "rand4x2-s4-N2.json",
+        "dblint-N5.json",
+    ] {
+        let file = load(name);
+        for axis in 0..file.problem.p().min(2) {
+            let (a, b) = feasible_pair(&file.problem, axis);
+            let trace = law_trace(&file.problem, &a, &b);
+            let report = verify(&file, &trace);
+            assert!(report.ok(), "{name} axis {axis}:\n{report}");
+            assert!(report.count(check::KKT).checked > 2 * trace.steps.len());
+            assert_eq!(report.count(check::TERMINATION).failed, 0);
+        }
+    }
+}
+
+#[test]
+fn wrong_breakpoint_tau_is_caught() {
+    let (file, trace) = traffic_trace();
+    let k = first_added_step(&trace);
+    // Move the breakpoint later, keeping taus monotone and contiguous, z as written.
+    let mut bad = trace.clone();
+    let shift = 0.25 * (bad.steps[k + 1].tau_to - bad.steps[k].tau_to);
+    bad.steps[k].tau_to += shift;
+    bad.steps[k + 1].tau_from += shift;
+    let report = verify(&file, &bad);
+    assert!(report.count(check::KKT).failed > 0, "{report}");
+    assert!(report.count(check::REFERENCE_Z).failed > 0, "{report}");
+    assert!(report
+        .failures()
+        .iter()
+        .any(|f| f.location.contains(&format!("step {k} end"))));
+
+    // The same shift with z and lambda recomputed from the step's own law:
+    // now the point is the law's, but the added row is past its bound.
+    let qp = &file.problem;
+    let hf = empc::kkt::HessianFactor::new(qp);
+    let law =
+        empc::kkt::affine_law(qp, &hf, &bad.steps[k].active_set, &Tolerances::default()).unwrap();
+    let theta = bad.theta_at(bad.steps[k].tau_to);
+    bad.steps[k].z = law.primal(&theta);
+    bad.steps[k].lambda = law.dual(&theta);
+    let report = verify(&file, &bad);
+    assert!(
+        report
+            .failures_of(check::EVENT)
+            .any(|f| f.message.contains("not on its bound")),
+        "{report}"
+    );
+}
+
+#[test]
+fn wrong_event_row_is_caught() {
+    let (file, trace) = traffic_trace();
+    let k = first_added_step(&trace);
+    let mut bad = trace.clone();
+    let TraceEvent::Added { row } = bad.steps[k].event else {
+        unreachable!()
+    };
+    // Another inequality row, inactive during the step.
+    let other = file
+        .problem
+        .qp_rows()
+        .find(|&r| {
+            r != row
+                && !bad.steps[k].active_set.contains(r)
+                && !bad.steps[k + 1].active_set.contains(r)
+        })
+        .unwrap();
+    bad.steps[k].event = TraceEvent::Added { row: other };
+    let report = verify(&file, &bad);
+    let events: Vec<_> = report.failures_of(check::EVENT).collect();
+    assert!(
+        events
+            .iter()
+            .any(|f| f.message.contains("not on its bound")),
+        "{report}"
+    );
+    assert!(
+        events.iter().any(|f| f.message.contains("does not follow")),
+        "{report}"
+    );
+    // Everything else about the trace is right.
+    assert_eq!(report.count(check::KKT).failed, 0, "{report}");
+}
+
+#[test]
+fn skipped_step_is_caught() {
+    let (file, trace) = traffic_trace();
+    let mut bad = trace.clone();
+    bad.steps.remove(1);
+    let report = verify(&file, &bad);
+    assert!(report.count(check::CONTINUITY).failed > 0, "{report}");
+    assert!(report.count(check::EVENT).failed > 0, "{report}");
+}
+
+#[test]
+fn false_terminal_claims_are_caught() {
+    let (file, trace) = traffic_trace();
+    // "Reached" claimed early: drop the last step and relabel.
+    let mut bad = trace.clone();
+    bad.steps.pop();
+    bad.steps.last_mut().unwrap().event = TraceEvent::Reached;
+    let report = verify(&file, &bad);
+    assert!(report.count(check::TERMINATION).failed > 0, "{report}");
+    // "Infeasible" claimed where the target is feasible.
+    let mut bad = trace.clone();
+    bad.steps.pop();
+    bad.steps.last_mut().unwrap().event = TraceEvent::Infeasible { rows: vec![0] };
+    let report = verify(&file, &bad);
+    assert!(report.count(check::INFEASIBILITY).failed > 0, "{report}");
+    // No terminal event at all.
+    let mut bad = trace;
+    bad.steps.pop();
+    let report = verify(&file, &bad);
+    assert!(report.count(check::TERMINATION).failed > 0, "{report}");
+}
+
+#[test]
+fn infeasible_path_verifies_when_true() {
+    // traffic2d-N2 from a feasible theta to one far outside the feasible set.
+    let file = load("traffic2d-N2.json");
+    let (a, _) = feasible_pair(&file.problem, 0);
+    let b = DVector::from_vec(vec![400.0, 400.0]);
+    let trace = law_trace(&file.problem, &a, &b);
+    assert!(matches!(
+        trace.steps.last().unwrap().event,
+        TraceEvent::Infeasible { .. }
+    ));
+    let report = verify(&file, &trace);
+    assert!(report.ok(), "{report}");
+    assert_eq!(report.count(check::INFEASIBILITY).checked, 2);
+}
+
+#[test]
+fn malformed_trace_is_bad_input() {
+    let (file, mut trace) = traffic_trace();
+    trace.steps[0].event = TraceEvent::Added { row: 10_000 };
+    let tol = Tolerances::default();
+    let mut solver = ReferenceSolver::new(&file.problem, &tol).unwrap();
+    let err = check_trace(
+        &file.problem,
+        &trace,
+        &tol,
+        &mut solver,
+        "",
+        &mut Report::new(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("steps[0].event"), "{err}");
+}
+
+#[test]
+fn naive_tracers_false_infeasibility_is_caught() {
+    // On ppopt-gen-x4-t2-m10-s1 the law tracer meets a row that depends on
+    // the active rows and, lacking qpOASES' exchange rule, declares the
+    // path infeasible although the target is feasible: a real solver bug of
+    // the kind the verifier exists for.
+    let file = load("ppopt-gen-x4-t2-m10-s1.json");
+    let (a, b) = feasible_pair(&file.problem, 0);
+    let trace = law_trace(&file.problem, &a, &b);
+    assert!(matches!(
+        trace.steps.last().unwrap().event,
+        TraceEvent::Infeasible { .. }
+    ));
+    let report = verify(&file, &trace);
+    assert!(report.count(check::INFEASIBILITY).failed > 0, "{report}");
+}
