@@ -25,6 +25,8 @@ enum Command {
     Info(commands::info::InfoArgs),
     /// Enumerate the critical regions of an mpQP and write the partition.
     Regions(commands::regions::RegionsArgs),
+    /// Solve QP(theta) through the Clarabel reference adapter.
+    Solve(commands::solve::SolveArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
         Command::Regions(args) => commands::regions::run(args),
+        Command::Solve(args) => commands::solve::run(args),
     };
     match result {
         Ok(code) => code,
