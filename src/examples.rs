@@ -75,10 +75,11 @@ pub const TRAFFIC2D_DISCHARGE: f64 = 0.48;
 /// Cycle length (s): the bound of `u1 + u2`.
 pub const TRAFFIC2D_CYCLE: f64 = 60.0;
 
-/// Exact-penalty weights of the soft variant. The linear weight is far above
-/// the multipliers of the hard problem on its feasible set (they are below
-/// 1 for this scaling: Q ~ 1/140, arrivals ~ 38), so the soft optimum equals
-/// the hard one wherever the hard QP is feasible.
+/// Exact-penalty weights of the soft variant. The linear weight must exceed
+/// the multipliers of the hard problem for the soft optimum to equal the hard
+/// one wherever the hard QP is feasible; sampled hard multipliers stay below 2
+/// (tests/mpc_condense.rs measures them), so 10 leaves a margin. The quadratic
+/// weight only keeps H positive definite.
 pub const TRAFFIC2D_SOFT: SoftPenalty = SoftPenalty {
     linear: 10.0,
     quadratic: 0.01,

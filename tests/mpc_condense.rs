@@ -442,3 +442,41 @@ fn random_systems_condensed_equal_uncondensed() {
         assert!(feasible > 0, "{}: no feasible sample", spec.name);
     }
 }
+
+#[test]
+fn traffic2d_soft_penalty_is_exact_where_the_hard_problem_is_feasible() {
+    use empc::examples::TRAFFIC2D_SOFT;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut largest = 0.0_f64;
+    for horizon in 1..=2 {
+        let hard = traffic2d(horizon, Traffic2dVariant::Base, false);
+        let soft = traffic2d(horizon, Traffic2dVariant::Base, true);
+        let n_u = 2 * horizon;
+        for _ in 0..40 {
+            let theta = DVector::from_vec(vec![
+                rng.random_range(0.0..=140.0),
+                rng.random_range(0.0..=110.0),
+            ]);
+            let Some((v, _, lambda)) =
+                uncondensed(&hard, &theta).and_then(|d| solve_by_enumeration(&d))
+            else {
+                continue;
+            };
+            largest = lambda.iter().fold(largest, |a, &l| a.max(l));
+            if horizon == 1 {
+                let (vs, _, _) =
+                    solve_by_enumeration(&uncondensed(&soft, &theta).unwrap()).unwrap();
+                let du = (vs.rows(0, n_u) - v.rows(0, n_u)).amax();
+                assert!(
+                    du < 1e-7,
+                    "soft and hard optimum differ by {du} at {theta:?}"
+                );
+            }
+        }
+    }
+    assert!(
+        largest < TRAFFIC2D_SOFT.linear,
+        "largest hard multiplier {largest} exceeds the exact-penalty weight"
+    );
+    println!("largest hard multiplier sampled: {largest:.4}");
+}

@@ -23,12 +23,18 @@ struct Cli {
 enum Command {
     /// Describe an mpQP file: dimensions, conditioning, parameter sets.
     Info(commands::info::InfoArgs),
+    /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
+    Condense(commands::condense::CondenseArgs),
+    /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
+    Example(commands::example::ExampleArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
+        Command::Condense(args) => commands::condense::run(args),
+        Command::Example(args) => commands::example::run(args),
     };
     match result {
         Ok(code) => code,

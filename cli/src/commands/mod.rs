@@ -1,3 +1,5 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
+pub mod condense;
+pub mod example;
 pub mod info;
