@@ -34,6 +34,7 @@ pub mod mpqp_file;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;
+pub mod traffic;
 
 pub use active_set::ActiveSet;
 pub use error::ProblemError;

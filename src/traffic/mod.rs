@@ -1,0 +1,12 @@
+//! The traffic study of Zou, Lu and Li, Section 4: a store-and-forward
+//! network model ([`network`]), a queue-level stochastic plant standing in
+//! for their Paramics microsimulation ([`plant`]), demand scenarios
+//! ([`scenario`]) and the closed loop of plant and MPC controller
+//! ([`closed_loop`]).
+
+pub mod closed_loop;
+pub mod network;
+pub mod plant;
+pub mod scenario;
+
+pub use network::Network;
