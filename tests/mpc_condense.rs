@@ -480,3 +480,89 @@ fn traffic2d_soft_penalty_is_exact_where_the_hard_problem_is_feasible() {
     );
     println!("largest hard multiplier sampled: {largest:.4}");
 }
+
+/// The uncondensed QP at one theta as an mpQP with a single dummy parameter
+/// (zero F and S), so that the Clarabel reference can solve it.
+fn direct_as_mpqp(d: &DirectQp) -> Mpqp {
+    let nv = d.h.nrows();
+    let rows: Vec<&DVector<f64>> = d.a_in.iter().chain(&d.a_eq).collect();
+    let m = rows.len();
+    let g = DMatrix::from_fn(m, nv, |i, j| rows[i][j]);
+    let w = DVector::from_iterator(m, d.b_in.iter().chain(&d.b_eq).copied());
+    let mut equalities = d.forced.clone();
+    equalities.extend(d.a_in.len()..m);
+    Mpqp::new(
+        empc::MpqpData {
+            h: d.h.clone(),
+            f: d.c.clone(),
+            f_theta: DMatrix::zeros(nv, 1),
+            g,
+            w,
+            s_theta: DMatrix::zeros(m, 1),
+            equalities,
+            theta_a: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            theta_b: DVector::from_vec(vec![1.0, 0.0]),
+        },
+        &Tolerances::default(),
+    )
+    .unwrap()
+}
+
+/// Condensed and uncondensed problems through Clarabel at sampled theta:
+/// the same inputs u(0..N-1). Returns the number of feasible samples.
+fn check_with_reference(spec: &MpcSpec, samples: usize, seed: u64) -> usize {
+    use empc_verify::reference::solve_reference;
+    let tol = Tolerances::default();
+    let qp = condense(spec).unwrap();
+    let n_u = spec.nu() * spec.horizon;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut solved = 0;
+    for _ in 0..samples {
+        let theta = DVector::from_fn(spec.nx(), |i, _| {
+            rng.random_range(spec.parameters.lower[i]..=spec.parameters.upper[i])
+        });
+        let condensed = solve_reference(&qp, &theta, &tol).unwrap();
+        let Some(direct) = uncondensed(spec, &theta) else {
+            assert!(condensed.solution().is_none());
+            continue;
+        };
+        let zero = DVector::zeros(1);
+        let direct = solve_reference(&direct_as_mpqp(&direct), &zero, &tol).unwrap();
+        match (condensed.solution(), direct.solution()) {
+            (Some(a), Some(b)) => {
+                let du = (a.z.rows(0, n_u) - b.z.rows(0, n_u)).amax();
+                let scale = 1.0_f64.max(b.z.rows(0, n_u).amax());
+                assert!(
+                    du / scale < tol.agreement,
+                    "{}: u differs by {du:e} at {theta:?}",
+                    spec.name
+                );
+                solved += 1;
+            }
+            (None, None) => {}
+            (a, b) => panic!(
+                "{}: one formulation solved, the other not, at {theta:?}: {a:?} / {b:?}",
+                spec.name,
+                a = a.is_some(),
+                b = b.is_some()
+            ),
+        }
+    }
+    solved
+}
+
+#[test]
+fn longer_horizons_and_the_toy_network_agree_through_clarabel() {
+    for horizon in [3, 4] {
+        let spec = traffic2d(horizon, Traffic2dVariant::Base, false);
+        assert!(
+            check_with_reference(&spec, 30, 40 + horizon as u64) > 0,
+            "{}",
+            spec.name
+        );
+    }
+    let soft = traffic2d(5, Traffic2dVariant::Base, true);
+    assert_eq!(check_with_reference(&soft, 20, 50), 20);
+    let toy = empc::traffic::Network::toy().mpc_spec();
+    assert_eq!(check_with_reference(&toy, 10, 60), 10);
+}
