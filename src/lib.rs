@@ -35,6 +35,7 @@ pub mod oass;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;
+pub mod traffic;
 
 pub use active_set::ActiveSet;
 pub use error::ProblemError;

@@ -27,6 +27,10 @@ enum Command {
     Regions(commands::regions::RegionsArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
+    /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
+    Condense(commands::condense::CondenseArgs),
+    /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
+    Example(commands::example::ExampleArgs),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +39,8 @@ fn main() -> ExitCode {
         Command::Info(args) => commands::info::run(args),
         Command::Regions(args) => commands::regions::run(args),
         Command::Solve(args) => commands::solve::run(args),
+        Command::Condense(args) => commands::condense::run(args),
+        Command::Example(args) => commands::example::run(args),
     };
     match result {
         Ok(code) => code,
