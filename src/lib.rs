@@ -25,13 +25,17 @@
 
 pub mod active_set;
 pub mod error;
+pub mod examples;
 pub mod kkt;
 pub mod lp;
+pub mod mpc;
 pub mod mpqp;
 pub mod mpqp_file;
+pub mod oass;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;
+pub mod traffic;
 
 pub use active_set::ActiveSet;
 pub use error::ProblemError;

@@ -44,6 +44,11 @@ pub struct Tolerances {
     pub min_radius: f64,
     /// Scaled by the row norm: feasibility tolerance of the LPs on polytopes. Default 1e-9.
     pub lp_feasibility: f64,
+    /// Relative to `max(1, |theta|_inf)`: how far beyond a facet's
+    /// relative-interior point the region explorer probes for the neighbour.
+    /// Must exceed the activity tolerances' reach in parameter space and stay
+    /// below the thickness of the thinnest region to be found. Default 1e-6.
+    pub facet_step: f64,
     /// Relative growth of the updated factor's residual that triggers a
     /// refactorization in the online solver. Default 1e-9.
     pub refactorization: f64,
@@ -52,6 +57,13 @@ pub struct Tolerances {
     /// Verifier: largest `|z - z_ref|_inf / max(1, |z_ref|_inf)` accepted
     /// between two solvers. Default 1e-5.
     pub agreement: f64,
+    /// Verifier, scaled like `active` for slacks and absolute for
+    /// multipliers: an inequality row whose scaled slack and multiplier are
+    /// both below this at an interior-point solution is a weak-activity
+    /// candidate (on a weakly active row an interior-point method leaves both
+    /// near the square root of its gap tolerance, about 1e-5 for Clarabel's
+    /// defaults). Default 1e-4.
+    pub weak_activity: f64,
 }
 
 impl Default for Tolerances {
@@ -67,9 +79,11 @@ impl Default for Tolerances {
             blocking: 1e-12,
             min_radius: 1e-7,
             lp_feasibility: 1e-9,
+            facet_step: 1e-6,
             refactorization: 1e-9,
             kkt: 1e-6,
             agreement: 1e-5,
+            weak_activity: 1e-4,
         }
     }
 }
@@ -115,9 +129,11 @@ impl Tolerances {
             ("blocking", self.blocking),
             ("min_radius", self.min_radius),
             ("lp_feasibility", self.lp_feasibility),
+            ("facet_step", self.facet_step),
             ("refactorization", self.refactorization),
             ("kkt", self.kkt),
             ("agreement", self.agreement),
+            ("weak_activity", self.weak_activity),
         ];
         for (name, value) in fields {
             if !(value.is_finite() && value > 0.0 && value < 1.0) {
