@@ -256,9 +256,9 @@ pub fn halfplane_polygon(rows: &[([f64; 2], f64)], bounds: [f64; 4]) -> Vec<Poin
             break;
         }
     }
-    let scale = (bounds[2] - bounds[0])
-        .abs()
-        .max((bounds[3] - bounds[1]).abs());
+    // Degenerate when thinner than 1e-12 of its own extent (the box may be
+    // huge, standing in for the whole plane).
+    let scale = bbox(&poly).map_or(0.0, |b| (b[2] - b[0]).max(b[3] - b[1]));
     if poly.len() < 3 || area(&poly) <= 1e-12 * scale * scale {
         return Vec::new();
     }
@@ -465,6 +465,15 @@ mod tests {
         let tri = halfplane_polygon(&[([1.0, 1.0], 1.0)], [0.0, 0.0, 1.0, 1.0]);
         assert!((area(&tri) - 0.5).abs() < 1e-12);
         assert!(halfplane_polygon(&[([1.0, 0.0], -1.0)], [0.0, 0.0, 1.0, 1.0]).is_empty());
+        // A small set inside a huge box (a bounded set cut from the plane).
+        let unit = [
+            ([1.0, 0.0], 1.0),
+            ([-1.0, 0.0], 1.0),
+            ([0.0, 1.0], 1.0),
+            ([0.0, -1.0], 1.0),
+        ];
+        let small = halfplane_polygon(&unit, [-1e7, -1e7, 1e7, 1e7]);
+        assert!((area(&small) - 4.0).abs() < 1e-6, "{small:?}");
     }
 
     #[test]

@@ -26,6 +26,7 @@
 pub mod charts;
 pub mod colors;
 mod draw;
+pub mod from_partition;
 pub mod geometry;
 pub mod labels;
 mod legend;
@@ -40,6 +41,7 @@ use std::sync::OnceLock;
 use thiserror::Error;
 
 pub use charts::{render_chart_png, render_chart_svg, Chart, ChartKind, Series};
+pub use from_partition::{ColorBy, LabelMode, SceneOptions, Slice};
 pub use overlay::{path_from_trace, TraceOverlayOptions};
 pub use scene::SceneBuilder;
 
