@@ -3,5 +3,6 @@
 pub mod condense;
 pub mod example;
 pub mod info;
+pub mod plot;
 pub mod regions;
 pub mod solve;
