@@ -23,6 +23,8 @@ struct Cli {
 enum Command {
     /// Describe an mpQP file: dimensions, conditioning, parameter sets.
     Info(commands::info::InfoArgs),
+    /// The main job on a built-in default: partition, OASS paths, real-time variant, verification.
+    Demo(commands::demo::DemoArgs),
     /// Enumerate the critical regions of an mpQP and write the partition.
     Regions(commands::regions::RegionsArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
+        Command::Demo(args) => commands::demo::run(args),
         Command::Regions(args) => commands::regions::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Condense(args) => commands::condense::run(args),
