@@ -23,12 +23,15 @@ struct Cli {
 enum Command {
     /// Describe an mpQP file: dimensions, conditioning, parameter sets.
     Info(commands::info::InfoArgs),
+    /// Online active set strategy: one homotopy path, or a parameter sequence.
+    Oass(commands::oass::OassArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
+        Command::Oass(args) => commands::oass::run(args),
     };
     match result {
         Ok(code) => code,

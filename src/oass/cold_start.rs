@@ -96,3 +96,37 @@ pub fn cold_solve(
     let cold = solver.cold_start(theta)?;
     Ok((solver.solution().clone(), cold.changes, cold.counters))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpqp::tests::small;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn dependent_equalities_are_named() {
+        let tol = Tolerances::default();
+        let mut d = small();
+        d.g = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 2.0, 2.0, 0.0, 0.0]);
+        d.equalities = vec![0, 1];
+        let qp = Mpqp::new(d, &tol).unwrap();
+        let err = cold_solve(&qp, &DVector::from_vec(vec![0.0]), &tol).unwrap_err();
+        assert_eq!(err, OassError::DependentEqualities { row: 1 });
+        // The valid twin: one equality row.
+        let mut d = small();
+        d.equalities = vec![0];
+        let qp = Mpqp::new(d, &tol).unwrap();
+        let (sol, _, _) = cold_solve(&qp, &DVector::from_vec(vec![0.0]), &tol).unwrap();
+        assert!((sol.z[0] - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn violated_parameter_only_row_is_infeasible() {
+        // Row 2 of `small` is 0 <= 2 + theta: infeasible for theta < -2.
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let err = cold_solve(&qp, &DVector::from_vec(vec![-3.0]), &tol).unwrap_err();
+        assert_eq!(err, OassError::Infeasible { rows: vec![2] });
+        assert!(cold_solve(&qp, &DVector::from_vec(vec![-1.0]), &tol).is_ok());
+    }
+}

@@ -753,3 +753,50 @@ fn zobrist(row: usize) -> u64 {
     x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     x ^ (x >> 31)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpqp::tests::small;
+
+    #[test]
+    fn breakpoint_of_the_small_problem() {
+        // min 1/2|z|^2 + theta (z1 - z2), z <= 1: z = (-theta, theta), so on
+        // theta: 0 -> 2 row 1 (z2 <= 1) enters at theta = 1, tau = 0.5.
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let mut solver = OnlineSolver::new(&qp, tol);
+        solver.cold_start(&DVector::from_vec(vec![0.0])).unwrap();
+        let h = solver
+            .homotopy(&DVector::from_vec(vec![2.0]), Budget::unlimited())
+            .unwrap();
+        assert_eq!(h.steps[0].event, Event::Added { row: 1 });
+        assert!((h.steps[0].tau_to - 0.5).abs() < 1e-15);
+        assert_eq!(h.steps[0].primal_ratio.map(|r| r.row), Some(1));
+        assert_eq!(h.status, Status::Reached);
+        assert_eq!(solver.solution().active_set, ActiveSet::from_rows([1]));
+        // z = (-2, 1), lambda = theta - 1 = 1.
+        assert!((solver.solution().z[0] + 2.0).abs() < 1e-14);
+        assert!((solver.solution().lambda[0] - 1.0).abs() < 1e-14);
+        assert!(solver.factor_reconstruction_error() < 1e-14);
+    }
+
+    #[test]
+    fn homotopy_needs_a_cold_start_and_a_valid_target() {
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let mut solver = OnlineSolver::new(&qp, tol);
+        let target = DVector::from_vec(vec![0.5]);
+        assert_eq!(
+            solver.advance(&target, Budget::unlimited()).unwrap_err(),
+            OassError::NotInitialized
+        );
+        solver.cold_start(&target).unwrap();
+        let bad = DVector::from_vec(vec![0.5, 1.0]);
+        assert!(matches!(
+            solver.advance(&bad, Budget::unlimited()),
+            Err(OassError::Problem(_))
+        ));
+        assert!(solver.advance(&target, Budget::unlimited()).is_ok());
+    }
+}

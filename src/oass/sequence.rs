@@ -197,3 +197,38 @@ fn cold_changes(result: Result<super::ColdStart, OassError>) -> Result<(usize, b
         Err(e) => Err(e),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpqp::tests::small;
+
+    #[test]
+    fn strategies_agree_and_split_needs_substeps() {
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let thetas: Vec<DVector<f64>> = [0.0, 2.0, -2.0, -3.0, 0.5]
+            .iter()
+            .map(|&t| DVector::from_vec(vec![t]))
+            .collect();
+        let opts = SolverOptions::default();
+        let cold = run_sequence(&qp, &thetas, None, Strategy::Cold, &tol, opts).unwrap();
+        let warm = run_sequence(&qp, &thetas, None, Strategy::Warm, &tol, opts).unwrap();
+        let split =
+            run_sequence(&qp, &thetas, None, Strategy::Split { ns: 3 }, &tol, opts).unwrap();
+        // theta = -3 violates the parameter-only row 0 <= 2 + theta.
+        for r in [&cold, &warm, &split] {
+            assert_eq!(r.infeasible, vec![3]);
+            for (a, b) in r.z.iter().zip(&cold.z) {
+                match (a, b) {
+                    (Some(a), Some(b)) => assert!((a - b).amax() < 1e-12),
+                    (None, None) => {}
+                    _ => panic!("feasibility differs"),
+                }
+            }
+        }
+        assert_eq!(warm.cold_fallbacks, vec![3]);
+        let err = run_sequence(&qp, &thetas, None, Strategy::Split { ns: 0 }, &tol, opts);
+        assert!(matches!(err, Err(OassError::Problem(_))));
+    }
+}

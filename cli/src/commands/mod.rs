@@ -1,3 +1,4 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
 pub mod info;
+pub mod oass;

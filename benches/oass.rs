@@ -1,0 +1,122 @@
+//! Benchmarks of the online active set strategy (issue 3).
+//!
+//! - `sequence/*`: the shared sequences, per QP (criterion's throughput is
+//!   one element per QP after the first): warm (OASS from the previous
+//!   optimum), cold (the cold start for every QP), split (n_s = 4, all
+//!   sub-steps). Compare with the qpOASES figures in notes/readme-oass.md.
+//! - `factor_update/n`: one row added to and one removed from a factor with
+//!   n/2 active rows, for n = 10 .. 160: the O(n^2) cost per change.
+//!
+//! Run: `cargo bench --bench oass`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use empc::oass::factorization::KktFactor;
+use empc::oass::{Budget, OnlineSolver};
+use empc::{MpqpFile, Tolerances};
+use nalgebra::{DMatrix, DVector};
+
+fn sequence(name: &str) -> MpqpFile {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/sequences")
+        .join(format!("{name}.json"));
+    MpqpFile::read(&path, &Tolerances::default()).expect("shared sequence file")
+}
+
+fn sequences(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sequence");
+    group.sample_size(10);
+    for name in ["randmpqp-n40-m120-p6", "traffic2d-N3-strict-walk"] {
+        let file = sequence(name);
+        let qp = &file.problem;
+        let thetas = file.thetas.as_ref().unwrap();
+        let tol = Tolerances::default();
+        group.throughput(Throughput::Elements((thetas.len() - 1) as u64));
+        let mut solver = OnlineSolver::new(qp, tol);
+        group.bench_function(BenchmarkId::new("warm", name), |b| {
+            b.iter(|| {
+                solver.cold_start(&thetas[0]).unwrap();
+                let mut changes = 0;
+                for theta in &thetas[1..] {
+                    changes += solver.advance(theta, Budget::unlimited()).unwrap().changes;
+                }
+                black_box(changes)
+            })
+        });
+        group.bench_function(BenchmarkId::new("cold", name), |b| {
+            b.iter(|| {
+                let mut changes = 0;
+                for theta in &thetas[1..] {
+                    changes += solver.cold_start(theta).unwrap().changes;
+                }
+                black_box(changes)
+            })
+        });
+        let ns = 4;
+        group.bench_function(BenchmarkId::new("split4_all_substeps", name), |b| {
+            let mut target = DVector::zeros(qp.p());
+            b.iter(|| {
+                solver.cold_start(&thetas[0]).unwrap();
+                let mut changes = 0;
+                for pair in thetas.windows(2) {
+                    for j in 1..=ns {
+                        let w = j as f64 / ns as f64;
+                        target.copy_from(&pair[0]);
+                        target.axpy(w, &pair[1], 1.0 - w);
+                        changes += solver
+                            .advance(&target, Budget::unlimited())
+                            .unwrap()
+                            .changes;
+                    }
+                }
+                black_box(changes)
+            })
+        });
+    }
+    group.finish();
+}
+
+/// A deterministic pseudo-random matrix (linear congruential).
+fn lcg_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+    let mut s = seed;
+    DMatrix::from_fn(rows, cols, |_, _| {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    })
+}
+
+fn factor_updates(c: &mut Criterion) {
+    let mut group = c.benchmark_group("factor_update");
+    for n in [10usize, 20, 40, 80, 160] {
+        let m = lcg_matrix(n, n, 1);
+        let h = m.transpose() * &m + DMatrix::identity(n, n);
+        let gt = lcg_matrix(n, n, 2);
+        let mut factor = KktFactor::new(&h).unwrap();
+        for row in 0..n / 2 {
+            factor.project(gt.column(row).as_slice());
+            factor.add_projected(row);
+        }
+        let mut spare = n / 2;
+        group.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                // One addition at the end and one removal at the front (the
+                // most expensive position): k stays n/2, and the row that
+                // leaves is the next one to enter.
+                factor.project(gt.column(spare).as_slice());
+                factor.add_projected(spare);
+                let out = factor.rows()[0];
+                factor.remove(0);
+                spare = out;
+                black_box(factor.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, sequences, factor_updates);
+criterion_main!(benches);
