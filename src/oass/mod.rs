@@ -31,6 +31,7 @@
 pub mod cold_start;
 pub mod factorization;
 pub mod homotopy;
+mod records;
 pub mod sequence;
 
 use nalgebra::DVector;
