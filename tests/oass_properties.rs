@@ -63,6 +63,47 @@ fn case() -> impl Strategy<Value = Case> {
     })
 }
 
+/// The same problems made degenerate on purpose: row 0 duplicated, row 0
+/// again scaled by 2 (a parallel copy of the same half-space), and the last
+/// row turned into an equality.
+fn degenerate_case() -> impl Strategy<Value = Case> {
+    case().prop_map(|c| {
+        let d = c.qp.data().clone();
+        let (m, n, p) = (c.qp.m(), c.qp.n(), c.qp.p());
+        let g = DMatrix::from_fn(m + 2, n, |i, j| match i {
+            _ if i < m => d.g[(i, j)],
+            _ if i == m => d.g[(0, j)],
+            _ => 2.0 * d.g[(0, j)],
+        });
+        let s_theta = DMatrix::from_fn(m + 2, p, |i, j| match i {
+            _ if i < m => d.s_theta[(i, j)],
+            _ if i == m => d.s_theta[(0, j)],
+            _ => 2.0 * d.s_theta[(0, j)],
+        });
+        let w = DVector::from_fn(m + 2, |i, _| match i {
+            _ if i < m => d.w[i],
+            _ if i == m => d.w[0],
+            _ => 2.0 * d.w[0],
+        });
+        let equalities = if m >= 2 && n >= 2 {
+            vec![m - 1]
+        } else {
+            vec![]
+        };
+        let data = MpqpData {
+            g,
+            s_theta,
+            w,
+            equalities,
+            ..d
+        };
+        Case {
+            qp: Mpqp::new(data, &Tolerances::default()).expect("still well-posed"),
+            thetas: c.thetas,
+        }
+    })
+}
+
 fn config() -> Config {
     Config {
         cases: 96,
@@ -77,43 +118,78 @@ proptest! {
 
     #[test]
     fn homotopy_ends_at_the_reference_optimum(case in case()) {
-        let tol = Tolerances::default();
-        let qp = &case.qp;
-        let hf = HessianFactor::new(qp);
-        let mut reference = ReferenceSolver::new(qp, &tol).unwrap();
-        let mut solver = OnlineSolver::new(qp, tol);
-        solver.cold_start(&DVector::zeros(qp.p())).unwrap();
-        for theta1 in &case.thetas {
-            let h = solver.homotopy(theta1, Budget::unlimited()).unwrap();
-            for step in &h.steps {
-                let r = kkt_residuals(qp, &step.theta_to, &step.z, &step.active_set, &step.lambda);
-                prop_assert!(r.max() < 1e-7, "breakpoint KKT {:?} at {:?}", r, step);
+        check_case(&case)?;
+    }
+
+    #[test]
+    fn degenerate_rows_do_not_break_the_path(case in degenerate_case()) {
+        check_case(&case)?;
+    }
+}
+
+fn check_case(case: &Case) -> Result<(), TestCaseError> {
+    let tol = Tolerances::default();
+    let qp = &case.qp;
+    let hf = HessianFactor::new(qp);
+    let mut reference = ReferenceSolver::new(qp, &tol).unwrap();
+    let mut solver = OnlineSolver::new(qp, tol);
+    if solver.cold_start(&DVector::zeros(qp.p())).is_err() {
+        // An equality row can make QP(0) infeasible; Clarabel must agree.
+        let outcome = reference.solve(&DVector::zeros(qp.p())).unwrap();
+        let infeasible = matches!(outcome, ReferenceOutcome::Infeasible { .. });
+        prop_assert!(infeasible, "cold start infeasible, Clarabel: {:?}", outcome);
+        return Ok(());
+    }
+    for theta1 in &case.thetas {
+        let h = solver.homotopy(theta1, Budget::unlimited()).unwrap();
+        for step in &h.steps {
+            let r = kkt_residuals(qp, &step.theta_to, &step.z, &step.active_set, &step.lambda);
+            prop_assert!(r.max() < 1e-7, "breakpoint KKT {:?} at {:?}", r, step);
+        }
+        prop_assert!(solver.factor_reconstruction_error() < 1e-9);
+        let outcome = reference.solve(theta1).unwrap();
+        match (&h.status, &outcome) {
+            (Status::Reached, ReferenceOutcome::Solved(sol)) => {
+                let z = &solver.solution().z;
+                let scale = 1.0f64.max(sol.z.amax());
+                prop_assert!(
+                    (z - &sol.z).amax() / scale < tol.agreement,
+                    "z {} vs Clarabel {}",
+                    z,
+                    sol.z
+                );
+                let law = affine_law(qp, &hf, &solver.solution().active_set, &tol).unwrap();
+                prop_assert!((law.primal(theta1) - z).amax() < 1e-8);
+                let (cold, _, _) = cold_solve(qp, theta1, &tol).unwrap();
+                prop_assert!(
+                    (&cold.z - z).amax() < 1e-8,
+                    "cold {} warm {} clarabel {} cold set {} warm set {}",
+                    cold.z,
+                    z,
+                    sol.z,
+                    cold.active_set,
+                    solver.solution().active_set
+                );
             }
-            prop_assert!(solver.factor_reconstruction_error() < 1e-9);
-            let outcome = reference.solve(theta1).unwrap();
-            match (&h.status, &outcome) {
-                (Status::Reached, ReferenceOutcome::Solved(sol)) => {
-                    let z = &solver.solution().z;
-                    let scale = 1.0f64.max(sol.z.amax());
-                    prop_assert!((z - &sol.z).amax() / scale < tol.agreement,
-                        "z {} vs Clarabel {}", z, sol.z);
-                    let law = affine_law(qp, &hf, &solver.solution().active_set, &tol).unwrap();
-                    prop_assert!((law.primal(theta1) - z).amax() < 1e-8);
-                    let (cold, _, _) = cold_solve(qp, theta1, &tol).unwrap();
-                    prop_assert!((&cold.z - z).amax() < 1e-8, "cold {} warm {} clarabel {} cold set {} warm set {}", cold.z, z, sol.z, cold.active_set, solver.solution().active_set);
-                }
-                (Status::Infeasible { .. }, ReferenceOutcome::Infeasible { .. }) => {
-                    // The solver stays at the edge of the feasible set;
-                    // come back to theta = 0, which is feasible.
-                    let back = solver.homotopy(&DVector::zeros(qp.p()), Budget::unlimited()).unwrap();
-                    prop_assert_eq!(back.status, Status::Reached);
-                }
-                (Status::Reached, ReferenceOutcome::Infeasible { .. })
-                | (Status::Infeasible { .. }, ReferenceOutcome::Solved(_)) => {
-                    prop_assert!(false, "feasibility disagrees: {:?} vs {:?}", h.status, outcome);
-                }
-                _ => {}
+            (Status::Infeasible { .. }, ReferenceOutcome::Infeasible { .. }) => {
+                // The solver stays at the edge of the feasible set;
+                // come back to theta = 0, which is feasible.
+                let back = solver
+                    .homotopy(&DVector::zeros(qp.p()), Budget::unlimited())
+                    .unwrap();
+                prop_assert_eq!(back.status, Status::Reached);
             }
+            (Status::Reached, ReferenceOutcome::Infeasible { .. })
+            | (Status::Infeasible { .. }, ReferenceOutcome::Solved(_)) => {
+                prop_assert!(
+                    false,
+                    "feasibility disagrees: {:?} vs {:?}",
+                    h.status,
+                    outcome
+                );
+            }
+            _ => {}
         }
     }
+    Ok(())
 }

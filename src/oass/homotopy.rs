@@ -541,7 +541,8 @@ impl OnlineSolver {
                             self.lambda[k] = s;
                             self.active[row] = true;
                             self.set_hash ^= zobrist(row);
-                            self.note_change(out_row, false, counters);
+                            // One visited set for the two changes.
+                            self.chain.push((out_row, false));
                             self.note_change(row, true, counters);
                             counters.exchanges += 1;
                             counters.added += 1;
