@@ -264,17 +264,6 @@ impl OnlineSolver {
         self.solution.theta.copy_from(&self.theta);
     }
 
-    /// The active set in force and its multipliers, sorted by row (for step records).
-    fn sorted_point(&self) -> (ActiveSet, DVector<f64>) {
-        let rows = self.factor.rows();
-        let mut order: Vec<usize> = (0..rows.len()).collect();
-        order.sort_unstable_by_key(|&p| rows[p]);
-        (
-            ActiveSet::from_rows(order.iter().map(|&p| rows[p])),
-            DVector::from_iterator(rows.len(), order.iter().map(|&p| self.lambda[p])),
-        )
-    }
-
     /// Primal ratio test: the first inactive row (inequality or
     /// parameter-only) whose slack reaches zero before the target.
     fn primal_ratio(&mut self, tau: f64, counters: &mut Counters) -> Option<(usize, f64)> {
@@ -552,7 +541,8 @@ impl OnlineSolver {
                             self.lambda[k] = s;
                             self.active[row] = true;
                             self.set_hash ^= zobrist(row);
-                            self.note_change(out_row, false, counters);
+                            // One visited set for the two changes.
+                            self.chain.push((out_row, false));
                             self.note_change(row, true, counters);
                             counters.exchanges += 1;
                             counters.added += 1;
@@ -690,59 +680,6 @@ impl OnlineSolver {
         out.sort_unstable();
         out
     }
-
-    fn theta_at(&self, tau: f64) -> DVector<f64> {
-        &self.theta + &self.dtheta * tau
-    }
-
-    fn step_record(
-        &self,
-        tau_from: f64,
-        tau_to: f64,
-        event: Event,
-        primal_ratio: Option<Ratio>,
-        dual_ratio: Option<Ratio>,
-    ) -> Step {
-        let (active_set, lambda) = self.sorted_point();
-        Step {
-            tau_from,
-            tau_to,
-            theta_from: self.theta_at(tau_from),
-            theta_to: self.theta_at(tau_to),
-            event,
-            active_set,
-            z: self.z.clone(),
-            lambda,
-            primal_ratio,
-            dual_ratio,
-        }
-    }
-
-    /// The zero-length step of an exchange: the dependent row is in, with
-    /// multiplier s, and the leaving row's multiplier has reached zero.
-    fn exchange_record(&self, tau: f64, row: usize, s: f64, out_row: usize) -> Step {
-        let (active_set, lambda) = self.sorted_point();
-        let mut pairs: Vec<(usize, f64)> = active_set
-            .rows()
-            .iter()
-            .copied()
-            .zip(lambda.iter().copied())
-            .collect();
-        pairs.push((row, s));
-        pairs.sort_unstable_by_key(|&(r, _)| r);
-        Step {
-            tau_from: tau,
-            tau_to: tau,
-            theta_from: self.theta_at(tau),
-            theta_to: self.theta_at(tau),
-            event: Event::Removed { row: out_row },
-            active_set: ActiveSet::from_rows(pairs.iter().map(|&(r, _)| r)),
-            z: self.z.clone(),
-            lambda: DVector::from_iterator(pairs.len(), pairs.iter().map(|&(_, l)| l)),
-            primal_ratio: None,
-            dual_ratio: None,
-        }
-    }
 }
 
 /// A fixed pseudo-random key per row (splitmix64), so that the XOR of the
@@ -752,4 +689,51 @@ fn zobrist(row: usize) -> u64 {
     x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     x ^ (x >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpqp::tests::small;
+
+    #[test]
+    fn breakpoint_of_the_small_problem() {
+        // min 1/2|z|^2 + theta (z1 - z2), z <= 1: z = (-theta, theta), so on
+        // theta: 0 -> 2 row 1 (z2 <= 1) enters at theta = 1, tau = 0.5.
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let mut solver = OnlineSolver::new(&qp, tol);
+        solver.cold_start(&DVector::from_vec(vec![0.0])).unwrap();
+        let h = solver
+            .homotopy(&DVector::from_vec(vec![2.0]), Budget::unlimited())
+            .unwrap();
+        assert_eq!(h.steps[0].event, Event::Added { row: 1 });
+        assert!((h.steps[0].tau_to - 0.5).abs() < 1e-15);
+        assert_eq!(h.steps[0].primal_ratio.map(|r| r.row), Some(1));
+        assert_eq!(h.status, Status::Reached);
+        assert_eq!(solver.solution().active_set, ActiveSet::from_rows([1]));
+        // z = (-2, 1), lambda = theta - 1 = 1.
+        assert!((solver.solution().z[0] + 2.0).abs() < 1e-14);
+        assert!((solver.solution().lambda[0] - 1.0).abs() < 1e-14);
+        assert!(solver.factor_reconstruction_error() < 1e-14);
+    }
+
+    #[test]
+    fn homotopy_needs_a_cold_start_and_a_valid_target() {
+        let tol = Tolerances::default();
+        let qp = Mpqp::new(small(), &tol).unwrap();
+        let mut solver = OnlineSolver::new(&qp, tol);
+        let target = DVector::from_vec(vec![0.5]);
+        assert_eq!(
+            solver.advance(&target, Budget::unlimited()).unwrap_err(),
+            OassError::NotInitialized
+        );
+        solver.cold_start(&target).unwrap();
+        let bad = DVector::from_vec(vec![0.5, 1.0]);
+        assert!(matches!(
+            solver.advance(&bad, Budget::unlimited()),
+            Err(OassError::Problem(_))
+        ));
+        assert!(solver.advance(&target, Budget::unlimited()).is_ok());
+    }
 }
