@@ -104,7 +104,7 @@ pub(crate) fn enumerate(
                     if let RowOrigin::ParamSet(_) = b.region.polytope.origins[f.row] {
                         return None;
                     }
-                    let probe = probe_point(&b.region, f, tol);
+                    let probe = probe_point(&b.region, f, tol, 1.0);
                     built
                         .iter()
                         .filter(|o| o.region.id != b.region.id)

@@ -229,7 +229,7 @@ fn graph(
     let (id, _) = collector.add(first, tol);
     let mut frontier = vec![id];
     while !frontier.is_empty() {
-        // Parallel: cross every facet of the layer against a read-only view.
+        // 1. Parallel: cross every facet of the layer against a read-only view.
         let view = &collector;
         let results: Vec<Vec<(Crossing, Work)>> = frontier
             .par_iter()
@@ -241,7 +241,8 @@ fn graph(
                     .collect()
             })
             .collect();
-        // Sequential merge in region, then facet order.
+        // 2. Sequential merge in region, then facet order.
+        let first_new = collector.built.len();
         let mut next = Vec::new();
         for (&rid, crossings) in frontier.iter().zip(results) {
             for (k, (crossing, work)) in crossings.into_iter().enumerate() {
@@ -257,7 +258,6 @@ fn graph(
                         None
                     }
                     Crossing::New(b) => {
-                        stats.lps += b.lps;
                         let (id, fresh) = collector.add(*b, tol);
                         if fresh {
                             next.push(id);
@@ -273,6 +273,11 @@ fn graph(
                 collector.built[rid].region.neighbors[k] = neighbor;
             }
         }
+        // 3. Parallel: facets of the new regions (the tail of the list).
+        stats.lps += collector.built[first_new..]
+            .par_iter_mut()
+            .map(|b| b.finish(tol))
+            .sum::<usize>();
         frontier = next;
         progress(Progress {
             regions: collector.built.len(),
@@ -292,15 +297,11 @@ pub(crate) fn probe_point(
     region: &CriticalRegion,
     facet: &Facet,
     tol: &Tolerances,
+    scale: f64,
 ) -> DVector<f64> {
     let normal = region.polytope.a.row(facet.row).transpose();
-    let step = tol.facet_step * 1.0_f64.max(facet.point.amax());
+    let step = scale * tol.facet_step * 1.0_f64.max(facet.point.amax());
     &facet.point + normal * step
-}
-
-/// True when a region holds the probe within the feasibility tolerance.
-fn holds(region: &CriticalRegion, probe: &DVector<f64>, tol: &Tolerances) -> bool {
-    region.polytope.contains(probe, tol)
 }
 
 fn cross(
@@ -316,11 +317,14 @@ fn cross(
     if let RowOrigin::ParamSet(_) = origin {
         return (Crossing::Boundary, work);
     }
-    let probe = probe_point(region, facet, tol);
+    let probe = probe_point(region, facet, tol, 1.0);
     if !qp.in_parameter_set(&probe, tol) {
         return (Crossing::Boundary, work);
     }
-    // 1. The facet-to-facet rule.
+    // 1. The facet-to-facet rule: the proposal is the neighbour when its
+    //    region is full-dimensional and touches the facet's center (two
+    //    full-dimensional regions with different laws cannot overlap, so it
+    //    lies across the facet).
     let mut proposal = region.active_set.clone();
     match origin {
         RowOrigin::Primal(j) if qp.row_kind(j).is_qp_row() => {
@@ -333,26 +337,58 @@ fn cross(
         }
         RowOrigin::ParamSet(_) => unreachable!("handled above"),
     }
-    if let Some(found) = try_active_set(qp, hf, view, &proposal, &probe, tol, &mut work) {
+    if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
         work.facet_to_facet += 1;
         return (found, work);
     }
-    // 2. A QP at the probe.
-    work.qps += 1;
-    match qp::solve(qp, hf, &probe, tol) {
-        QpOutcome::Infeasible => (Crossing::Boundary, work),
-        QpOutcome::Failed => (Crossing::Unresolved, work),
-        QpOutcome::Optimal(sol) => {
-            for candidate in candidates_from_solution(qp, &sol, tol) {
-                if let Some(found) =
-                    try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work)
-                {
+    // 2. A QP just beyond the facet. Its region must touch the facet's
+    //    center; if it does not, a thin region lies in between, and the probe
+    //    moves closer (PROBE_SHRINK) before the first finding is kept.
+    let mut fallback = None;
+    let mut scale = 1.0;
+    for _ in 0..PROBE_ATTEMPTS {
+        let probe = probe_point(region, facet, tol, scale);
+        scale *= PROBE_SHRINK;
+        work.qps += 1;
+        let sol = match qp::solve(qp, hf, &probe, tol) {
+            QpOutcome::Infeasible => return (Crossing::Boundary, work),
+            QpOutcome::Failed => continue,
+            QpOutcome::Optimal(sol) => sol,
+        };
+        for candidate in candidates_from_solution(qp, &sol, tol) {
+            if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
+                if finding_touches(view, &found, &facet.point, tol) {
                     return (found, work);
                 }
+                fallback.get_or_insert(found);
+                break;
             }
-            (Crossing::Unresolved, work)
         }
     }
+    (fallback.unwrap_or(Crossing::Unresolved), work)
+}
+
+/// QP probes per facet, each `PROBE_SHRINK` times closer to the facet.
+const PROBE_ATTEMPTS: usize = 3;
+const PROBE_SHRINK: f64 = 0.05;
+
+fn finding_touches(
+    view: &Collector,
+    found: &Crossing,
+    point: &DVector<f64>,
+    tol: &Tolerances,
+) -> bool {
+    match found {
+        Crossing::Known(id) => touches(&view.built[*id].region, point, tol),
+        Crossing::New(b) => touches(&b.region, point, tol),
+        _ => false,
+    }
+}
+
+/// True when the point lies in the region up to the activity tolerance (a
+/// facet point computed from another region's rows).
+fn touches(region: &CriticalRegion, point: &DVector<f64>, tol: &Tolerances) -> bool {
+    region.polytope.interior_distance(point) >= -tol.active * 1.0_f64.max(point.amax())
 }
 
 /// The QP's working set, and the same without rows whose multiplier is zero
@@ -379,22 +415,22 @@ pub(crate) fn candidates_from_solution(
     }
 }
 
-/// A known region holding the probe under this active set, or a new one.
+/// A known region touching the point under this active set, or a new one.
 fn try_active_set(
     qp: &Mpqp,
     hf: &HessianFactor,
     view: &Collector,
     active: &ActiveSet,
-    probe: &DVector<f64>,
+    point: &DVector<f64>,
     tol: &Tolerances,
     work: &mut Work,
 ) -> Option<Crossing> {
     if let Some(&id) = view.ids.get(active) {
-        return holds(&view.built[id].region, probe, tol).then_some(Crossing::Known(id));
+        return touches(&view.built[id].region, point, tol).then_some(Crossing::Known(id));
     }
-    let built = CriticalRegion::build(qp, hf, active, tol).ok()?;
-    work.lps += built.lps;
-    holds(&built.region, probe, tol).then(|| Crossing::New(Box::new(built)))
+    work.lps += 1;
+    let built = CriticalRegion::candidate(qp, hf, active, tol).ok()?;
+    touches(&built.region, point, tol).then(|| Crossing::New(Box::new(built)))
 }
 
 /// Probe schedule for the first region: fractions of the way from the lifted
@@ -458,7 +494,7 @@ fn first_region(
                 for candidate in candidates_from_solution(qp, &sol, tol) {
                     if let Ok(built) = CriticalRegion::build(qp, hf, &candidate, tol) {
                         stats.lps += built.lps;
-                        if holds(&built.region, &probe, tol) {
+                        if touches(&built.region, &probe, tol) {
                             return Ok(Some(built));
                         }
                     }

@@ -160,12 +160,15 @@ impl Polytope {
             }
             for k in (i + 1)..m {
                 if usable[k]
-                    && (normal.row(i) - normal.row(k)).amax() <= tol.active
+                    && (0..p).all(|j| (normal[(i, j)] - normal[(k, j)]).abs() <= tol.active)
                     && (offset[i] - offset[k]).abs() <= tol.active * 1.0_f64.max(offset[i].abs())
                 {
                     usable[k] = false;
                 }
             }
+        }
+        if p > 2 && !clarkson(&normal, &offset, &mut usable, tol, lps) {
+            return Vec::new();
         }
         let mut facets = Vec::new();
         for i in 0..m {
@@ -306,6 +309,98 @@ fn facet_by_clipping(
     }
     let mid = 0.5 * (lo + hi);
     Some((base + dir * mid, 0.5 * (hi - lo)))
+}
+
+/// Clarkson's redundancy removal (Clarkson 1994; Fukuda's polyhedral FAQ):
+/// each row is tested by an LP over the facets known so far, which is far
+/// smaller than the full system. A row whose maximum over the known facets
+/// stays within its bound is redundant; otherwise the segment from an
+/// interior point to the LP optimum leaves the polytope through a facet not
+/// yet known, found by ray shooting. Marks redundant rows unusable; returns
+/// false when the polytope has no interior point (no facets then).
+fn clarkson(
+    normal: &DMatrix<f64>,
+    offset: &DVector<f64>,
+    usable: &mut [bool],
+    tol: &Tolerances,
+    lps: &mut usize,
+) -> bool {
+    let (m, p) = normal.shape();
+    let rows: Vec<usize> = (0..m).filter(|&i| usable[i]).collect();
+    let sub = DMatrix::from_fn(rows.len(), p, |i, j| normal[(rows[i], j)]);
+    let sub_b = DVector::from_fn(rows.len(), |i, _| offset[rows[i]]);
+    *lps += 1;
+    let Some((center, radius)) = lp::chebyshev_ball(&sub, &sub_b, RADIUS_CAP, tol.lp_feasibility)
+    else {
+        return false;
+    };
+    if !tol.is_full_dimensional(radius) {
+        return false;
+    }
+    let mut known: Vec<usize> = Vec::new();
+    let mut is_known = vec![false; m];
+    for &i in &rows {
+        // Each pass either classifies row i or adds a new facet, so at most
+        // m passes are needed.
+        for _ in 0..=m {
+            if is_known[i] {
+                break;
+            }
+            let relaxed = offset[i] + 1.0_f64.max(offset[i].abs());
+            let mut a = DMatrix::zeros(known.len() + 1, p);
+            let mut b = DVector::zeros(known.len() + 1);
+            for (r, &k) in known.iter().enumerate() {
+                for j in 0..p {
+                    a[(r, j)] = normal[(k, j)];
+                }
+                b[r] = offset[k];
+            }
+            for j in 0..p {
+                a[(known.len(), j)] = normal[(i, j)];
+            }
+            b[known.len()] = relaxed;
+            let c = -normal.row(i).transpose();
+            *lps += 1;
+            let LpOutcome::Optimal { x, .. } = lp::minimize(&c, &a, &b, tol.lp_feasibility) else {
+                // Bounded by the relaxed row and feasible at the center:
+                // only round-off lands here; keep the row to stay safe.
+                is_known[i] = true;
+                known.push(i);
+                break;
+            };
+            let top: f64 = (0..p).map(|j| normal[(i, j)] * x[j]).sum();
+            if top <= offset[i] + tol.lp_feasibility * 1.0_f64.max(offset[i].abs()) {
+                usable[i] = false;
+                break;
+            }
+            // Ray from the center to x: the first row it crosses is a facet.
+            let dir = &x - &center;
+            let mut hit: Option<(usize, f64)> = None;
+            for &k in &rows {
+                let speed: f64 = (0..p).map(|j| normal[(k, j)] * dir[j]).sum();
+                if speed <= tol.linear_independence {
+                    continue;
+                }
+                let reach: f64 = (0..p).map(|j| normal[(k, j)] * center[j]).sum();
+                let t = (offset[k] - reach) / speed;
+                if hit.is_none_or(|(_, best)| t < best) {
+                    hit = Some((k, t));
+                }
+            }
+            let j = match hit {
+                Some((j, _)) if !is_known[j] => j,
+                _ => i,
+            };
+            is_known[j] = true;
+            known.push(j);
+        }
+    }
+    for &i in &rows {
+        if !is_known[i] {
+            usable[i] = false;
+        }
+    }
+    true
 }
 
 /// The Chebyshev ball of `{ theta : normal theta <= offset }` within row i's

@@ -66,6 +66,8 @@ pub struct BuiltRegion {
     pub tight_rows: ActiveSet,
     /// LPs solved to build it.
     pub lps: usize,
+    /// True once the polytope is reduced to its facets.
+    pub finished: bool,
 }
 
 impl CriticalRegion {
@@ -79,8 +81,23 @@ impl CriticalRegion {
         self.law.dual(theta)
     }
 
-    /// Builds the region of an active set (equality rows must be included).
+    /// Builds the region of an active set (equality rows must be included),
+    /// its polytope reduced to the facet rows.
     pub fn build(
+        qp: &Mpqp,
+        hf: &HessianFactor,
+        active: &ActiveSet,
+        tol: &Tolerances,
+    ) -> Result<BuiltRegion, Rejection> {
+        let mut built = Self::candidate(qp, hf, active, tol)?;
+        built.finish(tol);
+        Ok(built)
+    }
+
+    /// The law, the full (unreduced) polytope and its Chebyshev ball, without
+    /// the facet LPs: enough to decide whether a proposal is a new region.
+    /// [`BuiltRegion::finish`] completes it.
+    pub fn candidate(
         qp: &Mpqp,
         hf: &HessianFactor,
         active: &ActiveSet,
@@ -140,36 +157,50 @@ impl CriticalRegion {
         let a = DMatrix::from_fn(count, p, |i, j| rows[i][j]);
         let b = DVector::from_vec(rhs);
         let full = Polytope::new(a, b, origins);
-        let mut lps = 1;
         let (center, radius) = full
             .chebyshev_with(tol)
             .ok_or(Rejection::NotFullDimensional)?;
         if !tol.is_full_dimensional(radius) {
             return Err(Rejection::NotFullDimensional);
         }
-        let facets = full.facets(tol, &mut lps);
-        let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
-        let polytope = full.select_rows(&kept);
-        let facets = facets
-            .into_iter()
-            .enumerate()
-            .map(|(k, f)| Facet { row: k, ..f })
-            .collect();
-        let neighbors = vec![None; polytope.len()];
         Ok(BuiltRegion {
             region: CriticalRegion {
                 id: 0,
                 active_set: active.clone(),
-                polytope,
+                polytope: full,
                 law,
-                neighbors,
+                neighbors: Vec::new(),
                 chebyshev_center: center,
                 chebyshev_radius: radius,
             },
-            facets,
+            facets: Vec::new(),
             tight_rows: ActiveSet::from_rows(tight),
-            lps,
+            lps: 1,
+            finished: false,
         })
+    }
+}
+
+impl BuiltRegion {
+    /// Reduces the polytope to its facet rows and records the facets (the
+    /// LP-heavy step; idempotent).
+    pub fn finish(&mut self, tol: &Tolerances) -> usize {
+        if self.finished {
+            return 0;
+        }
+        let mut lps = 0;
+        let facets = self.region.polytope.facets(tol, &mut lps);
+        let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
+        self.region.polytope = self.region.polytope.select_rows(&kept);
+        self.facets = facets
+            .into_iter()
+            .enumerate()
+            .map(|(k, f)| Facet { row: k, ..f })
+            .collect();
+        self.region.neighbors = vec![None; self.region.polytope.len()];
+        self.lps += lps;
+        self.finished = true;
+        lps
     }
 }
 
