@@ -1,1 +1,30 @@
-//! # empc-verify
+//! # empc-verify: the independent judge of what the other crates compute
+//!
+//! Everything here is checked against the mpQP's KKT conditions (notation of
+//! the `empc` crate docs) and against an independent interior-point solver,
+//! Clarabel ([`reference`]). Only this crate talks to Clarabel, so that the
+//! verifier stays an oracle separate from the online solver (own
+//! factorizations) and from the region explorer (its LPs through good_lp).
+//!
+//! | module | role |
+//! |---|---|
+//! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
+//! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
+//! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
+//! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
+//! | [`report`] | counts per check, failures with details, worst measures |
+
+pub mod error;
+pub mod homotopy;
+pub mod point;
+pub mod reference;
+pub mod report;
+pub mod sampling;
+
+pub use error::VerifyError;
+pub use homotopy::{check_trace, validate_trace};
+pub use point::{check_against_reference, check_kkt, check_point, Candidate};
+pub use reference::{
+    solve_reference, ReferenceOutcome, ReferenceSolution, ReferenceSolver, ReferenceStatus,
+};
+pub use report::{CheckCount, Failure, Report};
