@@ -27,6 +27,10 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Enumerate the critical regions of an mpQP and write the partition.
     Regions(commands::regions::RegionsArgs),
+    /// Locate a parameter in a partition: region, active set, z and lambda.
+    Locate(commands::locate::LocateArgs),
+    /// Benchmarks (`empc bench regions DIR`).
+    Bench(commands::bench::BenchArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
     /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
@@ -41,6 +45,8 @@ fn main() -> ExitCode {
         Command::Info(args) => commands::info::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Regions(args) => commands::regions::run(args),
+        Command::Locate(args) => commands::locate::run(args),
+        Command::Bench(args) => commands::bench::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),

@@ -32,6 +32,10 @@ use crate::error::RegionsError;
 use crate::polytope::{Polytope, RowOrigin};
 use crate::region::CriticalRegion;
 
+/// Relative overshoot of the walk past a facet along the segment (the
+/// segment's parameter runs from 0 at the start center to 1 at theta).
+const WALK_OVERSHOOT: f64 = 1e-9;
+
 /// The format tag of partition files.
 pub const PARTITION_FORMAT: &str = "empc-partition-v1";
 
@@ -384,34 +388,55 @@ impl Partition {
         best.map(|(id, _)| id)
     }
 
-    /// The region holding theta by a walk over the adjacency graph from
-    /// region 0 (the explorer's first region, found near the center of the
-    /// feasible parameter set); the scan decides when the walk reaches the
-    /// boundary or runs out of steps.
+    /// The region holding theta by a straight-line walk over the adjacency
+    /// graph from region 0's Chebyshev center (region 0 is the explorer's
+    /// first region, near the center of the feasible parameter set): in each
+    /// region the segment toward theta leaves through the facet with the
+    /// smallest exit parameter, and the walk moves to that facet's neighbour.
+    /// The scan decides when the walk leaves the partition, passes through a
+    /// lower-dimensional face where neighbours disagree, or exceeds one step
+    /// per region.
     pub fn locate(&self, theta: &DVector<f64>) -> Option<usize> {
-        if self.regions.is_empty() {
-            return None;
-        }
-        let start = 0;
         let tol = Tolerances::default();
-        let mut current = start;
+        let start = self.regions.first()?;
+        let origin = &start.chebyshev_center;
+        let direction = theta - origin;
+        let mut current = 0;
+        let mut t = 0.0;
         for _ in 0..self.regions.len() {
             let r = &self.regions[current];
-            let v = &r.polytope.a * theta;
-            let mut worst: Option<(usize, f64)> = None;
+            if r.polytope.contains(theta, &tol) {
+                return Some(current);
+            }
+            let along = &r.polytope.a * &direction;
+            let at_origin = &r.polytope.a * origin;
+            let mut exit: Option<(usize, f64)> = None;
             for i in 0..r.polytope.len() {
-                let slack = r.polytope.b[i] - v[i];
-                let scale = Tolerances::row_scale(1.0, r.polytope.b[i]);
-                if tol.is_violated(slack, scale) && worst.is_none_or(|(_, s)| slack < s) {
-                    worst = Some((i, slack));
+                if tol.is_blocking(r.polytope.b[i] - at_origin[i], along[i]) {
+                    let ti = (r.polytope.b[i] - at_origin[i]) / along[i];
+                    if exit.is_none_or(|(_, best)| ti < best) {
+                        exit = Some((i, ti));
+                    }
                 }
             }
-            match worst {
-                None => return Some(current),
-                Some((row, _)) => match r.neighbors[row] {
-                    Some(next) => current = next,
-                    None => break,
-                },
+            let Some((row, t_exit)) = exit else { break };
+            if t_exit + tol.step < t {
+                break;
+            }
+            // Just past the exit point: the facet's recorded neighbour, or
+            // (where a facet touches several regions) one of its neighbours.
+            let past = origin + &direction * (t_exit + WALK_OVERSHOOT);
+            let Some(first) = r.neighbors[row] else { break };
+            let next = std::iter::once(first)
+                .chain(self.regions[first].neighbors.iter().flatten().copied())
+                .chain(r.neighbors.iter().flatten().copied())
+                .find(|&id| self.regions[id].polytope.contains(&past, &tol));
+            match next {
+                Some(id) if id != current => {
+                    current = id;
+                    t = t_exit;
+                }
+                _ => break,
             }
         }
         self.locate_linear(theta)

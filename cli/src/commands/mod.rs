@@ -1,8 +1,10 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
+pub mod bench;
 pub mod condense;
 pub mod demo;
 pub mod example;
 pub mod info;
+pub mod locate;
 pub mod regions;
 pub mod solve;

@@ -1,11 +1,15 @@
 //! `empc regions FILE -o partition.json`: enumerate the critical regions of
-//! an mpQP and write the partition (empc-partition-v1).
+//! an mpQP and write the partition (empc-partition-v1). FILE is an mpqp-v1
+//! file, an MPC spec (TOML or JSON, condensed by `empc::mpc`), or the
+//! built-in `traffic2d` (with `--horizon`, `--variant`, `--soft`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
+use empc::examples::{traffic2d, Traffic2dVariant};
+use empc::mpc::{condense_with, MpcSpec};
 use empc::{MpqpFile, Tolerances};
 use empc_regions::{explore_file, Algorithm, ExploreOptions, Progress, RegionsError};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -21,8 +25,21 @@ pub enum AlgorithmArg {
 
 #[derive(Args)]
 pub struct RegionsArgs {
-    /// An mpqp-v1 file.
+    /// An mpqp-v1 file, an MPC spec (.toml or .json), or `traffic2d`.
     pub file: PathBuf,
+    /// `traffic2d` only: prediction horizon N.
+    #[arg(long, default_value_t = 3)]
+    pub horizon: usize,
+    /// `traffic2d` only: base, x0toN, P0 or eqcycle.
+    #[arg(long, default_value = "base")]
+    pub variant: String,
+    /// `traffic2d` only: soft state constraints.
+    #[arg(long)]
+    pub soft: bool,
+    /// Smallest Chebyshev radius of a full-dimensional region (overrides the
+    /// tolerance `min_radius`).
+    #[arg(long)]
+    pub min_radius: Option<f64>,
     /// Where to write the partition (empc-partition-v1 JSON).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -46,9 +63,55 @@ struct Summary {
     threads: usize,
 }
 
+/// Reads FILE as an mpqp-v1 file, an MPC spec, or the built-in `traffic2d`.
+pub fn load_problem(
+    file: &std::path::Path,
+    horizon: usize,
+    variant: &str,
+    soft: bool,
+    tol: &Tolerances,
+) -> Result<MpqpFile, CliError> {
+    if file.as_os_str() == "traffic2d" {
+        let variant: Traffic2dVariant = variant
+            .parse()
+            .map_err(|e: String| bad_input(anyhow::anyhow!("--variant: {e}")))?;
+        if horizon == 0 {
+            return Err(bad_input(anyhow::anyhow!("--horizon: must be at least 1")));
+        }
+        let spec = traffic2d(horizon, variant, soft);
+        let qp = condense_with(&spec, tol).map_err(bad_input)?;
+        return Ok(MpqpFile::new(
+            spec.name.clone(),
+            "built-in traffic2d (Zou, Lu and Li, Section 2.3)",
+            qp,
+        ));
+    }
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", file.display())))?;
+    let is_mpqp = empc::mpqp_file::parse_json_lenient(&text)
+        .ok()
+        .and_then(|v| v.get("format").cloned())
+        .is_some();
+    if is_mpqp {
+        return MpqpFile::read(file, tol).map_err(bad_input);
+    }
+    let spec = MpcSpec::read(file).map_err(bad_input)?;
+    let qp = condense_with(&spec, tol).map_err(bad_input)?;
+    Ok(MpqpFile::new(
+        spec.name.clone(),
+        format!("condensed from {}", file.display()),
+        qp,
+    ))
+}
+
 pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
-    let tol = Tolerances::default();
-    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
+    let mut tol = Tolerances::default();
+    if let Some(r) = args.min_radius {
+        tol.min_radius = r;
+        tol.validate()
+            .map_err(|e| bad_input(anyhow::anyhow!("--min-radius: {e}")))?;
+    }
+    let file = load_problem(&args.file, args.horizon, &args.variant, args.soft, &tol)?;
     let options = ExploreOptions {
         algorithm: match args.algorithm {
             AlgorithmArg::Graph => Algorithm::Graph,

@@ -1,0 +1,176 @@
+//! `empc bench regions DIR`: times the region enumeration on every mpqp-v1
+//! file of a directory and compares with the reference seconds recorded in
+//! each file (`truth.ppopt_fastest_seconds`, PPOPT's fastest correct run).
+//! Prints per problem: regions (and the file's consensus count), median wall
+//! seconds over `--repeat` runs, regions per second, the speed-up over the
+//! reference, and the cost of one point location by the adjacency walk and
+//! by the linear scan.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Subcommand};
+use empc::{MpqpFile, Tolerances};
+use empc_regions::{explore_file, ExploreOptions, Partition};
+use nalgebra::DVector;
+use serde::Serialize;
+
+use crate::output::{bad_input, failed, print_json, CliError};
+
+#[derive(Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub target: BenchTarget,
+}
+
+#[derive(Subcommand)]
+pub enum BenchTarget {
+    /// Region enumeration on every mpqp-v1 file of a directory.
+    Regions(BenchRegionsArgs),
+}
+
+#[derive(Args)]
+pub struct BenchRegionsArgs {
+    /// A directory of mpqp-v1 files (the shared problems).
+    pub dir: PathBuf,
+    /// Worker threads of the exploration.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Runs per problem; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    pub repeat: usize,
+    /// Print the rows as JSON instead of a markdown table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Row {
+    problem: String,
+    regions: usize,
+    truth: Option<u64>,
+    seconds: f64,
+    regions_per_second: f64,
+    reference_seconds: Option<f64>,
+    speedup: Option<f64>,
+    lps: usize,
+    qps: usize,
+    threads: usize,
+    locate_walk_us: f64,
+    locate_linear_us: f64,
+}
+
+pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
+    match args.target {
+        BenchTarget::Regions(a) => regions(a),
+    }
+}
+
+fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
+    if args.repeat == 0 {
+        return Err(bad_input(anyhow::anyhow!("--repeat: must be at least 1")));
+    }
+    let tol = Tolerances::default();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&args.dir)
+        .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", args.dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    let options = ExploreOptions {
+        threads: args.threads,
+        tolerances: tol,
+        ..ExploreOptions::default()
+    };
+    let mut rows = Vec::new();
+    for path in &files {
+        let file = MpqpFile::read(path, &tol)
+            .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", path.display())))?;
+        let mut seconds = Vec::with_capacity(args.repeat);
+        let mut last = None;
+        for _ in 0..args.repeat {
+            let partition = explore_file(&file, &options, &mut |_| {})
+                .map_err(|e| failed(anyhow::anyhow!("{}: {e}", file.name)))?;
+            seconds.push(partition.stats.seconds);
+            last = Some(partition);
+        }
+        let partition = last.expect("repeat >= 1");
+        seconds.sort_by(f64::total_cmp);
+        let median = seconds[seconds.len() / 2];
+        let truth = file.truth.as_ref();
+        let reference_seconds = truth
+            .and_then(|t| t.get("ppopt_fastest_seconds"))
+            .and_then(|v| v.as_f64());
+        let (walk, linear) = locate_cost(&partition);
+        rows.push(Row {
+            problem: file.name.clone(),
+            regions: partition.regions.len(),
+            truth: truth
+                .and_then(|t| t.get("regions"))
+                .and_then(|v| v.as_u64()),
+            seconds: median,
+            regions_per_second: partition.regions.len() as f64 / median,
+            reference_seconds,
+            speedup: reference_seconds.map(|r| r / median),
+            lps: partition.stats.lps,
+            qps: partition.stats.qps,
+            threads: partition.stats.threads,
+            locate_walk_us: walk,
+            locate_linear_us: linear,
+        });
+    }
+    if args.json {
+        print_json(&rows)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("| problem | regions | truth | seconds | regions/s | PPOPT fastest s | speed-up | LPs | QPs | threads | locate walk us | locate scan us |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {} | {} | {} | {:.5} | {:.0} | {} | {} | {} | {} | {} | {:.2} | {:.2} |",
+            r.problem,
+            r.regions,
+            r.truth.map_or("-".into(), |t| t.to_string()),
+            r.seconds,
+            r.regions_per_second,
+            r.reference_seconds
+                .map_or("-".into(), |s| format!("{s:.4}")),
+            r.speedup.map_or("-".into(), |s| format!("{s:.0}x")),
+            r.lps,
+            r.qps,
+            r.threads,
+            r.locate_walk_us,
+            r.locate_linear_us
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Microseconds per query of `locate` and `locate_linear`, over queries at
+/// points between consecutive regions' Chebyshev centers (deterministic).
+fn locate_cost(partition: &Partition) -> (f64, f64) {
+    let n = partition.regions.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let queries: Vec<DVector<f64>> = (0..n.max(200))
+        .map(|i| {
+            let a = &partition.regions[i % n].chebyshev_center;
+            let b = &partition.regions[(i * 7 + 3) % n].chebyshev_center;
+            a * 0.7 + b * 0.3
+        })
+        .collect();
+    let time = |f: &dyn Fn(&DVector<f64>) -> Option<usize>| {
+        let start = Instant::now();
+        let mut found = 0usize;
+        for q in &queries {
+            found += f(q).is_some() as usize;
+        }
+        std::hint::black_box(found);
+        start.elapsed().as_secs_f64() * 1e6 / queries.len() as f64
+    };
+    let walk = time(&|q| partition.locate(q));
+    let linear = time(&|q| partition.locate_linear(q));
+    (walk, linear)
+}
