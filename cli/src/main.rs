@@ -25,6 +25,8 @@ enum Command {
     Info(commands::info::InfoArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
+    /// Verify homotopy traces and partitions: KKT, Clarabel, transitions.
+    Verify(commands::verify::VerifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
         Command::Solve(args) => commands::solve::run(args),
+        Command::Verify(args) => commands::verify::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,144 @@
+//! `empc verify FILE --trace T` end to end on a hand-made trace whose
+//! breakpoints are known in closed form: a clean trace exits 0, a corrupted
+//! one exits 1 naming the check, a malformed one exits 2.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::{json, Value};
+
+/// min 1/2|z|^2 - theta'z s.t. z <= 1, theta in [-3, 3]^2: z = min(theta, 1).
+fn problem() -> Value {
+    json!({
+        "format": "mpqp-v1",
+        "name": "clip",
+        "description": "z = min(theta, 1) componentwise",
+        "H": [[1.0, 0.0], [0.0, 1.0]],
+        "f": [0.0, 0.0],
+        "F": [[-1.0, 0.0], [0.0, -1.0]],
+        "G": [[1.0, 0.0], [0.0, 1.0]],
+        "w": [1.0, 1.0],
+        "S": [[0.0, 0.0], [0.0, 0.0]],
+        "theta_A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+        "theta_b": [3.0, 3.0, 3.0, 3.0]
+    })
+}
+
+/// theta from (0, 0) to (2, 0.5): z1 reaches 1 at tau = 1/2 (row 0 added),
+/// then lambda_0 = 2 tau - 1 grows to 1 at tau = 1.
+fn trace() -> Value {
+    json!({
+        "format": "empc-trace-v1",
+        "solver": "hand-made",
+        "problem": "clip",
+        "theta_from": [0.0, 0.0],
+        "theta_to": [2.0, 0.5],
+        "initial": {"active_set": [], "z": [0.0, 0.0], "lambda": []},
+        "steps": [
+            {"tau_from": 0.0, "tau_to": 0.5, "active_set": [], "z": [1.0, 0.25], "lambda": [],
+             "event": {"kind": "added", "row": 0}},
+            {"tau_from": 0.5, "tau_to": 1.0, "active_set": [0], "z": [1.0, 0.5], "lambda": [1.0],
+             "event": {"kind": "reached"}}
+        ]
+    })
+}
+
+fn dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("verify_cli");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(name: &str, v: &str) -> String {
+    let p = dir().join(name);
+    std::fs::write(&p, v).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+fn empc(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn clean_trace_passes_with_json_report() {
+    let p = write("clip.json", &problem().to_string());
+    let t = write("clean.json", &trace().to_string());
+    let (code, stdout, stderr) = empc(&["verify", &p, "--trace", &t, "--json"]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let report: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["ok"], true);
+    assert!(
+        report["checks"]["homotopy.kkt"]["checked"]
+            .as_u64()
+            .unwrap()
+            >= 5
+    );
+    assert_eq!(report["checks"]["homotopy.event"]["failed"], 0);
+    assert!(report["failures"].as_array().unwrap().is_empty());
+    assert!(
+        report["worst"]["kkt.stationarity"]["value"]
+            .as_f64()
+            .unwrap()
+            < 1e-9
+    );
+    // The table form says OK.
+    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("OK:"), "{stdout}");
+}
+
+#[test]
+fn corrupted_traces_fail_with_the_check_named() {
+    let p = write("clip.json", &problem().to_string());
+    // Wrong event row: row 1 never reaches its bound on this path.
+    let mut bad = trace();
+    bad["steps"][0]["event"]["row"] = json!(1);
+    let t = write("wrong-row.json", &bad.to_string());
+    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t, "--json"]);
+    assert_eq!(code, 1);
+    let report: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["ok"], false);
+    assert!(
+        report["checks"]["homotopy.event"]["failed"]
+            .as_u64()
+            .unwrap()
+            >= 1
+    );
+    // Wrong breakpoint tau (z kept).
+    let mut bad = trace();
+    bad["steps"][0]["tau_to"] = json!(0.6);
+    bad["steps"][1]["tau_from"] = json!(0.6);
+    let t = write("wrong-tau.json", &bad.to_string());
+    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t]);
+    assert_eq!(code, 1);
+    assert!(
+        stdout.contains("homotopy.kkt") && stdout.contains("FAIL"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn malformed_trace_is_bad_input() {
+    let p = write("clip.json", &problem().to_string());
+    let t = write("not-json.json", "{ nope");
+    let (code, _, stderr) = empc(&["verify", &p, "--trace", &t]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.starts_with("error: ") && stderr.contains("empc-trace-v1"),
+        "{stderr}"
+    );
+    let mut bad = trace();
+    bad["theta_to"] = json!([1.0]);
+    let t = write("short-theta.json", &bad.to_string());
+    let (code, _, stderr) = empc(&["verify", &p, "--trace", &t]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("theta_to"), "{stderr}");
+}
