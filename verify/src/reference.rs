@@ -35,12 +35,13 @@
 //! equality-constrained KKT system of `active_set` (then of `active_set ∪
 //! weakly_active`) is solved by a dense LU of the full KKT matrix (SVD when
 //! the active rows are dependent) for z, lambda is Clarabel's plus the
-//! least-norm correction that restores stationarity, and this point
-//! replaces the iterate when all its KKT residuals are within
-//! `Tolerances::kkt`. On the exact point weak rows are judged again: a slack
-//! beyond `Tolerances::active` makes a row inactive, a multiplier beyond
-//! `Tolerances::dual_feasibility` makes it active, the rest stay weakly
-//! active. Without polishing a weakly active row leaves z off by about the
+//! least-norm correction that restores stationarity; when that point
+//! violates a KKT condition the set is corrected (negative multipliers out,
+//! violated rows in) for up to five rounds. The first point whose KKT
+//! residuals are all within `Tolerances::kkt` replaces the iterate, and the
+//! rows are judged again on it: a row of the set with a multiplier beyond
+//! `Tolerances::dual_feasibility` is active, any other row on its bound
+//! (`Tolerances::active`) weakly active. Without polishing a weakly active row leaves z off by about the
 //! square root of Clarabel's gap tolerance (4e-5 in the unit test below),
 //! more than `Tolerances::agreement`. `polished` says which one you got.
 //!
@@ -367,13 +368,20 @@ struct Polished {
     weakly_active: ActiveSet,
 }
 
-/// Solves the equality-constrained KKT system of `active` (then of
-/// `active ∪ weak`) by a dense LU of the full KKT matrix (an SVD
-/// minimum-norm solve when it is singular) and returns the
-/// first solution whose KKT residuals are all within `tol.kkt`. Weak rows
-/// are then re-judged on the exact point: one with slack beyond
-/// `tol.active` is inactive, one with multiplier beyond
-/// `tol.dual_feasibility` is active, the others stay weakly active.
+/// Correction rounds of the polish per starting set: each drops the rows
+/// with negative multipliers and adds the violated rows (a primal-dual
+/// active-set step), for interior-point answers that misjudge a nearly
+/// active row.
+const POLISH_ROUNDS: usize = 5;
+
+/// Solves the equality-constrained KKT system of a candidate set (starting
+/// from `active`, then from `active ∪ weak`) by a dense LU of the full KKT
+/// matrix (an SVD minimum-norm solve when it is singular), corrects the set
+/// for a few rounds, and returns the first point whose KKT residuals are all
+/// within `tol.kkt`. Rows are then judged on the exact point: an inequality
+/// row of the set is active when its multiplier exceeds
+/// `tol.dual_feasibility`, any other inequality row on its bound
+/// (`tol.is_active`) is weakly active.
 fn polish(
     qp: &Mpqp,
     theta: &DVector<f64>,
@@ -382,89 +390,138 @@ fn polish(
     weak: &ActiveSet,
     tol: &Tolerances,
 ) -> Option<Polished> {
-    let n = qp.n();
-    let grad = qp.gradient(theta);
     let rhs = qp.rhs(theta);
-    let mut candidates = vec![active.clone()];
+    let mut starts = vec![active.clone()];
     if !weak.is_empty() {
-        candidates.push(ActiveSet::from_rows(
+        starts.push(ActiveSet::from_rows(
             active.rows().iter().chain(weak.rows()).copied(),
         ));
     }
-    for set in candidates {
-        let k = set.len();
-        let mut kkt = DMatrix::zeros(n + k, n + k);
-        kkt.view_mut((0, 0), (n, n)).copy_from(qp.h());
-        let mut b = DVector::zeros(n + k);
-        b.rows_mut(0, n).copy_from(&(-&grad));
-        for (r, &row) in set.rows().iter().enumerate() {
-            for j in 0..n {
-                kkt[(n + r, j)] = qp.g()[(row, j)];
-                kkt[(j, n + r)] = qp.g()[(row, j)];
+    for start in starts {
+        let mut set = start;
+        for _ in 0..POLISH_ROUNDS {
+            let Some((z, lambda)) = kkt_point(qp, theta, lambda_raw, &set, tol) else {
+                break;
+            };
+            if kkt_residuals(qp, theta, &z, &set, &lambda).max() <= tol.kkt {
+                return Some(classify(qp, &rhs, z, &set, &lambda, tol));
             }
-            b[n + r] = rhs[row];
-        }
-        // LU first; when the active rows are linearly dependent (primal
-        // degeneracy, LICQ fails) z is still unique and the minimum-norm
-        // solution of the singular system gives it.
-        let x = match kkt.clone().lu().solve(&b) {
-            Some(x) => x,
-            None => {
-                let svd = kkt.svd(true, true);
-                let cutoff = tol.linear_independence * svd.singular_values.max();
-                match svd.solve(&b, cutoff) {
-                    Ok(x) => x,
-                    Err(_) => continue,
-                }
+            // Correct the set: negative multipliers out, violated rows in.
+            let gz = qp.g() * &z;
+            let mut next: Vec<usize> = set
+                .rows()
+                .iter()
+                .enumerate()
+                .filter(|&(k, &row)| {
+                    qp.row_kind(row) == RowKind::Equality || !tol.is_dual_infeasible(lambda[k])
+                })
+                .map(|(_, &row)| row)
+                .collect();
+            next.extend((0..qp.m()).filter(|&i| {
+                qp.row_kind(i) == RowKind::Inequality
+                    && !set.contains(i)
+                    && tol.is_violated(
+                        rhs[i] - gz[i],
+                        Tolerances::row_scale(qp.row_norm(i), rhs[i]),
+                    )
+            }));
+            let next = ActiveSet::from_rows(next);
+            if next == set {
+                break;
             }
-        };
-        if !x.iter().all(|v| v.is_finite()) {
-            continue;
+            set = next;
         }
-        let z = x.rows(0, n).into_owned();
-        // lambda: the interior-point multipliers plus the least-norm
-        // correction that restores stationarity at the exact z. With LICQ
-        // this is the unique lambda; without it, the correction stays small
-        // and keeps the multipliers nonnegative, where the minimum-norm
-        // solution of the singular system could make some negative.
-        let ga = DMatrix::from_fn(k, n, |r, j| qp.g()[(set.rows()[r], j)]);
-        let lambda_ipm = DVector::from_iterator(k, set.rows().iter().map(|&row| lambda_raw[row]));
-        let stationarity = -(qp.h() * &z + &grad + ga.transpose() * &lambda_ipm);
-        let lambda = if k == 0 {
-            lambda_ipm
-        } else {
-            let svd = ga.transpose().svd(true, true);
-            let cutoff = tol.linear_independence * svd.singular_values.max();
-            match svd.solve(&stationarity, cutoff) {
-                Ok(delta) => lambda_ipm + delta,
-                Err(_) => continue,
-            }
-        };
-        if kkt_residuals(qp, theta, &z, &set, &lambda).max() > tol.kkt {
-            continue;
-        }
-        let lambda_full = full_multipliers(qp.m(), &set, &lambda);
-        let gz = qp.g() * &z;
-        let mut active_rows: Vec<usize> = active.rows().to_vec();
-        let mut weak_rows = Vec::new();
-        for &i in weak.rows() {
-            let scale = Tolerances::row_scale(qp.row_norm(i), rhs[i]);
-            if set.contains(i) && lambda_full[i] > tol.dual_feasibility {
-                active_rows.push(i);
-            } else if !tol.is_active(rhs[i] - gz[i], scale) {
-                // Inactive: strictly inside its bound at the exact point.
-            } else {
-                weak_rows.push(i);
-            }
-        }
-        return Some(Polished {
-            z,
-            lambda_full,
-            active_set: ActiveSet::from_rows(active_rows),
-            weakly_active: ActiveSet::from_rows(weak_rows),
-        });
     }
     None
+}
+
+/// The exact KKT point of one set: z from the KKT system, lambda as
+/// Clarabel's multipliers plus the least-norm correction that restores
+/// stationarity at that z.
+fn kkt_point(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    lambda_raw: &DVector<f64>,
+    set: &ActiveSet,
+    tol: &Tolerances,
+) -> Option<(DVector<f64>, DVector<f64>)> {
+    let n = qp.n();
+    let k = set.len();
+    let grad = qp.gradient(theta);
+    let rhs = qp.rhs(theta);
+    let mut kkt = DMatrix::zeros(n + k, n + k);
+    kkt.view_mut((0, 0), (n, n)).copy_from(qp.h());
+    let mut b = DVector::zeros(n + k);
+    b.rows_mut(0, n).copy_from(&(-&grad));
+    for (r, &row) in set.rows().iter().enumerate() {
+        for j in 0..n {
+            kkt[(n + r, j)] = qp.g()[(row, j)];
+            kkt[(j, n + r)] = qp.g()[(row, j)];
+        }
+        b[n + r] = rhs[row];
+    }
+    // LU first; when the rows are linearly dependent (primal degeneracy,
+    // LICQ fails) z is still unique and the minimum-norm solution of the
+    // singular system gives it.
+    let x = match kkt.clone().lu().solve(&b) {
+        Some(x) => x,
+        None => {
+            let svd = kkt.svd(true, true);
+            let cutoff = tol.linear_independence * svd.singular_values.max();
+            svd.solve(&b, cutoff).ok()?
+        }
+    };
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let z = x.rows(0, n).into_owned();
+    // With LICQ the correction gives the unique lambda; without it, it
+    // stays small and keeps the multipliers nonnegative, where the
+    // minimum-norm solution of the singular system could make some negative.
+    let lambda_ipm = DVector::from_iterator(k, set.rows().iter().map(|&row| lambda_raw[row]));
+    if k == 0 {
+        return Some((z, lambda_ipm));
+    }
+    let ga = DMatrix::from_fn(k, n, |r, j| qp.g()[(set.rows()[r], j)]);
+    let residual = -(qp.h() * &z + &grad + ga.transpose() * &lambda_ipm);
+    let svd = ga.transpose().svd(true, true);
+    let cutoff = tol.linear_independence * svd.singular_values.max();
+    let delta = svd.solve(&residual, cutoff).ok()?;
+    Some((z, lambda_ipm + delta))
+}
+
+/// Active and weakly active rows at an exact KKT point (see [`polish`]).
+fn classify(
+    qp: &Mpqp,
+    rhs: &DVector<f64>,
+    z: DVector<f64>,
+    set: &ActiveSet,
+    lambda: &DVector<f64>,
+    tol: &Tolerances,
+) -> Polished {
+    let lambda_full = full_multipliers(qp.m(), set, lambda);
+    let gz = qp.g() * &z;
+    let mut active_rows = Vec::new();
+    let mut weak_rows = Vec::new();
+    for i in qp.qp_rows() {
+        let on_bound = tol.is_active(
+            rhs[i] - gz[i],
+            Tolerances::row_scale(qp.row_norm(i), rhs[i]),
+        );
+        if qp.row_kind(i) == RowKind::Equality
+            || (set.contains(i) && lambda_full[i] > tol.dual_feasibility)
+        {
+            active_rows.push(i);
+        } else if on_bound {
+            weak_rows.push(i);
+        }
+    }
+    Polished {
+        z,
+        lambda_full,
+        active_set: ActiveSet::from_rows(active_rows),
+        weakly_active: ActiveSet::from_rows(weak_rows),
+    }
 }
 
 /// One-shot reference solve of QP(theta).
