@@ -10,12 +10,14 @@
 //! |---|---|
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
+//! | [`partition`] | sampled partition checks and region transitions of traces |
 //! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
 //! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
 //! | [`report`] | counts per check, failures with details, worst measures |
 
 pub mod error;
 pub mod homotopy;
+pub mod partition;
 pub mod point;
 pub mod reference;
 pub mod report;

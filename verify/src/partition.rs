@@ -1,0 +1,544 @@
+//! Sampled checks of a partition (`empc_regions::Partition`) and the region
+//! transitions of a homotopy trace against it.
+//!
+//! mpQP theory (Bemporad et al. 2002): the critical regions are polytopes
+//! with disjoint interiors covering the feasible parameter set Theta_f, on
+//! each the optimizer is the region's affine law, and the optimizer is
+//! continuous, so laws agree on shared facets. The sampled level tests this
+//! at seeded random points (checks named `partition.*`):
+//!
+//! - `partition.structure`: ids equal positions, one neighbour entry per
+//!   polytope row, neighbour ids in range.
+//! - `partition.coverage`: every sample of Theta_f (uniform, and near its
+//!   boundary, see [`crate::sampling`]) lies in some region;
+//!   `partition.overlap_sampled`: at most one region has it in its interior
+//!   (interior distance beyond `Tolerances::min_radius`);
+//!   `partition.locate`: `Partition::locate` returns a region holding it.
+//! - `partition.kkt`, `partition.reference_*`: the law of the region holding
+//!   the sample satisfies KKT there and agrees with Clarabel.
+//! - At a relative-interior point of every facet (found by an LP of our own,
+//!   not the explorer's): `partition.continuity`: the two laws agree there
+//!   (`Tolerances::agreement`); `partition.neighbors`: the point pushed
+//!   across the facet lies in the recorded neighbour (or, where the
+//!   facet-to-facet property fails and one link cannot name every
+//!   neighbour, in another region while the recorded one holds a
+//!   (p-1)-dimensional piece of the facet), or, for a facet with no
+//!   neighbour, outside Theta_f (`partition.boundary`).
+//!
+//! Transitions (`homotopy.region`, `homotopy.transition`): the middle of each
+//! step of positive length lies in a region with the step's active set; its
+//! breakpoint lies on a facet of that region whose row origin names the
+//! event's row (`Primal(i)` for an added row, `Dual(i)` for a removed one),
+//! and the next step's region is the neighbour across that facet.
+
+use std::collections::HashMap;
+
+use empc::lp::{minimize, LpOutcome};
+use empc::trace::{Trace, TraceEvent};
+use empc::{ActiveSet, Mpqp, Tolerances};
+use empc_regions::{CriticalRegion, Partition, Polytope, RowOrigin};
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::error::VerifyError;
+use crate::point::{check_point, fmt_vector, Candidate};
+use crate::reference::ReferenceSolver;
+use crate::report::{FailureDetail, Report};
+use crate::sampling::FeasibleSet;
+
+/// Check names of this module.
+pub mod check {
+    pub const CONTEXT: &str = "partition";
+    pub const STRUCTURE: &str = "partition.structure";
+    pub const COVERAGE: &str = "partition.coverage";
+    pub const OVERLAP_SAMPLED: &str = "partition.overlap_sampled";
+    pub const LOCATE: &str = "partition.locate";
+    pub const KKT: &str = "partition.kkt";
+    pub const REFERENCE_Z: &str = "partition.reference_z";
+    pub const CONTINUITY: &str = "partition.continuity";
+    pub const NEIGHBORS: &str = "partition.neighbors";
+    pub const BOUNDARY: &str = "partition.boundary";
+    pub const REGION: &str = "homotopy.region";
+    pub const TRANSITION: &str = "homotopy.transition";
+}
+
+/// Settings of the sampled checks (not tolerances: sizes and positions).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleOptions {
+    /// Uniform samples of Theta_f.
+    pub samples: usize,
+    /// Extra samples near the boundary of Theta_f.
+    pub boundary_samples: usize,
+    /// Relative distance of a boundary sample from the boundary along its ray.
+    pub boundary_delta: f64,
+    /// How far a facet point is pushed across its facet, relative to the
+    /// facet's inscribed radius.
+    pub facet_probe: f64,
+    /// Radius cap for unbounded feasible parameter sets.
+    pub radius_cap: f64,
+    pub seed: u64,
+}
+
+impl Default for SampleOptions {
+    fn default() -> Self {
+        Self {
+            samples: 200,
+            boundary_samples: 50,
+            boundary_delta: 1e-3,
+            facet_probe: 1e-3,
+            radius_cap: 1e3,
+            seed: 0,
+        }
+    }
+}
+
+/// `partition.structure`. Returns false when links cannot be followed.
+pub fn check_structure(partition: &Partition, report: &mut Report) -> bool {
+    let count = partition.regions.len();
+    let mut sound = true;
+    for (k, r) in partition.regions.iter().enumerate() {
+        let ok = r.id == k
+            && r.neighbors.len() == r.polytope.len()
+            && r.polytope.origins.len() == r.polytope.len()
+            && r.neighbors
+                .iter()
+                .all(|n| n.is_none_or(|j| j < count && j != k));
+        sound &= ok;
+        report.check(check::STRUCTURE, ok, || {
+            FailureDetail::new(
+                format!("region {k}"),
+                "id, neighbour list or origins inconsistent with the polytope",
+                format!(
+                    "id {}, {} rows, {} neighbours {:?}",
+                    r.id,
+                    r.polytope.len(),
+                    r.neighbors.len(),
+                    r.neighbors
+                ),
+                format!("id {k}, one neighbour (< {count}, not itself) per row"),
+            )
+        });
+    }
+    sound
+}
+
+/// Regions holding theta within tolerance, with their interior distance.
+fn holders(partition: &Partition, theta: &DVector<f64>, tol: &Tolerances) -> Vec<(usize, f64)> {
+    partition
+        .regions
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.polytope.contains(theta, tol))
+        .map(|(k, r)| (k, r.polytope.interior_distance(theta)))
+        .collect()
+}
+
+/// The region's law at theta as a KKT candidate.
+fn law_point(region: &CriticalRegion, theta: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+    (region.law.primal(theta), region.law.dual(theta))
+}
+
+/// The sampled checks (module docs). Samples are drawn sequentially from
+/// the seed, checked in parallel.
+pub fn check_partition_sampled(
+    partition: &Partition,
+    tol: &Tolerances,
+    options: &SampleOptions,
+    report: &mut Report,
+) -> Result<(), VerifyError> {
+    let qp = &partition.problem.problem;
+    let sound = check_structure(partition, report);
+    let Some(set) = FeasibleSet::new(qp, options.radius_cap, tol) else {
+        report.check(check::COVERAGE, partition.regions.is_empty(), || {
+            FailureDetail::new(
+                "partition",
+                "regions exist but the feasible parameter set is empty",
+                format!("{} regions", partition.regions.len()),
+                "0 regions",
+            )
+        });
+        return Ok(());
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let mut samples: Vec<(String, DVector<f64>)> = Vec::new();
+    for k in 0..options.samples {
+        let (theta, kind) = set.uniform(&mut rng);
+        samples.push((format!("sample {k} ({kind:?})"), theta));
+    }
+    for k in 0..options.boundary_samples {
+        let (theta, _) = set.near_boundary(&mut rng, options.boundary_delta);
+        samples.push((format!("boundary sample {k}"), theta));
+    }
+    let sample_reports: Vec<Result<Report, VerifyError>> = samples
+        .par_iter()
+        .map_init(
+            || ReferenceSolver::new(qp, tol),
+            |solver, (label, theta)| {
+                let solver = solver.as_mut().map_err(|e| VerifyError::ReferenceSetup {
+                    reason: e.to_string(),
+                })?;
+                let mut r = Report::new();
+                check_sample(partition, qp, tol, solver, label, theta, &mut r)?;
+                Ok(r)
+            },
+        )
+        .collect();
+    for r in sample_reports {
+        report.merge(r?);
+    }
+    if sound {
+        let facet_reports: Vec<Report> = (0..partition.regions.len())
+            .into_par_iter()
+            .map(|k| {
+                let mut r = Report::new();
+                check_region_facets(partition, &set, tol, options, k, &mut r);
+                r
+            })
+            .collect();
+        for r in facet_reports {
+            report.merge(r);
+        }
+    }
+    Ok(())
+}
+
+fn check_sample(
+    partition: &Partition,
+    qp: &Mpqp,
+    tol: &Tolerances,
+    solver: &mut ReferenceSolver<'_>,
+    label: &str,
+    theta: &DVector<f64>,
+    report: &mut Report,
+) -> Result<(), VerifyError> {
+    let location = format!("{label} at theta = {}", fmt_vector(theta));
+    let held = holders(partition, theta, tol);
+    report.check(check::COVERAGE, !held.is_empty(), || {
+        FailureDetail::new(
+            &location,
+            "a feasible parameter lies in no region (a hole in the partition)",
+            "0 regions",
+            "1 region",
+        )
+    });
+    let interior: Vec<usize> = held
+        .iter()
+        .filter(|(_, d)| *d > tol.min_radius)
+        .map(|(k, _)| *k)
+        .collect();
+    report.check(check::OVERLAP_SAMPLED, interior.len() <= 1, || {
+        FailureDetail::new(
+            &location,
+            "the parameter lies in the interior of several regions",
+            format!("regions {interior:?}"),
+            "at most one",
+        )
+    });
+    if held.is_empty() {
+        return Ok(());
+    }
+    let located = partition.locate(theta);
+    report.check(
+        check::LOCATE,
+        located.is_some_and(|k| held.iter().any(|(h, _)| *h == k)),
+        || {
+            FailureDetail::new(
+                &location,
+                "point location returned a region that does not hold the parameter",
+                format!("{located:?}"),
+                format!("one of {:?}", held.iter().map(|h| h.0).collect::<Vec<_>>()),
+            )
+        },
+    );
+    let (best, _) = held
+        .iter()
+        .copied()
+        .fold((held[0].0, f64::NEG_INFINITY), |acc, h| {
+            if h.1 > acc.1 {
+                h
+            } else {
+                acc
+            }
+        });
+    let region = &partition.regions[best];
+    let (z, lambda) = law_point(region, theta);
+    let reference = solver.solve(theta)?;
+    let location = format!("{location}, region {best}");
+    check_point(
+        qp,
+        tol,
+        Candidate {
+            theta,
+            z: &z,
+            active_set: &region.active_set,
+            lambda: &lambda,
+        },
+        &reference,
+        check::CONTEXT,
+        &location,
+        report,
+    );
+    Ok(())
+}
+
+/// A relative-interior point of facet `row` of `{a x <= b}` (rows of unit
+/// norm or not) and the radius of the largest (p-1)-ball around it in the
+/// facet: max t s.t. `a_k x + t |a_k - (a_k . u) u| <= b_k` (k != row),
+/// `a_row x = b_row`, with u the unit normal of the facet row.
+pub fn facet_point(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    radius_cap: f64,
+    tol: &Tolerances,
+) -> Option<(DVector<f64>, f64)> {
+    let (m, p) = a.shape();
+    let normal = a.row(row).transpose();
+    let norm = normal.norm();
+    if norm == 0.0 {
+        return None;
+    }
+    let u = normal / norm;
+    let mut lp_a = DMatrix::zeros(m + 3, p + 1);
+    let mut lp_b = DVector::zeros(m + 3);
+    for k in 0..m {
+        let ak = a.row(k).transpose();
+        for j in 0..p {
+            lp_a[(k, j)] = ak[j];
+        }
+        if k != row {
+            lp_a[(k, p)] = (&ak - &u * ak.dot(&u)).norm();
+        }
+        lp_b[k] = b[k];
+    }
+    for j in 0..p {
+        lp_a[(m, j)] = -a[(row, j)];
+    }
+    lp_b[m] = -b[row];
+    lp_a[(m + 1, p)] = 1.0;
+    lp_b[m + 1] = radius_cap;
+    lp_a[(m + 2, p)] = -1.0;
+    let mut c = DVector::zeros(p + 1);
+    c[p] = -1.0;
+    match minimize(&c, &lp_a, &lp_b, tol.lp_feasibility) {
+        LpOutcome::Optimal { x, .. } => Some((x.rows(0, p).into_owned(), x[p])),
+        _ => None,
+    }
+}
+
+fn check_region_facets(
+    partition: &Partition,
+    set: &FeasibleSet<'_>,
+    tol: &Tolerances,
+    options: &SampleOptions,
+    k: usize,
+    report: &mut Report,
+) {
+    let region = &partition.regions[k];
+    let poly = &region.polytope;
+    for row in 0..poly.len() {
+        let location = format!("region {k}, facet row {row} ({:?})", poly.origins[row]);
+        let Some((point, radius)) = facet_point(&poly.a, &poly.b, row, options.radius_cap, tol)
+        else {
+            report.fail(
+                check::NEIGHBORS,
+                &location,
+                "the row is not a facet: its face is empty",
+                "empty face",
+                "a facet",
+            );
+            continue;
+        };
+        if !tol.is_full_dimensional(radius) {
+            report.fail(
+                check::NEIGHBORS,
+                &location,
+                "the row is not a facet: its face is lower-dimensional",
+                format!("inscribed radius {radius:.3e}"),
+                format!("> {:.1e}", tol.min_radius),
+            );
+            continue;
+        }
+        let normal = poly.a.row(row).transpose();
+        let outward = &normal / normal.norm();
+        let probe = &point + &outward * (options.facet_probe * radius);
+        match region.neighbors[row] {
+            Some(j) => {
+                let neighbor = &partition.regions[j];
+                let inside = neighbor.polytope.contains(&probe, tol)
+                    && neighbor.polytope.interior_distance(&probe) > 0.0;
+                // Without the facet-to-facet property a facet is shared by
+                // several neighbours and one link cannot name them all; the
+                // link is then right when the recorded neighbour holds a
+                // (p-1)-dimensional piece of the facet and the point across
+                // lies in some region.
+                let shares_piece = || {
+                    let a = DMatrix::from_fn(
+                        poly.len() + neighbor.polytope.len(),
+                        poly.dim(),
+                        |i, c| {
+                            if i < poly.len() {
+                                poly.a[(i, c)]
+                            } else {
+                                neighbor.polytope.a[(i - poly.len(), c)]
+                            }
+                        },
+                    );
+                    let b = DVector::from_fn(a.nrows(), |i, _| {
+                        if i < poly.len() {
+                            poly.b[i]
+                        } else {
+                            neighbor.polytope.b[i - poly.len()]
+                        }
+                    });
+                    facet_point(&a, &b, row, options.radius_cap, tol)
+                        .is_some_and(|(_, r)| tol.is_full_dimensional(r))
+                };
+                let elsewhere = || {
+                    partition
+                        .regions
+                        .iter()
+                        .any(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
+                };
+                let linked = inside || (shares_piece() && elsewhere());
+                report.check(check::NEIGHBORS, linked, || {
+                    FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", neighbor.polytope.interior_distance(&probe)), "> 0")
+                });
+                let z_here = region.law.primal(&point);
+                let z_there = neighbor.law.primal(&point);
+                let distance =
+                    crate::point::inf_norm(&(&z_here - &z_there)) / z_here.amax().max(1.0);
+                report.observe("partition.law_jump", distance, || location.clone());
+                report.check(check::CONTINUITY, distance <= tol.agreement, || {
+                    FailureDetail::new(
+                        &location,
+                        format!("the laws of regions {k} and {j} differ on their shared facet"),
+                        format!("relative jump {distance:.3e}"),
+                        format!("<= {:.1e}", tol.agreement),
+                    )
+                });
+            }
+            None => {
+                let outside = !set.contains(&probe);
+                report.check(check::BOUNDARY, outside, || {
+                    FailureDetail::new(&location, "the facet has no neighbour but the parameters across it are feasible (a hole)", format!("feasible at {}", fmt_vector(&probe)), "infeasible across a boundary facet")
+                });
+            }
+        }
+    }
+}
+
+/// Region transitions of a trace (module docs).
+pub fn check_trace_regions(
+    partition: &Partition,
+    trace: &Trace,
+    tol: &Tolerances,
+    label: &str,
+    report: &mut Report,
+) {
+    if !check_structure(partition, &mut Report::new()) {
+        report.fail(
+            check::TRANSITION,
+            label,
+            "the partition's neighbour links are malformed",
+            "see partition.structure",
+            "a well-formed partition",
+        );
+        return;
+    }
+    let mut by_set: HashMap<&ActiveSet, Vec<usize>> = HashMap::new();
+    for (k, r) in partition.regions.iter().enumerate() {
+        by_set.entry(&r.active_set).or_default().push(k);
+    }
+    let at = |what: String| {
+        if label.is_empty() {
+            what
+        } else {
+            format!("{label}, {what}")
+        }
+    };
+    // The region of each step of positive length.
+    let mut step_region: Vec<Option<usize>> = vec![None; trace.steps.len()];
+    for (k, step) in trace.steps.iter().enumerate() {
+        if step.tau_to - step.tau_from <= tol.step {
+            continue;
+        }
+        let theta_mid = trace.theta_at(0.5 * (step.tau_from + step.tau_to));
+        let found = by_set.get(&step.active_set).and_then(|ids| {
+            ids.iter()
+                .copied()
+                .find(|&j| partition.regions[j].polytope.contains(&theta_mid, tol))
+        });
+        step_region[k] = found;
+        report.check(check::REGION, found.is_some(), || {
+            FailureDetail::new(
+                at(format!("step {k} middle")),
+                format!(
+                    "no region with active set {} holds the step's middle",
+                    step.active_set
+                ),
+                format!(
+                    "located in {:?}",
+                    partition
+                        .locate(&theta_mid)
+                        .map(|j| (j, partition.regions[j].active_set.to_string()))
+                ),
+                format!("a region with active set {}", step.active_set),
+            )
+        });
+    }
+    for (k, step) in trace.steps.iter().enumerate() {
+        let Some(r) = step_region[k] else { continue };
+        let (row, want) = match step.event {
+            TraceEvent::Added { row } => (row, RowOrigin::Primal(row)),
+            TraceEvent::Removed { row } => (row, RowOrigin::Dual(row)),
+            _ => continue,
+        };
+        let region = &partition.regions[r];
+        let theta = trace.theta_at(step.tau_to);
+        let location = at(format!("step {k} end (tau = {}), region {r}", step.tau_to));
+        let facet = facet_row_at(&region.polytope, &theta, want, tol);
+        report.check(check::TRANSITION, facet.is_some(), || {
+            FailureDetail::new(
+                &location,
+                format!("the breakpoint is not on a facet of region {r} defined by row {row}"),
+                format!("facet origins {:?}", region.polytope.origins),
+                format!("a tight facet with origin {want:?}"),
+            )
+        });
+        let Some(facet) = facet else { continue };
+        // The next step of positive length right after this event.
+        let next = trace
+            .steps
+            .get(k + 1)
+            .filter(|s| s.tau_to - s.tau_from > tol.step)
+            .and(step_region.get(k + 1).copied().flatten());
+        if let Some(next_region) = next {
+            let recorded = region.neighbors[facet];
+            report.check(check::TRANSITION, recorded == Some(next_region), || {
+                FailureDetail::new(
+                    &location,
+                    "the next step's region is not the neighbour across the facet",
+                    format!("next step in region {next_region}"),
+                    format!("neighbour {recorded:?}"),
+                )
+            });
+        }
+    }
+}
+
+/// A row of the polytope with the given origin that is tight at theta.
+fn facet_row_at(
+    poly: &Polytope,
+    theta: &DVector<f64>,
+    origin: RowOrigin,
+    tol: &Tolerances,
+) -> Option<usize> {
+    let v = &poly.a * theta;
+    (0..poly.len()).find(|&i| {
+        let scale = Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]);
+        poly.origins[i] == origin && (poly.b[i] - v[i]).abs() <= tol.kkt * scale
+    })
+}
