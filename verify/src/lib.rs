@@ -9,12 +9,14 @@
 //! | module | role |
 //! |---|---|
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
+//! | [`certified`] | LP-certified partition checks: re-derivation, facet coverage, boundary, overlap |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`partition`] | sampled partition checks and region transitions of traces |
 //! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
 //! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
 //! | [`report`] | counts per check, failures with details, worst measures |
 
+pub mod certified;
 pub mod error;
 pub mod homotopy;
 pub mod partition;

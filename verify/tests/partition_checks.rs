@@ -171,3 +171,80 @@ fn trace_transitions_match_the_partition() {
     check_trace_regions(&p, &bad, &tol, "path", &mut report);
     assert!(report.count(check::TRANSITION).failed > 0, "{report}");
 }
+
+fn certified(p: &Partition) -> Report {
+    let mut report = Report::new();
+    empc_verify::certified::check_partition_certified(p, &Tolerances::default(), &mut report)
+        .unwrap();
+    report
+}
+
+mod certified_checks {
+    use super::*;
+    use empc_verify::certified::check as cert;
+
+    #[test]
+    fn clean_partitions_certify_clean() {
+        for name in ["traffic2d-N2.json", "rand4x2-s4-N2.json", "dblint-N5.json"] {
+            let p = partition(name);
+            let report = certified(&p);
+            assert!(report.ok(), "{name}:\n{report}");
+            assert_eq!(report.count(cert::LAW).checked, p.regions.len());
+            assert!(report.count(cert::FACETS).checked > 0);
+            assert!(
+                report.count(cert::OVERLAP).checked > 0,
+                "{name}: no candidate pairs"
+            );
+        }
+    }
+
+    #[test]
+    fn each_corruption_fails_its_certified_check() {
+        let clean = partition("traffic2d-N2.json");
+        let (k, row, j) = linked(&clean);
+        // Perturbed law.
+        let mut p = clean.clone();
+        p.regions[k].law.offset[0] += 1e-3;
+        assert!(certified(&p).count(cert::LAW).failed > 0);
+        // Swapped active sets: the laws no longer match their sets.
+        let mut p = clean.clone();
+        let tmp = p.regions[k].active_set.clone();
+        p.regions[k].active_set = p.regions[j].active_set.clone();
+        p.regions[j].active_set = tmp;
+        let r = certified(&p);
+        assert!(r.count(cert::LAW).failed >= 2, "{r}");
+        // Broken link: a facet claimed to be on the boundary.
+        let mut p = clean.clone();
+        p.regions[k].neighbors[row] = None;
+        assert!(certified(&p).count(cert::BOUNDARY).failed > 0);
+        // Broken link: pointing elsewhere still certifies only if the true
+        // neighbours cover the facet; the stored polytopes are unchanged, so
+        // coverage holds by the set difference and the link error is the
+        // sampled check's (partition.neighbors) to report.
+        // Shrunk polytope: a hole, and the polytope is not its critical region.
+        let mut p = clean.clone();
+        let norm = p.regions[k].polytope.a.row(row).norm();
+        p.regions[k].polytope.b[row] -= 0.5 * p.regions[k].chebyshev_radius * norm;
+        let r = certified(&p);
+        assert!(r.count(cert::POLYTOPE).failed > 0, "{r}");
+        assert!(r.count(cert::FACETS).failed > 0, "{r}");
+        // Grown polytope: overlap with the neighbour.
+        let mut p = clean.clone();
+        p.regions[k].polytope.b[row] += 0.5 * p.regions[j].chebyshev_radius * norm;
+        let r = certified(&p);
+        assert!(r.count(cert::OVERLAP).failed > 0, "{r}");
+        // Dropped region: the neighbours' facets are uncovered.
+        let mut p = clean.clone();
+        p.regions.truncate(p.regions.len() - 1);
+        let count = p.regions.len();
+        for r in &mut p.regions {
+            for n in &mut r.neighbors {
+                if n.is_some_and(|x| x >= count) {
+                    *n = None;
+                }
+            }
+        }
+        let r = certified(&p);
+        assert!(r.count(cert::BOUNDARY).failed > 0, "{r}");
+    }
+}
