@@ -9,3 +9,4 @@ pub mod locate;
 pub mod regions;
 pub mod solve;
 pub mod oass;
+pub mod verify;
