@@ -7,6 +7,7 @@
 pub mod closed_loop;
 pub mod network;
 pub mod plant;
+pub mod report;
 pub mod scenario;
 
 pub use network::Network;
