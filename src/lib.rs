@@ -31,6 +31,7 @@ pub mod lp;
 pub mod mpc;
 pub mod mpqp;
 pub mod mpqp_file;
+pub mod oass;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;
