@@ -1,8 +1,13 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
+pub mod bench;
 pub mod condense;
+pub mod demo;
 pub mod example;
 pub mod info;
 pub mod plot;
+pub mod locate;
 pub mod regions;
 pub mod solve;
+pub mod oass;
+pub mod verify;
