@@ -97,6 +97,21 @@ fn k_cells_draw_k_polygons_and_one_marker_per_breakpoint() {
 }
 
 #[test]
+fn a_chain_of_paths_names_each_joint_once() {
+    let mut scene = grid_scene(3);
+    let first = scene.paths[0].clone();
+    let mut second = first.clone();
+    second.points = vec![*first.points.last().unwrap(), [0.5, 2.5]];
+    second.breakpoints.clear();
+    second.start_label = Some("x(t+1)".into());
+    second.end_label = Some("x(t+2)".into());
+    scene.paths.push(second);
+    let svg = render_svg(&scene, &PlotOptions::default()).unwrap();
+    assert_eq!(svg.matches(">\nx(t+1)\n</text>").count(), 1);
+    assert!(has_text(&svg, "x(t+2)"));
+}
+
+#[test]
 fn neighbouring_regions_get_different_fills() {
     let scene = grid_scene(4);
     let svg = render_svg(&scene, &PlotOptions::default()).unwrap();

@@ -15,6 +15,8 @@ use super::labels::{self, Rect};
 use super::svg_tags::SvgTags;
 use super::{BreakpointKind, PartitionScene, PathStyle, FONT_FAMILY};
 
+/// Draws every path of the scene: lines, then markers, then annotations,
+/// so that text is never under a line of a later path.
 pub(super) fn draw_paths<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     scene: &PartitionScene,
@@ -130,6 +132,9 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
             obstacles.push([at[0] - r, at[1] - r, at[0] + r, at[1] + r]);
         }
     }
+    // Point labels already written: a chain of paths names each joint once
+    // (the end of one cycle's path is the start of the next).
+    let mut written: Vec<(Point, String)> = Vec::new();
     for path in &scene.paths {
         let color = color_of(&path.name);
         let map = |p: &[f64; 2]| frame.map(*p);
@@ -145,6 +150,12 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
             notes.push((map(p), t.clone(), true));
         }
         for (at, text, italic) in notes.into_iter().filter(|n| !n.1.is_empty()) {
+            let same =
+                |(p, t): &(Point, String)| t == &text && (p[0] - at[0]).hypot(p[1] - at[1]) < 2.0;
+            if italic && written.iter().any(same) {
+                continue;
+            }
+            written.push((at, text.clone()));
             let size = m.annotation;
             let font_style = if italic {
                 FontStyle::Italic
