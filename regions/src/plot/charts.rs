@@ -16,7 +16,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::colors::PATH_PALETTE;
-use super::draw::{ipt, measure, text_style, Metrics};
+use super::draw::{ipt, measure, text_style, tick_label, Metrics};
 use super::svg_tags::SvgTags;
 use super::{ensure_fonts, PlotError, FONT_FAMILY};
 
@@ -57,6 +57,9 @@ pub struct Chart {
     /// The x of each value; None: 1, 2, ... (control cycles).
     pub x: Option<Vec<f64>>,
     pub series: Vec<Series>,
+    /// A logarithmic y axis (for CPU times spanning decades); values <= 0
+    /// are left out.
+    pub log_y: bool,
 }
 
 impl Chart {
@@ -73,7 +76,13 @@ impl Chart {
             kind,
             x: None,
             series: Vec::new(),
+            log_y: false,
         }
+    }
+
+    pub fn with_log_y(mut self) -> Self {
+        self.log_y = true;
+        self
     }
 
     pub fn with_x(mut self, x: Vec<f64>) -> Self {
@@ -125,6 +134,18 @@ impl Chart {
                 ));
             }
         }
+        if self.log_y
+            && !self
+                .series
+                .iter()
+                .flat_map(|s| &s.values)
+                .any(|v| *v > 0.0 && v.is_finite())
+        {
+            return Err(PlotError::invalid(
+                field("series"),
+                "a logarithmic axis needs a positive value",
+            ));
+        }
         for (s, series) in self.series.iter().enumerate() {
             if series.values.iter().any(|v| v.is_infinite()) {
                 return Err(PlotError::invalid(
@@ -150,6 +171,16 @@ impl Chart {
         if self.kind == ChartKind::Bar || x1 <= x0 {
             x0 -= spacing / 2.0;
             x1 += spacing / 2.0;
+        }
+        if self.log_y {
+            let positive = self
+                .series
+                .iter()
+                .flat_map(|s| s.values.iter().copied())
+                .filter(|v| v.is_finite() && *v > 0.0);
+            let (lo, hi) =
+                positive.fold((f64::INFINITY, 0.0_f64), |(a, b), v| (a.min(v), b.max(v)));
+            return [x0, x1, lo / 1.5, hi * 1.5];
         }
         let values = self
             .series
@@ -240,13 +271,13 @@ fn draw_charts<DB: DrawingBackend>(
     tags: &mut SvgTags,
 ) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let (width, height) = root.dim_in_pixel();
+    let (width, _) = root.dim_in_pixel();
     // Each panel is sized like a full picture of its own height, so fonts
     // stay readable however many panels share the image.
-    let panel_height = height / charts.len() as u32;
     let panels = root.split_evenly((charts.len(), 1));
     for (chart, area) in charts.iter().zip(&panels) {
-        let m = Metrics::new(width, panel_height.max(height / 2), 1.0);
+        // Fonts follow the width: a short panel keeps readable text.
+        let m = Metrics::new(width, u32::MAX, 0.85);
         draw_chart(area, chart, &m, tags)?;
     }
     Ok(())
@@ -259,28 +290,83 @@ fn draw_chart<DB: DrawingBackend>(
     tags: &mut SvgTags,
 ) -> Result<(), PlotError> {
     let [x0, x1, y0, y1] = chart.ranges();
-    let mut ctx = ChartBuilder::on(area)
-        .caption(&chart.title, (FONT_FAMILY, m.title * 0.9).into_font())
+    // The title, then the legend row (for several series), then the plot:
+    // drawn by hand so that the legend sits between title and data.
+    let (panel_w, _) = area.dim_in_pixel();
+    let title_size = m.title * 0.9;
+    let title_h = if chart.title.is_empty() {
+        0.0
+    } else {
+        title_size * 1.3
+    };
+    let legend_h = if chart.series.len() > 1 {
+        legend_height(m)
+    } else {
+        0.0
+    };
+    if title_h > 0.0 {
+        let style = text_style(title_size, BLACK, HPos::Center, VPos::Center);
+        area.draw(&Text::new(
+            chart.title.clone(),
+            ipt([panel_w as f64 / 2.0, m.px(10.0) + title_h / 2.0]),
+            style,
+        ))
+        .map_err(err)?;
+    }
+    let mut builder = ChartBuilder::on(area);
+    builder
         .margin(m.px(16.0))
+        .margin_top(m.px(14.0) + title_h + legend_h)
         .x_label_area_size(m.px(70.0))
-        .y_label_area_size(m.px(90.0))
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    ctx.configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .x_desc(chart.x_label.as_str())
-        .y_desc(chart.y_label.as_str())
-        .axis_desc_style((FONT_FAMILY, m.axis).into_font())
-        .label_style((FONT_FAMILY, m.tick).into_font())
-        .x_labels(10)
-        .y_labels(6)
-        .draw()
-        .map_err(err)?;
+        .y_label_area_size(m.px(100.0));
+    // The two axis types are different chart types in plotters; both end in
+    // a data-to-pixel map and the plotting area's pixel range.
+    macro_rules! mesh {
+        ($ctx:expr) => {
+            $ctx.configure_mesh()
+                .light_line_style(RGBColor(238, 238, 238))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .x_desc(chart.x_label.as_str())
+                .y_desc(chart.y_label.as_str())
+                .axis_desc_style((FONT_FAMILY, m.axis).into_font())
+                .label_style((FONT_FAMILY, m.tick).into_font())
+                .x_labels(10)
+                .y_labels(6)
+                .x_label_formatter(&|v| tick_label(*v))
+                .y_label_formatter(&|v| tick_label(*v))
+                .draw()
+                .map_err(err)?
+        };
+    }
+    let (xr, yr) = if chart.log_y {
+        let mut ctx = builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?;
+        mesh!(ctx);
+        ctx.plotting_area().get_pixel_range()
+    } else {
+        let mut ctx = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+        mesh!(ctx);
+        ctx.plotting_area().get_pixel_range()
+    };
+    // Data to pixels over the plotting area, as plotters maps them; the
+    // ranges are the backend's, drawing on the panel is relative to it.
+    let base = area.get_base_pixel();
+    let y_unit = |y: f64| {
+        if chart.log_y {
+            (y.log10() - y0.log10()) / (y1.log10() - y0.log10())
+        } else {
+            (y - y0) / (y1 - y0)
+        }
+    };
+    let to_px = |x: f64, y: f64| {
+        let px = (xr.start - base.0) as f64 + (x - x0) / (x1 - x0) * (xr.end - xr.start) as f64;
+        let py = (yr.end - base.1) as f64 - y_unit(y) * (yr.end - yr.start) as f64;
+        (px.round() as i32, py.round() as i32)
+    };
     let n = chart.len();
     let xs: Vec<f64> = (0..n).map(|k| chart.x_at(k)).collect();
-    let plot = ctx.plotting_area();
-    let to_px = |x: f64, y: f64| plot.map_coordinate(&(x, y));
+    let drawable = |v: f64| v.is_finite() && (!chart.log_y || v > 0.0);
     match chart.kind {
         ChartKind::Bar => {
             let spacing = bar_spacing(&xs);
@@ -289,7 +375,7 @@ fn draw_chart<DB: DrawingBackend>(
             for (s, series) in chart.series.iter().enumerate() {
                 let color = PATH_PALETTE[s % PATH_PALETTE.len()];
                 for (k, &v) in series.values.iter().enumerate() {
-                    if !v.is_finite() {
+                    if !drawable(v) {
                         continue;
                     }
                     let left = xs[k] - group / 2.0 + s as f64 * bar;
@@ -310,7 +396,7 @@ fn draw_chart<DB: DrawingBackend>(
                 // NaN splits the line.
                 let mut run: Vec<(i32, i32)> = Vec::new();
                 for (k, &v) in series.values.iter().enumerate() {
-                    if v.is_finite() {
+                    if drawable(v) {
                         run.push(to_px(xs[k], v));
                     } else if !run.is_empty() {
                         area.draw(&PathElement::new(
@@ -329,7 +415,7 @@ fn draw_chart<DB: DrawingBackend>(
                         .values
                         .iter()
                         .enumerate()
-                        .filter(|(_, v)| v.is_finite())
+                        .filter(|(_, v)| drawable(**v))
                     {
                         area.draw(&Circle::new(
                             to_px(xs[k], v),
@@ -343,43 +429,36 @@ fn draw_chart<DB: DrawingBackend>(
             }
         }
     }
-    let (xr, yr) = plot.get_pixel_range();
-    draw_chart_legend(area, chart, m, [xr.end as f64, yr.start as f64])
+    if chart.series.len() > 1 {
+        draw_chart_legend(
+            area,
+            chart,
+            m,
+            [
+                xr.start as f64 - base.0 as f64,
+                yr.start as f64 - base.1 as f64,
+            ],
+        )?;
+    }
+    Ok(())
 }
 
-/// Series names in a white box at the plot's upper right corner.
+/// Series names in one row between the title and the plot, starting at
+/// the plot's left edge, so the legend never hides data. `origin` is the
+/// plot's upper left corner in the area's pixels.
 fn draw_chart_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
     m: &Metrics,
-    corner: [f64; 2],
+    origin: [f64; 2],
 ) -> Result<(), PlotError> {
     let size = m.legend;
     let swatch = size * 1.5;
-    let row = size * 1.4;
-    let pad = m.px(8.0);
-    let text_w = chart
-        .series
-        .iter()
-        .map(|s| measure(&s.name, size).0)
-        .fold(0.0, f64::max);
-    let w = pad * 3.0 + swatch + text_w;
-    let h = pad * 2.0 + row * chart.series.len() as f64;
-    let (x0, y0) = (corner[0] - w - pad, corner[1] + pad);
-    area.draw(&Rectangle::new(
-        [ipt([x0, y0]), ipt([x0 + w, y0 + h])],
-        WHITE.mix(0.9).filled(),
-    ))
-    .map_err(err)?;
-    area.draw(&Rectangle::new(
-        [ipt([x0, y0]), ipt([x0 + w, y0 + h])],
-        RGBColor(160, 160, 160).stroke_width(1),
-    ))
-    .map_err(err)?;
+    let gap = m.px(10.0);
+    let y = origin[1] - legend_height(m) / 2.0;
+    let mut x = origin[0];
     for (s, series) in chart.series.iter().enumerate() {
         let color = PATH_PALETTE[s % PATH_PALETTE.len()];
-        let y = y0 + pad + row * (s as f64 + 0.5);
-        let x = x0 + pad;
         match chart.kind {
             ChartKind::Bar => area
                 .draw(&Rectangle::new(
@@ -397,12 +476,18 @@ fn draw_chart_legend<DB: DrawingBackend>(
         let style = text_style(size, BLACK, HPos::Left, VPos::Center);
         area.draw(&Text::new(
             series.name.clone(),
-            ipt([x + swatch + pad, y]),
+            ipt([x + swatch + gap / 2.0, y]),
             style,
         ))
         .map_err(err)?;
+        x += swatch + gap + measure(&series.name, size).0 + 2.0 * gap;
     }
     Ok(())
+}
+
+/// The strip reserved above each plot for its legend row.
+fn legend_height(m: &Metrics) -> f64 {
+    m.legend * 1.8
 }
 
 #[cfg(test)]

@@ -390,7 +390,7 @@ fn draw_callouts<DB: DrawingBackend>(
 }
 
 /// A tick label without trailing zeros (`100`, `2.5`).
-fn tick_label(v: f64) -> String {
+pub(crate) fn tick_label(v: f64) -> String {
     let text = format!("{v:.6}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" {

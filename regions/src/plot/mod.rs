@@ -34,6 +34,7 @@ pub mod overlay;
 mod paths;
 pub mod scene;
 mod svg_tags;
+pub mod traffic;
 
 use std::path::Path;
 use std::sync::OnceLock;

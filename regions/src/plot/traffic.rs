@@ -1,0 +1,186 @@
+//! The traffic study's figures from its run records
+//! (`empc::traffic::closed_loop::RunRecord`, one per strategy): active-set
+//! changes per control cycle for MPC, MPC-oass and MPC-ours (the paper's
+//! Figures 4 and 5; for MPC-ours the changes of the last sample interval,
+//! the ones that bound the real-time computation), the mean changes against
+//! the number of sample intervals n_s (Figure 2), CPU time per cycle on a
+//! logarithmic axis (the strategies differ by orders of magnitude, the
+//! paper's Table 2), and the queue trajectories of one run.
+
+use empc::traffic::closed_loop::RunRecord;
+
+use super::charts::{Chart, ChartKind, Series};
+
+/// The paper's name of a strategy key (`mpc`, `oass`, `ours`).
+pub fn strategy_label(strategy: &str) -> String {
+    match strategy {
+        "mpc" => "MPC".into(),
+        "oass" => "MPC-oass".into(),
+        "ours" => "MPC-ours (last interval)".into(),
+        other => other.into(),
+    }
+}
+
+/// Figures 4 and 5: one panel per strategy, bars of the active-set changes
+/// per cycle, all panels on the same cycles.
+pub fn changes_panels(scenario: &str, records: &[&RunRecord]) -> Vec<Chart> {
+    records
+        .iter()
+        .map(|r| {
+            Chart::new(
+                ChartKind::Bar,
+                format!("{scenario} scenario: {}", strategy_label(&r.strategy)),
+                "control cycle",
+                "active-set changes",
+            )
+            .with_x((0..r.changes.len()).map(|c| c as f64).collect())
+            .with_series(Series::new(
+                strategy_label(&r.strategy),
+                r.changes.iter().map(|&c| c as f64).collect(),
+            ))
+        })
+        .collect()
+}
+
+/// Figures 4 and 5 in one panel: a line per strategy.
+pub fn changes_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
+    let mut chart = Chart::new(
+        ChartKind::Line,
+        format!("{scenario} scenario: active-set changes per cycle"),
+        "control cycle",
+        "active-set changes",
+    );
+    let n = records.iter().map(|r| r.changes.len()).max().unwrap_or(0);
+    chart.x = Some((0..n).map(|c| c as f64).collect());
+    for r in records {
+        chart.series.push(Series::new(
+            strategy_label(&r.strategy),
+            r.changes.iter().map(|&c| c as f64).collect(),
+        ));
+    }
+    chart
+}
+
+/// CPU time per cycle (ms), logarithmic.
+pub fn cpu_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
+    let mut chart = Chart::new(
+        ChartKind::Line,
+        format!("{scenario} scenario: CPU time per cycle"),
+        "control cycle",
+        "CPU time [ms]",
+    )
+    .with_log_y();
+    let n = records.iter().map(|r| r.cpu_ms.len()).max().unwrap_or(0);
+    chart.x = Some((0..n).map(|c| c as f64).collect());
+    for r in records {
+        chart
+            .series
+            .push(Series::new(strategy_label(&r.strategy), r.cpu_ms.clone()));
+    }
+    chart
+}
+
+/// Queue lengths measured at each cycle end, one line per link.
+pub fn queue_chart(title: &str, record: &RunRecord, link_names: &[String]) -> Chart {
+    let links = record.queues.iter().map(Vec::len).max().unwrap_or(0);
+    let mut chart = Chart::new(ChartKind::Line, title, "control cycle", "queue [veh]");
+    chart.x = Some((0..record.queues.len()).map(|c| c as f64).collect());
+    for l in 0..links {
+        let name = link_names
+            .get(l)
+            .cloned()
+            .unwrap_or(format!("link {}", l + 1));
+        let values = record
+            .queues
+            .iter()
+            .map(|q| q.get(l).copied().unwrap_or(f64::NAN))
+            .collect();
+        chart.series.push(Series::new(name, values));
+    }
+    chart
+}
+
+/// Figure 2: mean last-interval changes against n_s, and the mean changes
+/// per cycle in total, from `(n_s, last, total)` rows.
+pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
+    let x: Vec<f64> = sweep.iter().map(|r| r.0 as f64).collect();
+    vec![
+        Chart::new(
+            ChartKind::Line,
+            "MPC-ours: changes in the last sample interval",
+            "sample intervals per cycle n_s",
+            "mean changes",
+        )
+        .with_x(x.clone())
+        .with_series(Series::new(
+            "last interval",
+            sweep.iter().map(|r| r.1).collect(),
+        )),
+        Chart::new(
+            ChartKind::Line,
+            "MPC-ours: changes per cycle in total",
+            "sample intervals per cycle n_s",
+            "mean changes",
+        )
+        .with_x(x)
+        .with_series(Series::new(
+            "all intervals",
+            sweep.iter().map(|r| r.2).collect(),
+        )),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::render_chart_svg;
+
+    fn record(strategy: &str, changes: Vec<usize>, cpu: Vec<f64>) -> RunRecord {
+        let n = changes.len();
+        RunRecord {
+            strategy: strategy.into(),
+            samples_per_cycle: 1,
+            changes_total: changes.clone(),
+            changes,
+            cpu_ms_total: cpu.clone(),
+            cpu_ms: cpu,
+            u: vec![vec![20.0, 30.0]; n],
+            queues: (0..n).map(|c| vec![c as f64, 2.0 * c as f64]).collect(),
+            demand: vec![1200.0; n],
+            tts_veh_h: 0.0,
+            mean_queue: 0.0,
+            max_queue: 0.0,
+            served: 0,
+            arrived: 0,
+        }
+    }
+
+    #[test]
+    fn figures_from_records() {
+        let mpc = record("mpc", vec![6, 5, 7, 6], vec![1.0, 0.9, 1.1, 1.0]);
+        let oass = record("oass", vec![2, 0, 1, 0], vec![0.02, 0.01, 0.015, 0.01]);
+        let ours = record("ours", vec![0, 0, 1, 0], vec![0.002, 0.001, 0.003, 0.001]);
+        let records = [&mpc, &oass, &ours];
+        let panels = changes_panels("constant", &records);
+        assert_eq!(panels.len(), 3);
+        assert_eq!(panels[1].series[0].name, "MPC-oass");
+        let svg = render_chart_svg(&panels, 1200, 1200).unwrap();
+        // Zero-change cycles draw zero-height bars: one bar per cycle.
+        assert_eq!(svg.matches(r#"class="bar""#).count(), 12);
+        let svg = render_chart_svg(
+            &[
+                changes_chart("random", &records),
+                cpu_chart("random", &records),
+            ],
+            1200,
+            1000,
+        )
+        .unwrap();
+        assert_eq!(svg.matches(r#"class="point""#).count(), 24);
+        let q = queue_chart("queues", &mpc, &["A-B".into()]);
+        assert_eq!(q.series.len(), 2);
+        assert_eq!(q.series[1].name, "link 2");
+        let sweep = sweep_panels(&[(1, 2.0, 6.0), (10, 0.5, 6.5), (30, 0.1, 7.0)]);
+        assert_eq!(sweep[0].x.as_deref(), Some(&[1.0, 10.0, 30.0][..]));
+    }
+}
