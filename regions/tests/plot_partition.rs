@@ -6,6 +6,7 @@
 
 mod plot_support;
 
+use empc_regions::plot::labels::break_lines;
 use empc_regions::plot::overlay::sample_interval_paths;
 use empc_regions::plot::{
     path_from_trace, render_png, render_svg, Breakpoint, BreakpointKind, ColorMode, PartitionScene,
@@ -304,14 +305,31 @@ fn a_crowded_partition_labels_what_fits_and_lists_the_rest() {
     assert_eq!(k, 44);
     let svg = render_svg(&scene, &PlotOptions::default()).unwrap();
     assert_eq!(svg.matches(r#"class="region""#).count(), k);
-    // Every region's label is drawn: inside it, or beside it on a leader
-    // line when the region is too small.
+    // Every region's label is drawn (on one line or broken after commas,
+    // inside the region or on a leader line), or the region is counted as
+    // not labelled in the legend.
     let drawn = scene
         .cells
         .iter()
-        .filter(|c| has_text(&svg, &c.label))
+        .filter(|c| {
+            (1..=4).any(|k| {
+                break_lines(&c.label, k)
+                    .is_some_and(|lines| lines.iter().all(|l| has_text(&svg, l)))
+            })
+        })
         .count();
-    assert_eq!(drawn, k, "labels drawn");
+    let listed = svg
+        .split("not labelled (no room): ")
+        .nth(1)
+        .map_or(0, |rest| {
+            rest.split("</text>")
+                .next()
+                .unwrap_or("")
+                .split(',')
+                .count()
+        });
+    assert!(drawn >= k * 3 / 4, "{drawn} of {k} labels drawn");
+    assert_eq!(drawn + listed, k, "{drawn} drawn, {listed} listed");
     let dir = out_dir();
     std::fs::write(dir.join("crowded.svg"), &svg).unwrap();
     render_png(

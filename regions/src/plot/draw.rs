@@ -16,6 +16,9 @@ use super::labels::{self, Rect};
 use super::svg_tags::SvgTags;
 use super::{ColorMode, PartitionScene, PlotError, PlotOptions, FONT_FAMILY};
 
+/// Widest callout label (pixels at the default size).
+const CALLOUT_MAX_WIDTH: f64 = 130.0;
+
 /// Grey for regions without a value in scalar colouring.
 pub(super) const NO_VALUE: RGBColor = RGBColor(200, 200, 200);
 pub(super) const BOUNDARY: RGBColor = RGBColor(70, 70, 70);
@@ -288,14 +291,19 @@ fn draw_scene<DB: DrawingBackend>(
     for (k, ((cell, label), &color)) in scene.cells.iter().zip(&placed).zip(&fills).enumerate() {
         match label {
             Some(l) => {
-                let style = text_style(
-                    l.size,
-                    colors::text_color_on(color),
-                    HPos::Center,
-                    VPos::Center,
-                );
-                root.draw(&Text::new(cell.label.clone(), ipt(l.center), style))
-                    .map_err(err)?;
+                let line_h = measure("0", l.size).1 * labels::LINE_SPACING;
+                let n = l.lines.len() as f64;
+                for (i, line) in l.lines.iter().enumerate() {
+                    let style = text_style(
+                        l.size,
+                        colors::text_color_on(color),
+                        HPos::Center,
+                        VPos::Center,
+                    );
+                    let y = l.center[1] + (i as f64 - (n - 1.0) / 2.0) * line_h;
+                    root.draw(&Text::new(line.clone(), ipt([l.center[0], y]), style))
+                        .map_err(err)?;
+                }
                 obstacles.push(l.rect);
             }
             None if !cell.label.is_empty() && cells_px[k].len() >= 3 => small.push(k),
@@ -325,7 +333,7 @@ fn draw_scene<DB: DrawingBackend>(
 /// Callouts for the regions in `small` (indices into the scene's cells):
 /// the label in a white box next to the region, joined to its pole by a
 /// thin line. Returns the ids of regions whose callout would leave the plot
-/// (they are listed in the legend instead).
+/// or cover other text (they are listed in the legend instead).
 fn draw_callouts<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     scene: &PartitionScene,
@@ -350,7 +358,16 @@ fn draw_callouts<DB: DrawingBackend>(
             obstacles,
             frame.px,
         );
-        if rect[0] < frame.px[0]
+        // A callout only goes where it covers no other text: crowded
+        // callouts are worse than none (the legend lists those regions).
+        // Long labels (big active sets) would hide whole regions: no
+        // callout beyond a short width.
+        let covers_text = obstacles
+            .iter()
+            .any(|o| labels::overlap_area(rect, *o) > 0.0);
+        if covers_text
+            || w > m.px(CALLOUT_MAX_WIDTH)
+            || rect[0] < frame.px[0]
             || rect[2] > frame.px[2]
             || rect[1] < frame.px[1]
             || rect[3] > frame.px[3]

@@ -26,6 +26,53 @@ pub struct PlacedLabel {
     /// Font size in pixels.
     pub size: f64,
     pub rect: Rect,
+    /// The text as drawn: one line, or a long list broken after commas.
+    pub lines: Vec<String>,
+}
+
+/// Line spacing as a multiple of the text height.
+pub const LINE_SPACING: f64 = 1.15;
+
+/// Most lines a region label is broken into.
+const MAX_LINES: usize = 4;
+
+/// `text` broken after its commas into `k` lines of about equal length
+/// (`{4, 9, 14, 19}` -> `{4, 9,` / `14, 19}`); None when it has fewer than
+/// k comma-separated parts.
+pub fn break_lines(text: &str, k: usize) -> Option<Vec<String>> {
+    if k <= 1 {
+        return Some(vec![text.to_string()]);
+    }
+    let parts: Vec<&str> = text.split(", ").collect();
+    if parts.len() < k {
+        return None;
+    }
+    let per = parts.len().div_ceil(k);
+    let lines: Vec<String> = parts.chunks(per).map(|c| c.join(", ")).collect();
+    let n = lines.len();
+    Some(
+        lines
+            .into_iter()
+            .enumerate()
+            .map(|(i, l)| if i + 1 < n { l + "," } else { l })
+            .collect(),
+    )
+}
+
+/// Width and height of a block of lines.
+fn block_size(
+    lines: &[String],
+    size: f64,
+    measure: &dyn Fn(&str, f64) -> (f64, f64),
+) -> (f64, f64) {
+    let (mut w, mut h) = (0.0_f64, 0.0_f64);
+    for l in lines {
+        let (lw, lh) = measure(l, size);
+        w = w.max(lw);
+        h = h.max(lh);
+    }
+    let n = lines.len() as f64;
+    (w, h * (1.0 + (n - 1.0) * LINE_SPACING))
 }
 
 /// Pixels kept between a label and its region's boundary.
@@ -74,8 +121,16 @@ pub fn place_region_labels_avoiding(
                 candidates.push([pole[0] + dx * radius, pole[1] + dy * radius]);
             }
             let mut crossed: Option<PlacedLabel> = None;
-            for &size in sizes {
-                let (w, h) = measure(text, size);
+            let layouts: Vec<Vec<String>> = (1..=MAX_LINES)
+                .filter_map(|k| break_lines(text, k))
+                .collect();
+            // Fewer lines first: one line at a small size reads better than
+            // a short list broken in two.
+            for (lines, &size) in layouts
+                .iter()
+                .flat_map(|l| sizes.iter().map(move |s| (l, s)))
+            {
+                let (w, h) = block_size(lines, size, measure);
                 // A box wider than the inscribed circle can still fit a
                 // long region, but one taller than its diameter cannot.
                 if h > 2.0 * radius {
@@ -100,6 +155,7 @@ pub fn place_region_labels_avoiding(
                             center: c,
                             size,
                             rect,
+                            lines: lines.clone(),
                         });
                     }
                     if crossed.is_none() {
@@ -107,6 +163,7 @@ pub fn place_region_labels_avoiding(
                             center: c,
                             size,
                             rect,
+                            lines: lines.clone(),
                         });
                     }
                 }
@@ -280,6 +337,23 @@ mod tests {
         assert!(placed[2].is_none() && placed[3].is_none());
         let r = &placed[0].as_ref().unwrap().rect;
         assert!(geometry::rect_inside(&polys[0], *r, LABEL_MARGIN));
+    }
+
+    #[test]
+    fn long_lists_break_after_commas() {
+        assert_eq!(
+            break_lines("{1, 2, 3, 4, 5}", 2).unwrap(),
+            vec!["{1, 2, 3,", "4, 5}"]
+        );
+        assert_eq!(break_lines("{1, 2}", 3), None);
+        assert_eq!(break_lines("17", 1).unwrap(), vec!["17"]);
+        // A tall narrow region takes the list on three lines.
+        let polys = vec![rect_poly(0.0, 0.0, 70.0, 80.0)];
+        let texts = vec!["{10, 11, 12, 13, 14, 15}".to_string()];
+        let placed = place_region_labels(&polys, &texts, &[12.0], &measure);
+        let l = placed[0].as_ref().unwrap();
+        assert!(l.lines.len() >= 2, "{:?}", l.lines);
+        assert!(geometry::rect_inside(&polys[0], l.rect, LABEL_MARGIN));
     }
 
     #[test]

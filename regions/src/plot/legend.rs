@@ -217,8 +217,13 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
     }
     if !input.unlabeled.is_empty() {
         y += m.legend * 0.3;
-        let ids: Vec<String> = input.unlabeled.iter().map(|id| id.to_string()).collect();
-        let note = format!("not labelled (no room): {}", ids.join(", "));
+        // A short list names the regions; a long one would fill the panel.
+        let note = if input.unlabeled.len() <= 12 {
+            let ids: Vec<String> = input.unlabeled.iter().map(|id| id.to_string()).collect();
+            format!("not labelled (no room): {}", ids.join(", "))
+        } else {
+            format!("{} regions not labelled (no room)", input.unlabeled.len())
+        };
         for t in wrap(&note, right - x, m.legend * 0.85) {
             if y > height as f64 - m.legend {
                 break;
