@@ -27,7 +27,11 @@ use empc::mpc::condense;
 use empc::oass::{cold_solve, Budget, OnlineSolver};
 use empc::trace::Trace;
 use empc::{MpqpFile, Tolerances};
-use empc_regions::{explore_file, ExploreOptions};
+use empc_regions::plot::{
+    path_from_trace, render_png, render_svg, PartitionScene, PathStyle, PlotOptions, SceneOptions,
+    TraceOverlayOptions,
+};
+use empc_regions::{explore_file, ExploreOptions, Partition};
 use empc_verify::homotopy::check_trace;
 use empc_verify::reference::ReferenceSolver;
 use empc_verify::report::Report;
@@ -82,11 +86,17 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     // 1. The problem and its partition.
     let spec = traffic2d(args.horizon, Traffic2dVariant::Base, true);
     let qp = condense(&spec).map_err(failed)?;
-    let file = MpqpFile::new(
+    let mut file = MpqpFile::new(
         spec.name.clone(),
         "the paper's 2D traffic example, soft state constraints",
         qp.clone(),
     );
+    // Plots label their axes from `meta.names`.
+    file.meta = Some(serde_json::json!({
+        "horizon": spec.horizon,
+        "soft": true,
+        "names": spec.names,
+    }));
     let problem_path = args.output.join("problem.json");
     file.write(&problem_path).map_err(failed)?;
     let options = ExploreOptions {
@@ -163,13 +173,30 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         }
     }
 
-    // 4. The summary.
+    // 4. The pictures: the partition with the OASS path of every cycle, and
+    //    with the real-time variant's sub-paths.
+    let mut written = Vec::new();
+    for (name, realtime_paths) in [("partition-oass", false), ("partition-realtime", true)] {
+        let scene = demo_scene(&partition, &records, realtime_paths).map_err(failed)?;
+        let svg_path = args.output.join(format!("{name}.svg"));
+        let png_path = args.output.join(format!("{name}.png"));
+        let svg = render_svg(&scene, &PlotOptions::default()).map_err(failed)?;
+        std::fs::write(&svg_path, svg).map_err(failed)?;
+        render_png(&scene, &PlotOptions::default(), &png_path, 1200, 900).map_err(failed)?;
+        written.push(svg_path);
+        written.push(png_path);
+    }
+
+    // 5. The summary.
     let summary = summary_markdown(&args, &partition, &records, &report);
     let summary_path = args.output.join("SUMMARY.md");
     std::fs::write(&summary_path, &summary).map_err(failed)?;
     println!("{summary}");
     println!("wrote {}", problem_path.display());
     println!("wrote {}", partition_path.display());
+    for path in &written {
+        println!("wrote {}", path.display());
+    }
     println!(
         "wrote {}/ (one empc-trace-v1 file per homotopy)",
         traces_dir.display()
@@ -180,6 +207,56 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     } else {
         ExitCode::from(crate::output::EXIT_CHECK_FAILED)
     })
+}
+
+/// The partition with, per cycle, either the OASS path (one straight
+/// homotopy from cycle end to cycle end) or the real-time variant's
+/// sub-paths (one homotopy per sample interval).
+fn demo_scene(
+    partition: &Partition,
+    records: &[CycleRecord],
+    realtime_paths: bool,
+) -> Result<PartitionScene, empc_regions::plot::PlotError> {
+    let title = if realtime_paths {
+        "MPC-ours: a homotopy per sample interval"
+    } else {
+        "MPC-oass: a homotopy per cycle"
+    };
+    let options = SceneOptions {
+        title: Some(format!("{title} ({} regions)", partition.regions.len())),
+        ..SceneOptions::default()
+    };
+    let mut scene = PartitionScene::from_partition(partition, &options)?;
+    for (c, record) in records.iter().enumerate() {
+        let traces = if realtime_paths {
+            &record.traces[1..]
+        } else {
+            &record.traces[..1]
+        };
+        for (k, trace) in traces.iter().enumerate() {
+            let style = if realtime_paths {
+                PathStyle::SampleInterval {
+                    cycle: c + 1,
+                    interval: k + 1,
+                }
+            } else {
+                PathStyle::Homotopy
+            };
+            let overlay = TraceOverlayOptions {
+                style,
+                name: if realtime_paths {
+                    format!("cycle {} sample intervals", c + 1)
+                } else {
+                    "OASS homotopy per cycle".into()
+                },
+                start_label: (c == 0 && k == 0).then(|| format!("x({c})")),
+                end_label: (k + 1 == traces.len()).then(|| format!("x({})", c + 1)),
+                ..TraceOverlayOptions::default()
+            };
+            scene.paths.push(path_from_trace(trace, &overlay)?);
+        }
+    }
+    Ok(scene)
 }
 
 /// Queues at fraction `s` of a cycle that starts at `x0` with green times
