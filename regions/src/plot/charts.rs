@@ -16,7 +16,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::colors::PATH_PALETTE;
-use super::draw::{ipt, measure, text_style, tick_label, Metrics};
+use super::draw::{fit_size, ipt, measure, text_style, tick_label, Metrics};
 use super::svg_tags::SvgTags;
 use super::{ensure_fonts, PlotError, FONT_FAMILY};
 
@@ -293,7 +293,12 @@ fn draw_chart<DB: DrawingBackend>(
     // The title, then the legend row (for several series), then the plot:
     // drawn by hand so that the legend sits between title and data.
     let (panel_w, _) = area.dim_in_pixel();
-    let title_size = m.title * 0.9;
+    let title_size = fit_size(
+        &chart.title,
+        m.title * 0.9,
+        FontStyle::Normal,
+        panel_w as f64 - m.px(20.0),
+    );
     let title_h = if chart.title.is_empty() {
         0.0
     } else {

@@ -105,6 +105,18 @@ pub(crate) fn measure(text: &str, size: f64) -> (f64, f64) {
     measure_styled(text, size, FontStyle::Normal)
 }
 
+/// The largest size up to `size` at which `text` fits in `width` pixels
+/// (a long title shrinks instead of being cut at the image's edge), but
+/// not below 12 px.
+pub(crate) fn fit_size(text: &str, size: f64, style: FontStyle, width: f64) -> f64 {
+    let w = measure_styled(text, size, style).0;
+    if w <= width || w <= 0.0 {
+        size
+    } else {
+        (size * width / w).max(12.0)
+    }
+}
+
 /// Width and height of text in a given style (bold text is wider).
 pub(crate) fn measure_styled(text: &str, size: f64, style: FontStyle) -> (f64, f64) {
     match (FONT_FAMILY, size, style).into_font().box_size(text) {
@@ -183,10 +195,16 @@ fn draw_scene<DB: DrawingBackend>(
     // 1. Axes and title through a plotters chart; its plotting area fixes
     //    the pixel frame of everything else.
     let [x0, y0, x1, y1] = scene.bounds;
+    let title_size = fit_size(
+        &scene.title,
+        m.title,
+        FontStyle::Bold,
+        (width - legend_width) as f64 - m.px(20.0),
+    );
     let mut chart = ChartBuilder::on(&plot_area)
         .caption(
             &scene.title,
-            (FONT_FAMILY, m.title, FontStyle::Bold).into_font(),
+            (FONT_FAMILY, title_size, FontStyle::Bold).into_font(),
         )
         .margin(m.px(18.0))
         .x_label_area_size(m.px(78.0))
@@ -591,6 +609,15 @@ pub(super) fn circle<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_titles_shrink_to_fit() {
+        super::super::ensure_fonts().unwrap();
+        let title = "MPC-ours: a homotopy per sample interval (54 regions)";
+        let size = fit_size(title, 36.0, FontStyle::Bold, 600.0);
+        assert!(size < 36.0 && measure_styled(title, size, FontStyle::Bold).0 <= 601.0);
+        assert_eq!(fit_size("short", 36.0, FontStyle::Bold, 600.0), 36.0);
+    }
 
     #[test]
     fn tick_labels_drop_trailing_zeros() {

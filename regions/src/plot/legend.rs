@@ -119,8 +119,13 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         y += row;
     }
     if scene.outline.len() >= 3 {
-        area.draw(&PathElement::new(
-            vec![ipt([x, y]), ipt([x + swatch, y])],
+        // An outlined square, not a line: lines in the legend are paths.
+        let half = swatch * 0.4;
+        area.draw(&Rectangle::new(
+            [
+                ipt([x + swatch / 2.0 - half, y - half]),
+                ipt([x + swatch / 2.0 + half, y + half]),
+            ],
             BLACK.stroke_width(m.px(3.0).max(1.0) as u32),
         ))
         .map_err(err)?;
