@@ -7,7 +7,7 @@ mod plot_support;
 use empc::traffic::closed_loop::RunRecord;
 use empc_regions::plot::render_chart_png;
 use empc_regions::plot::traffic::{
-    changes_chart, changes_panels, cpu_chart, queue_chart, sweep_panels,
+    changes_chart, changes_panels, cpu_chart, queue_chart, sweep_panels, write_figures,
 };
 use plot_support::out_dir;
 
@@ -102,4 +102,17 @@ fn traffic_figures_render_at_their_size() {
         render_chart_png(&charts, &path, w, h).unwrap();
         assert_eq!(png_size(&path), (w, h), "{name}");
     }
+    // The one-call form the traffic study uses.
+    let written = write_figures(
+        &dir,
+        "constant-",
+        "Constant",
+        &records,
+        Some(&[(1, 3.0, 6.0), (30, 0.2, 6.6)]),
+    )
+    .unwrap();
+    assert_eq!(written.len(), 3 + 3 + 1);
+    assert_eq!(png_size(&written[0]), (1200, 1200));
+    assert!(written.iter().all(|p| p.exists()));
+    assert!(write_figures(&dir, "", "Constant", &[], None).is_err());
 }

@@ -15,7 +15,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
-use super::colors::PATH_PALETTE;
+use super::colors::CHART_PALETTE;
 use super::draw::{fit_size, ipt, measure, text_style, tick_label, Metrics};
 use super::svg_tags::SvgTags;
 use super::{ensure_fonts, PlotError, FONT_FAMILY};
@@ -324,6 +324,20 @@ fn draw_chart<DB: DrawingBackend>(
         .margin_top(m.px(14.0) + title_h + legend_h)
         .x_label_area_size(m.px(70.0))
         .y_label_area_size(m.px(100.0));
+    // Counts (every value an integer) get labels at integers only.
+    let integral = !chart.log_y
+        && chart
+            .series
+            .iter()
+            .flat_map(|s| &s.values)
+            .all(|v| !v.is_finite() || v.fract() == 0.0);
+    let y_tick = |v: f64| {
+        if integral && v.fract().abs() > 1e-9 {
+            String::new()
+        } else {
+            tick_label(v)
+        }
+    };
     // The two axis types are different chart types in plotters; both end in
     // a data-to-pixel map and the plotting area's pixel range.
     macro_rules! mesh {
@@ -338,7 +352,7 @@ fn draw_chart<DB: DrawingBackend>(
                 .x_labels(10)
                 .y_labels(6)
                 .x_label_formatter(&|v| tick_label(*v))
-                .y_label_formatter(&|v| tick_label(*v))
+                .y_label_formatter(&|v| y_tick(*v))
                 .draw()
                 .map_err(err)?
         };
@@ -378,7 +392,7 @@ fn draw_chart<DB: DrawingBackend>(
             let group = 0.8 * spacing;
             let bar = group / chart.series.len() as f64;
             for (s, series) in chart.series.iter().enumerate() {
-                let color = PATH_PALETTE[s % PATH_PALETTE.len()];
+                let color = CHART_PALETTE[s % CHART_PALETTE.len()];
                 for (k, &v) in series.values.iter().enumerate() {
                     if !drawable(v) {
                         continue;
@@ -397,7 +411,7 @@ fn draw_chart<DB: DrawingBackend>(
         ChartKind::Line => {
             let width = m.px(2.5).max(1.0) as u32;
             for (s, series) in chart.series.iter().enumerate() {
-                let color = PATH_PALETTE[s % PATH_PALETTE.len()];
+                let color = CHART_PALETTE[s % CHART_PALETTE.len()];
                 // NaN splits the line.
                 let mut run: Vec<(i32, i32)> = Vec::new();
                 for (k, &v) in series.values.iter().enumerate() {
@@ -463,7 +477,7 @@ fn draw_chart_legend<DB: DrawingBackend>(
     let y = origin[1] - legend_height(m) / 2.0;
     let mut x = origin[0];
     for (s, series) in chart.series.iter().enumerate() {
-        let color = PATH_PALETTE[s % PATH_PALETTE.len()];
+        let color = CHART_PALETTE[s % CHART_PALETTE.len()];
         match chart.kind {
             ChartKind::Bar => area
                 .draw(&Rectangle::new(

@@ -34,6 +34,21 @@ pub const PATH_PALETTE: [RGBColor; 6] = [
     RGBColor(140, 81, 10),
 ];
 
+/// Series colours of charts: the path colours, then four more, so that a
+/// ten-link network's queues stay apart.
+pub const CHART_PALETTE: [RGBColor; 10] = [
+    PATH_PALETTE[0],
+    PATH_PALETTE[1],
+    PATH_PALETTE[2],
+    PATH_PALETTE[3],
+    PATH_PALETTE[4],
+    PATH_PALETTE[5],
+    RGBColor(230, 97, 1),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
 /// Greedy colouring of a graph with `n` vertices: vertices in order of
 /// decreasing degree (Welsh-Powell), each given the least used colour that
 /// none of its coloured neighbours has. Returns a colour index per vertex;

@@ -7,9 +7,12 @@
 //! logarithmic axis (the strategies differ by orders of magnitude, the
 //! paper's Table 2), and the queue trajectories of one run.
 
+use std::path::{Path, PathBuf};
+
 use empc::traffic::closed_loop::RunRecord;
 
-use super::charts::{Chart, ChartKind, Series};
+use super::charts::{render_chart_png, Chart, ChartKind, Series};
+use super::PlotError;
 
 /// The paper's name of a strategy key (`mpc`, `oass`, `ours`).
 pub fn strategy_label(strategy: &str) -> String {
@@ -128,6 +131,61 @@ pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
             sweep.iter().map(|r| r.2).collect(),
         )),
     ]
+}
+
+/// Writes the study's figures for one scenario as PNGs into `dir`, with
+/// `prefix` (e.g. `constant-`) before each name: `changes-panels.png`
+/// (Figure 4 or 5, one panel per strategy), `changes.png` (the same in one
+/// panel), `cpu.png`, `queues-<strategy>.png` per record, and, when a sweep
+/// is given, `ns-sweep.png` (Figure 2). Returns the files written.
+pub fn write_figures(
+    dir: &Path,
+    prefix: &str,
+    scenario: &str,
+    records: &[&RunRecord],
+    sweep: Option<&[(usize, f64, f64)]>,
+) -> Result<Vec<PathBuf>, PlotError> {
+    if records.is_empty() {
+        return Err(PlotError::invalid("records", "no run to draw"));
+    }
+    let mut figures: Vec<(String, Vec<Chart>, (u32, u32))> = vec![
+        (
+            "changes-panels.png".into(),
+            changes_panels(scenario, records),
+            (1200, 400 * records.len() as u32),
+        ),
+        (
+            "changes.png".into(),
+            vec![changes_chart(scenario, records)],
+            (1200, 600),
+        ),
+        (
+            "cpu.png".into(),
+            vec![cpu_chart(scenario, records)],
+            (1200, 600),
+        ),
+    ];
+    for r in records {
+        let title = format!(
+            "{scenario} scenario, {}: queues at cycle ends",
+            strategy_label(&r.strategy)
+        );
+        figures.push((
+            format!("queues-{}.png", r.strategy),
+            vec![queue_chart(&title, r, &[])],
+            (1200, 600),
+        ));
+    }
+    if let Some(sweep) = sweep.filter(|s| !s.is_empty()) {
+        figures.push(("ns-sweep.png".into(), sweep_panels(sweep), (1200, 900)));
+    }
+    let mut written = Vec::new();
+    for (name, charts, (w, h)) in figures {
+        let path = dir.join(format!("{prefix}{name}"));
+        render_chart_png(&charts, &path, w, h)?;
+        written.push(path);
+    }
+    Ok(written)
 }
 
 #[cfg(test)]
