@@ -22,6 +22,35 @@
 //! In the SVG, each region fill carries `class="region" data-region="ID"`,
 //! each infeasible piece `class="infeasible"`, each breakpoint marker
 //! `class="breakpoint"`, so tools and tests can find them.
+//!
+//! A computed partition becomes a scene through
+//! [`PartitionScene::from_partition`] (with slices for p > 2), a trace
+//! becomes an overlay through [`path_from_trace`], and the traffic study's
+//! run records become charts through [`traffic`].
+//!
+//! ```
+//! use empc_regions::plot::{render_svg, Breakpoint, BreakpointKind, PathOverlay, PathStyle, PlotOptions, SceneBuilder};
+//!
+//! // Two regions split at x = 1, a path crossing the split.
+//! let scene = SceneBuilder::new([0.0, 0.0, 2.0, 1.0])
+//!     .title("two regions")
+//!     .axes("x1", "x2")
+//!     .cell(0, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], "{}", None)
+//!     .cell(1, vec![[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]], "{3}", None)
+//!     .path(PathOverlay {
+//!         name: "OASS homotopy".into(),
+//!         points: vec![[0.5, 0.5], [1.5, 0.5]],
+//!         breakpoints: vec![Breakpoint { at: [1.0, 0.5], text: "+3".into(), kind: BreakpointKind::Change }],
+//!         style: PathStyle::Homotopy,
+//!         start_label: Some("x(t)".into()),
+//!         end_label: Some("x(t+1)".into()),
+//!     })
+//!     .build();
+//! assert_eq!(scene.adjacency, vec![(0, 1)]);
+//! let svg = render_svg(&scene, &PlotOptions::default()).unwrap();
+//! assert_eq!(svg.matches(r#"class="region""#).count(), 2);
+//! assert_eq!(svg.matches(r#"class="breakpoint""#).count(), 1);
+//! ```
 
 pub mod charts;
 pub mod colors;
