@@ -163,4 +163,11 @@ fn bad_arguments_exit_2() {
     }
     // The valid twin.
     assert_eq!(empc(&["plot", s(&partition), "-o", &out("fig.svg")]).0, 0);
+    // A one-parameter partition has nothing to draw in a plane.
+    let one = dir.join("portfolio.json");
+    let portfolio = problem().with_file_name("ppopt-portfolio8.json");
+    assert_eq!(empc(&["regions", s(&portfolio), "-o", s(&one)]).0, 0);
+    let (code, _, err) = empc(&["plot", s(&one), "-o", &out("p1.svg")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("p >= 2"), "{err}");
 }

@@ -211,6 +211,9 @@ fn plot_error(e: PlotError) -> CliError {
 /// for p = 2.
 fn parse_slice(slice: Option<&str>, at: Option<&str>, p: usize) -> Result<Option<Slice>, CliError> {
     match (slice, at) {
+        _ if p < 2 => Err(bad_input(anyhow::anyhow!(
+            "the parameter has {p} coordinate: its partition is a set of intervals, and `empc plot` needs p >= 2"
+        ))),
         (None, None) if p == 2 => Ok(None),
         (None, None) => Err(bad_input(anyhow::anyhow!(
             "the parameter has {p} coordinates: pass --slice I,J (two of 0..{}) and --at THETA ({p} numbers)",
@@ -243,6 +246,10 @@ mod tests {
     #[test]
     fn slice_arguments() {
         assert!(parse_slice(None, None, 2).unwrap().is_none());
+        assert!(matches!(
+            parse_slice(None, None, 1),
+            Err(CliError::BadInput(_))
+        ));
         assert!(matches!(
             parse_slice(None, None, 3),
             Err(CliError::BadInput(_))

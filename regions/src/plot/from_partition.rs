@@ -136,6 +136,12 @@ impl PartitionScene {
         let problem = &partition.problem;
         let qp = &problem.problem;
         let p = qp.p();
+        if p < 2 {
+            return Err(PlotError::invalid(
+                "problem",
+                format!("the parameter has {p} coordinate: its partition is a set of intervals, and a partition picture needs p >= 2"),
+            ));
+        }
         let slice = match (&options.slice, p) {
             (Some(s), _) => {
                 let (i, j) = s.axes;
