@@ -133,6 +133,47 @@ fn scalar_colouring_has_a_value_per_region() {
                 .all(|c| c.value.is_some_and(f64::is_finite)),
             "{color:?}"
         );
+        // Cost and input are fields over each region, one number otherwise;
+        // a field at its centre is the region's value.
+        for c in &scene.cells {
+            assert_eq!(
+                c.shading.is_some(),
+                color != ColorBy::ActiveCount,
+                "{color:?}"
+            );
+            if let Some(s) = &c.shading {
+                assert_eq!(c.value, Some(s.value(s.center)));
+            }
+        }
+        // The optimal cost and z are continuous in theta: neighbours' fields
+        // agree at the vertices they share.
+        if color != ColorBy::ActiveCount {
+            let scale = scene
+                .cells
+                .iter()
+                .filter_map(|c| c.value)
+                .fold(1.0_f64, |m, v| m.max(v.abs()));
+            let by_id = |id: usize| scene.cells.iter().find(|c| c.id == id).unwrap();
+            let mut shared = 0;
+            for &(a, b) in &scene.adjacency {
+                let (ca, cb) = (by_id(a), by_id(b));
+                for &v in &ca.vertices {
+                    if empc_regions::plot::geometry::boundary_distance(&cb.vertices, v).abs() < 1e-6
+                    {
+                        shared += 1;
+                        let (fa, fb) = (ca.shading.unwrap().value(v), cb.shading.unwrap().value(v));
+                        assert!(
+                            (fa - fb).abs() <= 1e-6 * scale,
+                            "{color:?} jumps between {a} and {b} at {v:?}: {fa} vs {fb}"
+                        );
+                    }
+                }
+            }
+            assert!(
+                shared >= scene.adjacency.len(),
+                "{shared} shared vertices checked"
+            );
+        }
         let plot = PlotOptions {
             color: options.color_mode(&partition.problem),
             ..Default::default()
@@ -142,6 +183,15 @@ fn scalar_colouring_has_a_value_per_region() {
             svg.matches(r#"class="region""#).count(),
             partition.regions.len()
         );
+        let polygons = svg.matches("<polygon").count();
+        if color == ColorBy::ActiveCount {
+            assert_eq!(polygons, partition.regions.len() + scene.infeasible.len());
+        } else {
+            assert!(
+                polygons > 10 * partition.regions.len(),
+                "shaded: {polygons} polygons"
+            );
+        }
         if color == ColorBy::Cost {
             render_png(
                 &scene,

@@ -154,6 +154,15 @@ impl Frame {
         ]
     }
 
+    /// Parameter coordinates of a pixel.
+    pub(super) fn unmap(&self, q: Point) -> Point {
+        let [x0, y0, x1, y1] = self.bounds;
+        [
+            x0 + (q[0] - self.px[0]) / (self.px[2] - self.px[0]) * (x1 - x0),
+            y0 + (self.px[3] - q[1]) / (self.px[3] - self.px[1]) * (y1 - y0),
+        ]
+    }
+
     /// A polygon in pixels, cut to the axes' range.
     fn polygon(&self, poly: &[Point]) -> Vec<Point> {
         let [x0, y0, x1, y1] = self.bounds;
@@ -266,6 +275,14 @@ fn draw_scene<DB: DrawingBackend>(
                 tags,
                 Some(format!(r#"class="region" data-region="{}""#, cell.id)),
             )?;
+        }
+    }
+
+    if let (ColorMode::Value { .. }, Some(range)) = (&options.color, value_range(scene)) {
+        for (cell, poly) in scene.cells.iter().zip(&cells_px) {
+            if let (Some(field), true) = (&cell.shading, poly.len() >= 3) {
+                shade(root, &frame, poly, field, range, tags)?;
+            }
         }
     }
 
@@ -469,8 +486,59 @@ fn region_colors(scene: &PartitionScene, mode: &ColorMode) -> Vec<RGBColor> {
     }
 }
 
+/// The range of the cells' values and of their fields at the vertices.
 fn value_range(scene: &PartitionScene) -> Option<ValueRange> {
-    ValueRange::of(scene.cells.iter().filter_map(|c| c.value))
+    let fields = scene
+        .cells
+        .iter()
+        .filter_map(|c| c.shading.as_ref().map(|s| (s, &c.vertices)))
+        .flat_map(|(s, vs)| vs.iter().map(move |&v| s.value(v)));
+    ValueRange::of(scene.cells.iter().filter_map(|c| c.value).chain(fields))
+}
+
+/// Subdivisions per edge of each fan triangle when shading a field.
+const SHADE_STEPS: usize = 4;
+
+/// Fills a cell (pixels) with its field: a fan of triangles from the
+/// centroid, each cut into `SHADE_STEPS^2` small triangles coloured by the
+/// field at their centroids. Drawn over the region's own fill.
+fn shade<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    poly: &[Point],
+    field: &super::Shading,
+    range: ValueRange,
+    tags: &mut SvgTags,
+) -> DrawResult {
+    let center = geometry::centroid(poly);
+    let n = SHADE_STEPS;
+    for k in 0..poly.len() {
+        let (a, b, c) = (center, poly[k], poly[(k + 1) % poly.len()]);
+        let at = |i: usize, j: usize| {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            [
+                a[0] + s * (b[0] - a[0]) + t * (c[0] - a[0]),
+                a[1] + s * (b[1] - a[1]) + t * (c[1] - a[1]),
+            ]
+        };
+        for i in 0..n {
+            for j in 0..n - i {
+                let mut triangles = vec![[at(i, j), at(i + 1, j), at(i, j + 1)]];
+                if i + j + 1 < n {
+                    triangles.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+                for t in triangles {
+                    let mid = [
+                        (t[0][0] + t[1][0] + t[2][0]) / 3.0,
+                        (t[0][1] + t[1][1] + t[2][1]) / 3.0,
+                    ];
+                    let color = colors::viridis(range.unit(field.value(frame.unmap(mid))));
+                    fill(root, &t, color, tags, None)?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Distinct path names in order of first appearance.

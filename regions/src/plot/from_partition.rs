@@ -16,7 +16,7 @@ use nalgebra::DVector;
 
 use super::geometry::{self, Point};
 use super::scene::padded_bounds;
-use super::{Cell, ColorMode, PartitionScene, PlotError};
+use super::{Cell, ColorMode, PartitionScene, PlotError, Shading};
 use crate::partition::Partition;
 use crate::polytope::Polytope;
 
@@ -200,12 +200,17 @@ impl PartitionScene {
                 LabelMode::ActiveSet => region.active_set.to_string(),
                 LabelMode::None => String::new(),
             };
-            let value = region_value(partition, region, &vertices, &slice, options.color);
+            let shading = region_shading(partition, region, &vertices, &slice, options.color);
+            let value = match options.color {
+                ColorBy::ActiveCount => Some(region.active_set.len() as f64),
+                _ => shading.map(|s| s.value(s.center)),
+            };
             cells.push(Cell {
                 id: region.id,
                 vertices,
                 label,
                 value,
+                shading,
             });
         }
         if cells.is_empty() {
@@ -279,41 +284,45 @@ impl PartitionScene {
     }
 }
 
-/// The scalar of a region, evaluated at its polygon's pole of
-/// inaccessibility (lifted back to the full parameter for a slice): a point
-/// well inside, so that the value belongs to the region.
-fn region_value(
+/// The cost or input of a region as a field over its polygon (lifted back
+/// to the full parameter for a slice), centred at the polygon's pole of
+/// inaccessibility; None for the colourings that are one number per region.
+fn region_shading(
     partition: &Partition,
     region: &crate::region::CriticalRegion,
     vertices: &[Point],
     slice: &Slice,
     color: ColorBy,
-) -> Option<f64> {
-    let point = || {
-        let b = geometry::bbox(vertices).unwrap_or([0.0; 4]);
-        let precision = 1e-3 * (b[2] - b[0]).max(b[3] - b[1]);
-        let (pole, _) = geometry::pole_of_inaccessibility(vertices, precision);
-        let mut theta = if slice.at.len() == partition.problem.problem.p() {
+) -> Option<Shading> {
+    let qp = &partition.problem.problem;
+    let b = geometry::bbox(vertices)?;
+    let extent = (b[2] - b[0]).max(b[3] - b[1]);
+    let (pole, _) = geometry::pole_of_inaccessibility(vertices, 1e-3 * extent);
+    let lift = |p: [f64; 2]| {
+        let mut theta = if slice.at.len() == qp.p() {
             slice.at.clone()
         } else {
-            DVector::zeros(partition.problem.problem.p())
+            DVector::zeros(qp.p())
         };
-        theta[slice.axes.0] = pole[0];
-        theta[slice.axes.1] = pole[1];
+        theta[slice.axes.0] = p[0];
+        theta[slice.axes.1] = p[1];
         theta
     };
+    let step = (extent / 2.0).max(f64::MIN_POSITIVE);
     match color {
-        ColorBy::Region => None,
-        ColorBy::ActiveCount => Some(region.active_set.len() as f64),
-        ColorBy::Cost => {
-            let theta = point();
-            let z = region.law.primal(&theta);
-            Some(partition.problem.problem.objective(&z, &theta))
+        ColorBy::Region | ColorBy::ActiveCount => None,
+        ColorBy::Cost => Some(Shading::fit(
+            |p| {
+                let theta = lift(p);
+                qp.objective(&region.law.primal(&theta), &theta)
+            },
+            pole,
+            step,
+        )),
+        ColorBy::Input(k) if k < qp.n() => {
+            Some(Shading::fit(|p| region.law.primal(&lift(p))[k], pole, step))
         }
-        ColorBy::Input(k) => {
-            let theta = point();
-            region.law.primal(&theta).get(k).copied()
-        }
+        ColorBy::Input(_) => None,
     }
 }
 

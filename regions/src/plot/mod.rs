@@ -120,6 +120,47 @@ pub struct Cell {
     pub label: String,
     /// The scalar for [`ColorMode::Value`] colouring (None: drawn grey).
     pub value: Option<f64>,
+    /// The scalar as a field over the cell (a quadratic: the optimal cost
+    /// of an mpQP region, or an affine input), for smooth shading in
+    /// [`ColorMode::Value`]; None: one colour from `value`.
+    pub shading: Option<Shading>,
+}
+
+/// A quadratic field `c + a u + b v + d u^2 + e u v + g v^2` in the local
+/// coordinates `u = (x - center_x) / step`, `v = (y - center_y) / step`
+/// (local, so that large parameter values do not cancel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shading {
+    pub center: [f64; 2],
+    pub step: f64,
+    /// `[c, a, b, d, e, g]`.
+    pub coefficients: [f64; 6],
+}
+
+impl Shading {
+    /// The field at a point.
+    pub fn value(&self, p: [f64; 2]) -> f64 {
+        let u = (p[0] - self.center[0]) / self.step;
+        let v = (p[1] - self.center[1]) / self.step;
+        let [c, a, b, d, e, g] = self.coefficients;
+        c + a * u + b * v + d * u * u + e * u * v + g * v * v
+    }
+
+    /// The quadratic through six evaluations of `f` around `center`
+    /// (exact when f is a quadratic, as the optimal cost is on a region).
+    pub fn fit(f: impl Fn([f64; 2]) -> f64, center: [f64; 2], step: f64) -> Self {
+        let at = |u: f64, v: f64| f([center[0] + u * step, center[1] + v * step]);
+        let c = at(0.0, 0.0);
+        let (px, mx, py, my) = (at(1.0, 0.0), at(-1.0, 0.0), at(0.0, 1.0), at(0.0, -1.0));
+        let (a, d) = ((px - mx) / 2.0, (px + mx - 2.0 * c) / 2.0);
+        let (b, g) = ((py - my) / 2.0, (py + my - 2.0 * c) / 2.0);
+        let e = at(1.0, 1.0) - c - a - b - d - g;
+        Self {
+            center,
+            step,
+            coefficients: [c, a, b, d, e, g],
+        }
+    }
 }
 
 /// How an overlay path is drawn.
@@ -404,6 +445,7 @@ mod tests {
             vertices: vec![[0.0, 0.0], [1.0, f64::NAN], [0.0, 1.0]],
             label: String::new(),
             value: None,
+            shading: None,
         });
         let err = scene.validate().unwrap_err();
         assert!(
@@ -418,6 +460,20 @@ mod tests {
         scene.adjacency.clear();
         scene.bounds = [1.0, 0.0, 1.0, 1.0];
         assert!(scene.validate().is_err());
+    }
+
+    #[test]
+    fn shading_fits_a_quadratic_exactly() {
+        let f = |p: [f64; 2]| {
+            3.0 + 2.0 * p[0] - p[1] + 0.5 * p[0] * p[0] + 0.25 * p[0] * p[1] - 2.0 * p[1] * p[1]
+        };
+        let s = Shading::fit(f, [100.0, -40.0], 7.0);
+        for p in [[0.0, 0.0], [120.0, -30.0], [95.5, -41.0]] {
+            assert!(
+                (s.value(p) - f(p)).abs() <= 1e-9 * f(p).abs().max(1.0),
+                "{p:?}"
+            );
+        }
     }
 
     #[test]

@@ -53,6 +53,7 @@ impl SceneBuilder {
             vertices,
             label: label.into(),
             value,
+            shading: None,
         });
         self
     }
