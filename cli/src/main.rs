@@ -2,6 +2,7 @@
 //! context; exit code 2 for bad input, 1 for failed checks, 0 otherwise.
 
 mod commands;
+mod html;
 mod output;
 
 use std::process::ExitCode;
@@ -31,6 +32,8 @@ enum Command {
     Condense(commands::condense::CondenseArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
     Example(commands::example::ExampleArgs),
+    /// Write the interactive teaching page of a partition and OASS traces.
+    Html(commands::html::HtmlArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => commands::solve::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
+        Command::Html(args) => commands::html::run(args),
     };
     match result {
         Ok(code) => code,

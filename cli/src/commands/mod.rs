@@ -2,6 +2,7 @@
 
 pub mod condense;
 pub mod example;
+pub mod html;
 pub mod info;
 pub mod regions;
 pub mod solve;

@@ -1,0 +1,324 @@
+// page.js: state and interaction. The reader points at the plot (region
+// readout), clicks two points or picks a saved trace (a path), and steps
+// through the crossings with the buttons or the keys. `#selftest` in the
+// address makes the page step through the first trace by keyboard events
+// and write what it visited into the hidden element #selftest for the
+// browser test.
+"use strict";
+
+(() => {
+  const data = JSON.parse(document.getElementById("empc-data").textContent);
+  const problem = data.partition.problem;
+  const regions = data.partition.regions;
+  const words = Words.make(problem);
+  const $ = (id) => document.getElementById(id);
+  const svg = $("plot");
+  const ctx = Draw.setup(svg, Geo.viewBox(problem, regions), words);
+  const shapes = Draw.regions(ctx, data, words);
+  Draw.legend($("legend"));
+
+  const state = { source: "user", theta0: null, theta1: null, crossings: [], changes: [], events: [], trace: null, current: -1, ns: Math.max(1, data.ns | 0) };
+  const h = (tag, text, cls) => {
+    const e = document.createElement(tag);
+    if (text !== undefined) e.textContent = text;
+    if (cls) e.className = cls;
+    return e;
+  };
+
+  // 1. Region readout at a point.
+  function showRegion(theta, how) {
+    const body = $("region-body");
+    body.replaceChildren();
+    const id = Geo.locate(regions, theta);
+    body.appendChild(h("p", how + " θ = " + Words.vec(theta), "where"));
+    shapes.forEach((s) => s.classList.toggle("selected", +s.dataset.region === id));
+    if (id === null) {
+      body.appendChild(h("p", "Outside every region: QP(θ) is infeasible here (or θ is outside the parameter set)."));
+      return;
+    }
+    const r = regions[id];
+    const law = Geo.law(problem, r, theta);
+    body.appendChild(h("p", "Region " + id + " · active set " + words.set(r.active_set), "region-title"));
+    const dl = h("dl");
+    const item = (k, v) => {
+      dl.appendChild(h("dt", k));
+      dl.appendChild(h("dd", v));
+    };
+    item("z(θ) = Kθ + k", Words.vec(law.z));
+    item("objective ½z'Hz + (f + Fθ)'z", Words.num(law.objective));
+    body.appendChild(dl);
+    if (r.active_set.length > 0) {
+      body.appendChild(h("p", "Active rows and their multipliers λ(θ) = Lθ + l:"));
+      const ul = h("ul", undefined, "rows");
+      r.active_set.forEach((row, k) => ul.appendChild(h("li", words.row(row) + "   λ = " + Words.num(law.lambda[k]))));
+      body.appendChild(ul);
+    } else {
+      body.appendChild(h("p", "No constraint is active: z(θ) is the unconstrained minimizer."));
+    }
+  }
+
+  // 2. A path and its crossings.
+  function setPath(theta0, theta1, trace) {
+    state.theta0 = theta0;
+    state.theta1 = theta1;
+    state.trace = trace;
+    state.events = trace ? trace.events : [];
+    state.current = -1;
+    if (theta0 && theta1) {
+      state.crossings = Geo.crossings(regions, theta0, theta1).crossings;
+    } else {
+      state.crossings = [];
+    }
+    state.changes = Geo.changes(state.crossings);
+    render();
+  }
+
+  function stepTo(k) {
+    if (!state.theta1) return;
+    state.current = Math.max(-1, Math.min(state.crossings.length - 1, k));
+    render();
+  }
+
+  const tauOk = (a, b) => Math.abs(a - b) <= 1e-6;
+  const sameChange = (g, e) => g && e && g.row === e.row && g.kind === e.kind && tauOk(g.tau, e.tau);
+
+  function render() {
+    const view = { ...state, events: state.trace ? state.events : [] };
+    const markers = Draw.path(ctx, view, words);
+    markers.forEach((mk, k) => {
+      mk.addEventListener("click", (ev) => {
+        ev.stopPropagation();
+        stepTo(k);
+      });
+    });
+    const c = state.crossings[state.current];
+    shapes.forEach((s) => s.classList.toggle("highlight", c !== undefined && +s.dataset.region === c.to));
+    renderSummary();
+    renderStep();
+    renderList();
+    renderCompare();
+    renderRealtime();
+    $("computed").textContent = JSON.stringify({
+      regions_drawn: svg.querySelectorAll("[data-region]").length,
+      source: state.source,
+      crossings: state.crossings.map((x) => ({ tau: x.tau, from: x.from, to: x.to, added: x.added, removed: x.removed })),
+      changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
+    });
+  }
+
+  function renderSummary() {
+    const p = $("path-summary");
+    if (!state.theta0) p.textContent = "No path yet: click a start point θ₀ in the plot, then an end point θ₁ (or pick a saved trace).";
+    else if (!state.theta1) p.textContent = "Start θ₀ = " + Words.vec(state.theta0) + ". Now click the end point θ₁.";
+    else p.textContent = "From θ₀ = " + Words.vec(state.theta0) + " to θ₁ = " + Words.vec(state.theta1) + ": " + state.crossings.length + " facet crossing" + (state.crossings.length === 1 ? "" : "s") + ".";
+    for (const id of ["first", "prev", "next", "last"]) $(id).disabled = !state.theta1 || state.crossings.length === 0;
+  }
+
+  function renderStep() {
+    const box = $("step");
+    box.replaceChildren();
+    if (!state.theta1) return;
+    if (state.current < 0) {
+      const start = Geo.locate(regions, state.theta0);
+      box.appendChild(h("p", "τ = 0: " + (start === null ? "θ₀ is outside the feasible parameter set." : "region " + start + ", active set " + words.set(regions[start].active_set) + "."), "step-head"));
+      box.appendChild(h("p", "Press Next (→) to move to the first crossing."));
+      return;
+    }
+    const c = state.crossings[state.current];
+    box.appendChild(h("p", "Crossing " + (state.current + 1) + " of " + state.crossings.length + " · τ = " + Words.num(c.tau) + " · θ = " + Words.vec(c.theta), "step-head"));
+    box.appendChild(h("p", words.crossing(c) + "."));
+    if (c.to !== null) box.appendChild(h("p", "New active set " + words.set(regions[c.to].active_set) + " (region " + c.to + ")."));
+    if (c.facet) box.appendChild(h("p", "Facet of region " + c.from + ": " + words.origin(c.facet) + ".", "aside"));
+    if (state.trace) {
+      const mine = state.changes.map((g, i) => [g, i]).filter(([g]) => g.crossing === state.current);
+      for (const [g, i] of mine) {
+        const e = state.events[i];
+        const ok = sameChange(g, e);
+        box.appendChild(h("p", (ok ? "✓ the OASS trace makes the same change: " : "✗ the OASS trace differs here: ") + (e ? words.event(e) + " at τ = " + Words.num(e.tau) : "no event left"), ok ? "agree" : "disagree"));
+      }
+    }
+  }
+
+  function renderList() {
+    const ol = $("crossing-list");
+    ol.replaceChildren();
+    state.crossings.forEach((c, k) => {
+      const li = h("li");
+      const b = h("button", "τ = " + Words.num(c.tau) + ": " + (c.to === null ? "leaves the feasible set" : c.from === null ? "re-enters" : [...c.removed.map((r) => "−" + r), ...c.added.map((r) => "+" + r)].join(" ") + " → region " + c.to), k === state.current ? "current" : "");
+      b.addEventListener("click", () => stepTo(k));
+      li.appendChild(b);
+      ol.appendChild(li);
+    });
+  }
+
+  function renderCompare() {
+    const section = $("trace-section");
+    section.hidden = !state.trace;
+    if (!state.trace) return;
+    const v = state.trace.verdict;
+    const verdict = $("verdict");
+    verdict.textContent = "Verifier (Clarabel reference, KKT, event checks): " + v.summary;
+    verdict.className = v.ok ? "agree" : "disagree";
+    const table = $("compare");
+    table.replaceChildren();
+    const head = h("tr");
+    for (const t of ["#", "partition: τ", "change", "OASS trace: τ", "change", ""]) head.appendChild(h("th", t));
+    table.appendChild(head);
+    const n = Math.max(state.changes.length, state.events.length);
+    let agree = 0;
+    for (let i = 0; i < n; i++) {
+      const g = state.changes[i];
+      const e = state.events[i];
+      const ok = sameChange(g, e);
+      if (ok) agree++;
+      const tr = h("tr", undefined, ok ? "" : "disagree");
+      const change = (x) => (x ? (x.kind === "added" ? "+ row " : "− row ") + x.row : "—");
+      for (const t of [String(i + 1), g ? Words.num(g.tau) : "—", change(g), e ? Words.num(e.tau) : "—", change(e), ok ? "✓" : "✗"]) tr.appendChild(h("td", t));
+      table.appendChild(tr);
+    }
+    $("compare-summary").textContent = n === 0 ? "Neither the partition nor the trace has a change on this path." : agree === n ? "All " + n + " active-set changes of the trace are exactly the region boundaries crossed." : agree + " of " + n + " changes agree.";
+  }
+
+  function renderRealtime() {
+    const body = $("realtime-body");
+    body.replaceChildren();
+    $("ns").value = state.ns;
+    if (!state.theta1) {
+      body.appendChild(h("p", "Draw or pick a path to see its sample intervals."));
+      return;
+    }
+    const ns = state.ns;
+    const counts = new Array(ns).fill(0);
+    for (const g of state.changes) counts[Geo.intervalOf(g.tau, ns)]++;
+    const split = state.trace && state.trace.split && state.trace.split.ns === ns ? state.trace.split : null;
+    const table = h("table");
+    const head = h("tr");
+    for (const t of ["interval", "τ range", "changes (partition)", split ? "OASS changes" : ""]) if (t) head.appendChild(h("th", t));
+    table.appendChild(head);
+    counts.forEach((cnt, k) => {
+      const tr = h("tr", undefined, k === ns - 1 ? "last" : "");
+      tr.appendChild(h("td", String(k + 1) + (k === ns - 1 ? " (last)" : "")));
+      tr.appendChild(h("td", Words.num(k / ns) + " – " + Words.num((k + 1) / ns)));
+      tr.appendChild(h("td", String(cnt)));
+      if (split) tr.appendChild(h("td", k < split.changes.length ? String(split.changes[k]) : "—"));
+      table.appendChild(tr);
+    });
+    const total = state.changes.length;
+    body.appendChild(h("p", "The cycle is cut into n_s = " + ns + " sample intervals; the solver follows one sub-path per interval, and only the changes of the last interval delay the control action: " + counts[ns - 1] + " of " + total + " left for the last interval.", "step-head"));
+    body.appendChild(table);
+    if (state.trace && !split) body.appendChild(h("p", "OASS counts were computed for n_s = " + (state.trace.split ? state.trace.split.ns : "—") + " (empc html --ns); change n_s back to compare.", "aside"));
+    if (split && split.status !== "reached") body.appendChild(h("p", "The split run stopped: " + split.status, "disagree"));
+  }
+
+  // 3. Path sources: the saved traces, or the reader's two clicks.
+  const select = $("path-source");
+  data.traces.forEach((t, k) => {
+    const o = h("option", "Trace " + (k + 1) + ": " + t.name + " (" + (t.verdict.ok ? "verified" : "verification FAILED") + ")");
+    o.value = "trace:" + k;
+    select.appendChild(o);
+  });
+  const mine = h("option", "My path: click two points in the plot");
+  mine.value = "user";
+  select.appendChild(mine);
+
+  function useSource(value) {
+    state.source = value;
+    select.value = value;
+    if (value.startsWith("trace:")) {
+      const t = data.traces[+value.slice(6)];
+      setPath(t.trace.theta_from, t.trace.theta_to, t);
+    } else {
+      setPath(null, null, null);
+    }
+  }
+  select.addEventListener("change", () => useSource(select.value));
+
+  function pick(theta) {
+    if (state.source !== "user" || !state.theta0 || state.theta1) {
+      state.source = "user";
+      select.value = "user";
+      setPath(theta, null, null);
+    } else {
+      setPath(state.theta0, theta, null);
+    }
+    showRegion(theta, "Picked");
+  }
+
+  const pointer = (ev) => {
+    const p = svg.createSVGPoint();
+    p.x = ev.clientX;
+    p.y = ev.clientY;
+    const q = p.matrixTransform(svg.getScreenCTM().inverse());
+    return ctx.fromScreen([q.x, q.y]);
+  };
+  svg.addEventListener("mousemove", (ev) => {
+    const theta = pointer(ev);
+    Draw.probe(ctx, theta);
+    showRegion(theta, "Under the pointer:");
+  });
+  svg.addEventListener("click", (ev) => pick(pointer(ev)));
+  shapes.forEach((s) => {
+    const r = regions[+s.dataset.region];
+    s.addEventListener("focus", () => showRegion(r.chebyshev.center, "Region centre:"));
+    s.addEventListener("keydown", (ev) => {
+      if (ev.key === "Enter" || ev.key === " ") {
+        ev.preventDefault();
+        ev.stopPropagation();
+        pick(r.chebyshev.center);
+      }
+    });
+  });
+
+  // 4. Buttons and keys.
+  $("first").addEventListener("click", () => stepTo(0));
+  $("prev").addEventListener("click", () => stepTo(state.current - 1));
+  $("next").addEventListener("click", () => stepTo(state.current + 1));
+  $("last").addEventListener("click", () => stepTo(state.crossings.length - 1));
+  $("clear").addEventListener("click", () => useSource("user"));
+  $("ns").addEventListener("change", () => {
+    const v = Math.round(+$("ns").value);
+    state.ns = Number.isFinite(v) && v >= 1 ? Math.min(v, 200) : 1;
+    render();
+  });
+  document.addEventListener("keydown", (ev) => {
+    const tag = ev.target && ev.target.tagName ? ev.target.tagName.toLowerCase() : "";
+    if (tag === "input" || tag === "select" || tag === "textarea") return;
+    const keys = {
+      ArrowRight: () => stepTo(state.current + 1),
+      n: () => stepTo(state.current + 1),
+      ArrowLeft: () => stepTo(state.current - 1),
+      p: () => stepTo(state.current - 1),
+      Home: () => stepTo(-1),
+      End: () => stepTo(state.crossings.length - 1),
+      Escape: () => useSource("user"),
+    };
+    if (keys[ev.key]) {
+      ev.preventDefault();
+      keys[ev.key]();
+    }
+  });
+
+  useSource(data.traces.length > 0 ? "trace:0" : "user");
+  if (data.traces.length === 0) showRegion(regions[0].chebyshev.center, "Region centre:");
+  else showRegion(data.traces[0].trace.theta_from, "At θ₀:");
+
+  // 5. Self-test for the browser test: step through by keyboard events.
+  if (location.hash === "#selftest") {
+    const visited = [];
+    const press = (key) => document.dispatchEvent(new KeyboardEvent("keydown", { key, bubbles: true }));
+    press("Home");
+    for (let k = 0; k <= state.crossings.length; k++) {
+      press("ArrowRight");
+      const marker = svg.querySelector("[data-crossing].current");
+      const c = state.crossings[state.current];
+      visited.push({ marker: marker ? +marker.dataset.crossing : null, tau: c ? c.tau : null, added: c ? c.added : [], removed: c ? c.removed : [], text: $("step").textContent });
+    }
+    $("selftest").textContent = JSON.stringify({
+      regions_drawn: svg.querySelectorAll("[data-region]").length,
+      crossing_markers: svg.querySelectorAll("[data-crossing]").length,
+      changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
+      visited,
+      csp_violations: window.empcCspViolations || [],
+    });
+  }
+})();

@@ -1,0 +1,120 @@
+//! Shared set-up of the page tests: the built-in traffic2d example (N = 2,
+//! it carries row labels), its partition through `empc regions`, an OASS
+//! trace across it written with the online solver, and the page through
+//! `empc html`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use empc::oass::{Budget, OnlineSolver};
+use empc::trace::Trace;
+use empc::Tolerances;
+use empc_regions::Partition;
+use nalgebra::DVector;
+
+pub fn empc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_empc"))
+}
+
+/// A fresh directory for one test's files.
+pub fn work_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// What one page was built from.
+pub struct Fixture {
+    pub partition_path: PathBuf,
+    pub partition: Partition,
+    pub trace_path: PathBuf,
+    pub trace: Trace,
+    pub page: PathBuf,
+    /// What `empc html` printed.
+    pub stdout: String,
+}
+
+/// The OASS trace between two region centres: the pair of centres with the
+/// smallest and the largest theta_1 + theta_2, a path across the partition.
+pub fn oass_trace(partition: &Partition) -> Trace {
+    let tol = Tolerances::default();
+    let sum = |i: usize| partition.regions[i].chebyshev_center.sum();
+    let ids: Vec<usize> = (0..partition.regions.len()).collect();
+    let lo = *ids
+        .iter()
+        .min_by(|&&a, &&b| sum(a).total_cmp(&sum(b)))
+        .unwrap();
+    let hi = *ids
+        .iter()
+        .max_by(|&&a, &&b| sum(a).total_cmp(&sum(b)))
+        .unwrap();
+    let from: DVector<f64> = partition.regions[lo].chebyshev_center.clone();
+    let to: DVector<f64> = partition.regions[hi].chebyshev_center.clone();
+    let qp = &partition.problem.problem;
+    let mut solver = OnlineSolver::new(qp, tol);
+    solver.cold_start(&from).unwrap();
+    let initial = solver.solution().clone();
+    let h = solver.homotopy(&to, Budget::unlimited()).unwrap();
+    h.to_trace(&from, &to, &initial, &partition.problem.name)
+}
+
+/// Example, partition, trace and page in `dir`, with `extra` arguments for
+/// `empc html`.
+pub fn build(dir: &Path, extra: &[&str]) -> Fixture {
+    let problem = dir.join("traffic2d-N2.json");
+    run_ok(
+        empc()
+            .args(["example", "traffic2d", "--horizon", "2", "-o"])
+            .arg(&problem),
+    );
+    let partition_path = dir.join("partition.json");
+    run_ok(
+        empc()
+            .arg("regions")
+            .arg(&problem)
+            .arg("-o")
+            .arg(&partition_path),
+    );
+    let partition = Partition::read(&partition_path).unwrap();
+    let trace = oass_trace(&partition);
+    let trace_path = dir.join("trace.json");
+    trace.write(&trace_path).unwrap();
+    let page = dir.join("oass.html");
+    let stdout = run_ok(
+        empc()
+            .arg("html")
+            .arg(&partition_path)
+            .arg("--trace")
+            .arg(&trace_path)
+            .args(extra)
+            .arg("-o")
+            .arg(&page),
+    );
+    Fixture {
+        partition_path,
+        partition,
+        trace_path,
+        trace,
+        page,
+        stdout,
+    }
+}
+
+/// The text between `open` (inclusive of its end) and the next `close`.
+pub fn between<'a>(text: &'a str, open: &str, close: &str) -> Option<&'a str> {
+    let start = text.find(open)? + open.len();
+    let end = text[start..].find(close)? + start;
+    Some(&text[start..end])
+}
