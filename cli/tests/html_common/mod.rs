@@ -3,6 +3,9 @@
 //! trace across it written with the online solver, and the page through
 //! `empc html`.
 
+// Each test binary uses its own subset of the fixture.
+#![allow(dead_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -59,11 +59,12 @@ const Draw = (() => {
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: clipId }, defs);
     el("rect", { x: M.left, y: M.top, width: W - M.left - M.right, height: H - M.top - M.bottom }, cp);
+    const setLayer = el("g", { class: "parameter-set", "clip-path": "url(#" + clipId + ")" }, svg);
     const regionsLayer = el("g", { class: "regions", "clip-path": "url(#" + clipId + ")" }, svg);
     const labelsLayer = el("g", { class: "region-labels", "aria-hidden": "true" }, svg);
     const pathLayer = el("g", { class: "path-layer", "clip-path": "url(#" + clipId + ")" }, svg);
     const markLayer = el("g", { class: "marks" }, svg);
-    return { svg, lo, hi, toScreen, fromScreen, regionsLayer, labelsLayer, pathLayer, markLayer, sx, sy };
+    return { svg, lo, hi, toScreen, fromScreen, setLayer, regionsLayer, labelsLayer, pathLayer, markLayer, sx, sy };
   }
 
   const pointsAttr = (ctx, poly) => poly.map((p) => ctx.toScreen(p).map((v) => v.toFixed(2)).join(",")).join(" ");
@@ -71,6 +72,12 @@ const Draw = (() => {
   // One polygon per region (data-region = id), focusable, with its id as a
   // label where it fits.
   function regions(ctx, data, words) {
+    const problem = data.partition.problem;
+    const set = Geo.polygon(problem.theta_A, problem.theta_b, ctx.lo, ctx.hi);
+    if (set.length > 2) {
+      const s = el("polygon", { points: pointsAttr(ctx, set), class: "infeasible" }, ctx.setLayer);
+      title(s, "inside the parameter set but outside every region: QP(θ) is infeasible here");
+    }
     const shapes = [];
     for (const r of data.partition.regions) {
       const poly = Geo.polygon(r.polytope.A, r.polytope.b, ctx.lo, ctx.hi);
@@ -171,7 +178,8 @@ const Draw = (() => {
   function legend(container) {
     const items = [
       ["region", "a critical region (colours only tell neighbours apart; the number is its id)"],
-      ["path", "the straight homotopy θ(τ) = θ₀ + τ (θ₁ − θ₀)"],
+      ["infeasible", "parameter set where QP(θ) has no solution (no region)"],
+      ["path", "the straight homotopy θ(τ) = θ₀ + τ (θ₁ − θ₀); sub-paths alternate black and blue"],
       ["crossing", "a facet crossing computed from the partition (step through them)"],
       ["oass-event", "an active-set change recorded in the OASS trace"],
       ["interval-tick", "end of a sample interval (real-time variant); the last interval is drawn thick"],
@@ -182,6 +190,7 @@ const Draw = (() => {
       s.setAttribute("viewBox", "0 0 28 18");
       s.setAttribute("aria-hidden", "true");
       if (cls === "region") el("rect", { x: 2, y: 2, width: 24, height: 14, fill: "#aec7e8", class: "swatch-region" }, s);
+      if (cls === "infeasible") el("rect", { x: 2, y: 2, width: 24, height: 14, class: "infeasible" }, s);
       if (cls === "path") el("line", { x1: 2, y1: 9, x2: 26, y2: 9, class: "path" }, s);
       if (cls === "crossing") el("circle", { cx: 14, cy: 9, r: 5, class: "crossing" }, s);
       if (cls === "oass-event") el("rect", { x: 9, y: 4, width: 10, height: 10, transform: "rotate(45 14 9)", class: "oass-event" }, s);

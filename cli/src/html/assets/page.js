@@ -313,12 +313,18 @@
       const c = state.crossings[state.current];
       visited.push({ marker: marker ? +marker.dataset.crossing : null, tau: c ? c.tau : null, added: c ? c.added : [], removed: c ? c.removed : [], text: $("step").textContent });
     }
-    $("selftest").textContent = JSON.stringify({
+    const record = {
       regions_drawn: svg.querySelectorAll("[data-region]").length,
       crossing_markers: svg.querySelectorAll("[data-crossing]").length,
       changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
       visited,
-      csp_violations: window.empcCspViolations || [],
-    });
+    };
+    // Violation events arrive as later tasks: rewrite the record on each.
+    const write = () => {
+      $("selftest").textContent = JSON.stringify({ ...record, csp_violations: window.empcCspViolations || [] });
+    };
+    write();
+    document.addEventListener("securitypolicyviolation", () => setTimeout(write, 0));
+    window.addEventListener("load", write);
   }
 })();

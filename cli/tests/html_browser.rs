@@ -1,0 +1,204 @@
+//! The page in a real browser: Debian's `chromium`, headless. The page is
+//! opened with `#selftest`, which makes it step through the saved trace's
+//! path by dispatching the same key events a reader presses (Home, then →
+//! past the end) and write what it visited into a hidden element; the test
+//! reads it back from `--dump-dom`. Asserted: one shape per region, the
+//! crossings visited in order are the OASS trace's event rows (computed by
+//! the online solver on the Rust side), no Content-Security-Policy
+//! violation (the policy forbids every fetch, so any request would show up
+//! as one) and no src/href attribute at all. A copy of the page with an
+//! injected remote image shows that a request is caught. A screenshot is
+//! written for people to look at.
+//!
+//! Skipped, with a message, when no chromium is installed (set
+//! `EMPC_CHROMIUM` to use another binary).
+
+mod html_common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use html_common::{between, build, work_dir};
+use serde_json::Value;
+
+/// The browser binary, if any.
+fn chromium() -> Option<PathBuf> {
+    if let Some(path) = std::env::var_os("EMPC_CHROMIUM") {
+        return Some(PathBuf::from(path));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|dir| ["chromium", "chromium-browser"].map(|name| dir.join(name)))
+        .find(|p| p.is_file())
+}
+
+/// Runs headless chromium on `url` with `extra` flags and returns stdout.
+/// A browser that hangs is killed after two minutes (a guard, not a
+/// timing assertion).
+fn run_chromium(browser: &Path, profile: &Path, url: &str, extra: &[String]) -> String {
+    let mut child = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--hide-scrollbars",
+            "--virtual-time-budget=5000",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(extra)
+        .arg(url)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("chromium starts");
+    let started = Instant::now();
+    let mut stdout = child.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut stdout, &mut text).unwrap();
+        text
+    });
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "chromium exited with {status}");
+            break;
+        }
+        if started.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("chromium did not finish on {url}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    reader.join().unwrap()
+}
+
+fn unescape(text: &str) -> String {
+    text.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&amp;", "&")
+}
+
+/// The self-test record of a dumped DOM.
+fn selftest(dom: &str) -> Value {
+    let raw = between(dom, r#"<pre id="selftest" hidden="">"#, "</pre>")
+        .unwrap_or_else(|| panic!("no #selftest element in the DOM:\n{dom}"));
+    serde_json::from_str(&unescape(raw)).unwrap_or_else(|e| panic!("{e}: {raw}"))
+}
+
+#[test]
+fn stepping_in_chromium_visits_the_oass_events() {
+    let Some(browser) = chromium() else {
+        eprintln!(
+            "skipping html_browser: no chromium on PATH (apt-get install -y chromium, or set EMPC_CHROMIUM)"
+        );
+        return;
+    };
+    let dir = work_dir("html_browser");
+    let fx = build(&dir, &["--ns", "3"]);
+    let url = format!("file://{}#selftest", fx.page.display());
+    let profile = dir.join("profile");
+    let dom = run_chromium(&browser, &profile, &url, &["--dump-dom".into()]);
+    let record = selftest(&dom);
+
+    // One shape per region, in the record and in the DOM itself.
+    let regions = fx.partition.regions.len();
+    assert_eq!(record["regions_drawn"], regions, "{record}");
+    assert_eq!(dom.matches("data-region=\"").count(), regions);
+
+    // The trace's changes, as the online solver wrote them.
+    let events: Vec<(f64, usize, &str)> = fx
+        .trace
+        .steps
+        .iter()
+        .filter_map(|s| match s.event {
+            empc::trace::TraceEvent::Added { row } => Some((s.tau_to, row, "added")),
+            empc::trace::TraceEvent::Removed { row } => Some((s.tau_to, row, "removed")),
+            _ => None,
+        })
+        .collect();
+    assert!(events.len() >= 2, "{events:?}");
+    let markers = record["crossing_markers"].as_u64().unwrap() as usize;
+    assert_eq!(dom.matches("data-crossing=\"").count(), markers);
+
+    // Stepping: markers 0, 1, ... in order, then the last one stays; each
+    // visited crossing's rows, flattened, are the trace's event rows.
+    let visited = record["visited"].as_array().unwrap();
+    assert_eq!(visited.len(), markers + 1);
+    let mut walked = Vec::new();
+    for (k, v) in visited.iter().enumerate() {
+        assert_eq!(v["marker"], k.min(markers - 1), "step {k}: {v}");
+        if k < markers {
+            let tau = v["tau"].as_f64().unwrap();
+            for (key, kind) in [("removed", "removed"), ("added", "added")] {
+                for row in v[key].as_array().unwrap() {
+                    walked.push((tau, row.as_u64().unwrap() as usize, kind));
+                }
+            }
+            assert!(
+                v["text"].as_str().unwrap().contains("New active set"),
+                "{v}"
+            );
+        }
+    }
+    assert_eq!(walked.len(), events.len(), "{walked:?} vs {events:?}");
+    for ((tg, rg, kg), (te, re, ke)) in walked.iter().zip(&events) {
+        assert_eq!((rg, kg), (re, ke), "{walked:?} vs {events:?}");
+        assert!((tg - te).abs() < 1e-6, "tau {tg} vs {te}");
+    }
+
+    // No request: no CSP violation, no src/href attribute anywhere.
+    assert_eq!(record["csp_violations"], serde_json::json!([]), "{record}");
+    for attr in [" src=", " href="] {
+        assert!(!dom.contains(attr), "the DOM has a{attr} attribute");
+    }
+
+    // A screenshot at laptop size, kept for people to look at.
+    let shot = dir.join("oass.png");
+    run_chromium(
+        &browser,
+        &profile,
+        &format!("file://{}", fx.page.display()),
+        &[
+            format!("--screenshot={}", shot.display()),
+            "--window-size=1366,900".into(),
+        ],
+    );
+    let png = std::fs::read(&shot).expect("the screenshot");
+    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
+    eprintln!("screenshot: {}", shot.display());
+}
+
+#[test]
+fn an_injected_request_is_caught() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipping html_browser: no chromium on PATH");
+        return;
+    };
+    let dir = work_dir("html_browser_request");
+    let fx = build(&dir, &[]);
+    let page = std::fs::read_to_string(&fx.page).unwrap();
+    let bad = page.replacen(
+        "<header>",
+        "<header><img alt=\"\" src=\"http://127.0.0.1:9/pixel.png\">",
+        1,
+    );
+    assert_ne!(bad, page);
+    let bad_path = dir.join("with-request.html");
+    std::fs::write(&bad_path, bad).unwrap();
+    let url = format!("file://{}#selftest", bad_path.display());
+    let dom = run_chromium(&browser, &dir.join("profile"), &url, &["--dump-dom".into()]);
+    let record = selftest(&dom);
+    let violations = record["csp_violations"].as_array().unwrap();
+    assert!(
+        violations
+            .iter()
+            .any(|v| v.as_str().unwrap().contains("127.0.0.1")),
+        "{record}"
+    );
+}
