@@ -81,7 +81,13 @@ fn page_embeds_partition_trace_and_verdict() {
         .collect();
     assert_eq!(events, changes);
     assert_eq!(t["verdict"]["ok"], true, "{}", t["verdict"]);
-    assert!(t["verdict"]["checked"].as_u64().unwrap() > 0);
+    let checks = &t["verdict"]["report"]["checks"];
+    for name in ["homotopy.kkt", "homotopy.event", "homotopy.transition"] {
+        assert!(
+            checks[name]["checked"].as_u64().unwrap() > 0,
+            "{name}: {checks}"
+        );
+    }
     assert!(fx.stdout.contains("trace.json: verified"), "{}", fx.stdout);
     let split = t["split"]["changes"].as_array().unwrap();
     assert_eq!(split.len(), 3);
@@ -98,6 +104,52 @@ fn page_embeds_partition_trace_and_verdict() {
         page.contains("data-region"),
         "the script that draws the regions"
     );
+}
+
+#[test]
+fn a_wrong_trace_is_drawn_with_a_failed_verdict() {
+    let dir = work_dir("html_page_wrong_trace");
+    let fx = build(&dir, &[]);
+    // Name another row in the first added event: the event and transition
+    // checks must object, and the page still shows the trace.
+    let mut bad = fx.trace.clone();
+    let k = bad
+        .steps
+        .iter()
+        .position(|s| matches!(s.event, TraceEvent::Added { .. }))
+        .unwrap();
+    let TraceEvent::Added { row } = bad.steps[k].event else {
+        unreachable!()
+    };
+    let other = (0..fx.partition.problem.problem.m())
+        .find(|&r| r != row && !bad.steps[k].active_set.contains(r))
+        .unwrap();
+    bad.steps[k].event = TraceEvent::Added { row: other };
+    let bad_path = dir.join("bad-trace.json");
+    bad.write(&bad_path).unwrap();
+    let page_path = dir.join("bad.html");
+    let out = empc()
+        .arg("html")
+        .arg(&fx.partition_path)
+        .arg("--trace")
+        .arg(&bad_path)
+        .arg("-o")
+        .arg(&page_path)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("bad-trace.json: FAILED"), "{stdout}");
+    let data = embedded(&std::fs::read_to_string(&page_path).unwrap());
+    let verdict = &data["traces"][0]["verdict"];
+    assert_eq!(verdict["ok"], false);
+    assert!(
+        verdict["report"]["checks"]["homotopy.event"]["failed"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+    assert_eq!(data["traces"][0]["events"][0]["row"], other);
 }
 
 #[test]

@@ -67,15 +67,14 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     for path in &args.traces {
         let trace = Trace::read(path).map_err(bad_input)?;
         let name = file_name(path);
-        let entry = data::trace_data(&partition.problem, trace, &name, args.ns, &tol).map_err(
-            |e| match e {
+        let entry =
+            data::trace_data(&partition, trace, &name, args.ns, &tol).map_err(|e| match e {
                 VerifyError::Problem(_) => bad_input(anyhow::Error::new(e).context(format!(
                     "{}: the trace does not fit the partition's problem",
                     path.display()
                 ))),
                 other => failed(other),
-            },
-        )?;
+            })?;
         println!("{name}: {}", entry.verdict.summary);
         traces.push(entry);
     }

@@ -12,6 +12,8 @@
 use empc::oass::{Budget, OnlineSolver, Status};
 use empc::trace::{Trace, TraceEvent};
 use empc::{MpqpFile, Tolerances};
+use empc_regions::Partition;
+use empc_verify::partition::check_trace_regions;
 use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -39,7 +41,7 @@ impl Verdict {
         let failed = report.checks().values().map(|c| c.failed).sum();
         let summary = match report.failures().first() {
             None => format!(
-                "verified: all {checked} checks passed (KKT, Clarabel reference, continuity, events, termination)"
+                "verified: all {checked} checks passed (KKT, Clarabel reference, continuity, events, termination, region transitions)"
             ),
             Some(f) => format!(
                 "FAILED: {failed} of {checked} checks failed; first: {} at {}: {} (found {}, expected {})",
@@ -136,18 +138,22 @@ pub fn event_rows(trace: &Trace) -> Vec<EventRow> {
         .collect()
 }
 
-/// Runs the verifier's homotopy checks on a trace of `file`'s problem.
-/// Errors when the trace does not fit the problem (bad input) or Clarabel
-/// cannot be set up.
+/// Runs the verifier on a trace of the partition's problem: the homotopy
+/// checks (KKT, Clarabel, continuity, events, termination) and the region
+/// transitions against the partition (`homotopy.region`,
+/// `homotopy.transition`). Errors when the trace does not fit the problem
+/// (bad input) or Clarabel cannot be set up.
 pub fn verify_trace(
-    file: &MpqpFile,
+    partition: &Partition,
     trace: &Trace,
     name: &str,
     tol: &Tolerances,
 ) -> Result<Verdict, VerifyError> {
-    let mut solver = ReferenceSolver::new(&file.problem, tol)?;
+    let qp = &partition.problem.problem;
+    let mut solver = ReferenceSolver::new(qp, tol)?;
     let mut report = Report::new();
-    check_trace(&file.problem, trace, tol, &mut solver, name, &mut report)?;
+    check_trace(qp, trace, tol, &mut solver, name, &mut report)?;
+    check_trace_regions(partition, trace, tol, name, &mut report);
     Ok(Verdict::from_report(&report))
 }
 
@@ -191,14 +197,14 @@ pub fn split_changes(
 
 /// Gathers a trace's page data: verdict, split counts, event rows.
 pub fn trace_data(
-    file: &MpqpFile,
+    partition: &Partition,
     trace: Trace,
     name: &str,
     ns: usize,
     tol: &Tolerances,
 ) -> Result<TraceData, VerifyError> {
-    let verdict = verify_trace(file, &trace, name, tol)?;
-    let split = split_changes(file, &trace, ns, tol);
+    let verdict = verify_trace(partition, &trace, name, tol)?;
+    let split = split_changes(&partition.problem, &trace, ns, tol);
     let events = event_rows(&trace);
     Ok(TraceData {
         name: name.to_string(),
