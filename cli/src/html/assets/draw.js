@@ -106,12 +106,22 @@ const Draw = (() => {
     ctx.markLayer.replaceChildren();
   }
 
-  function endpoint(ctx, theta, label, cls) {
+  // An end point with its label placed beyond the path's end (away, a
+  // screen direction pointing out of the path), kept inside the plot.
+  function endpoint(ctx, theta, label, cls, away) {
     const [x, y] = ctx.toScreen(theta);
     const g = el("g", { class: "endpoint " + cls }, ctx.markLayer);
     if (cls === "start") el("circle", { cx: x, cy: y, r: 7 }, g);
     else el("rect", { x: x - 7, y: y - 7, width: 14, height: 14 }, g);
-    el("text", { x: x + 10, y: y - 10, class: "endpoint-label" }, g).textContent = label;
+    const [ax, ay] = away || [1, -1];
+    const width = 8.5 * label.length;
+    let anchor = ax >= 0 ? "start" : "end";
+    if (anchor === "start" && x + 12 + width > W - M.right) anchor = "end";
+    if (anchor === "end" && x - 12 - width < M.left) anchor = "start";
+    let ly = y + (ay > 0 ? 22 : -12);
+    if (ly < M.top + 14) ly = y + 22;
+    if (ly > H - M.bottom - 4) ly = y - 12;
+    el("text", { x: anchor === "start" ? x + 12 : x - 12, y: ly, "text-anchor": anchor, class: "endpoint-label" }, g).textContent = label;
     title(g, label + " = " + Words.vec(theta));
   }
 
@@ -124,6 +134,10 @@ const Draw = (() => {
       endpoint(ctx, theta0, "θ₀ (start)", "start");
       return [];
     }
+    const s0 = ctx.toScreen(theta0);
+    const s1 = ctx.toScreen(theta1);
+    const norm = Math.hypot(s1[0] - s0[0], s1[1] - s0[1]) || 1;
+    const dir = [(s1[0] - s0[0]) / norm, (s1[1] - s0[1]) / norm];
     for (let k = 0; k < ns; k++) {
       const a = ctx.toScreen(Geo.along(theta0, theta1, k / ns));
       const b = ctx.toScreen(Geo.along(theta0, theta1, (k + 1) / ns));
@@ -156,8 +170,8 @@ const Draw = (() => {
       }
       markers.push(mk);
     });
-    endpoint(ctx, theta0, "θ₀ (τ = 0)", "start");
-    endpoint(ctx, theta1, "θ₁ (τ = 1)", "end");
+    endpoint(ctx, theta0, "θ₀ (τ = 0)", "start", [-dir[0], -dir[1]]);
+    endpoint(ctx, theta1, "θ₁ (τ = 1)", "end", dir);
     return markers;
   }
 
@@ -178,6 +192,7 @@ const Draw = (() => {
   function legend(container) {
     const items = [
       ["region", "a critical region (colours only tell neighbours apart; the number is its id)"],
+      ["entered", "dashed outline: the region entered at the current crossing"],
       ["infeasible", "parameter set where QP(θ) has no solution (no region)"],
       ["path", "the straight homotopy θ(τ) = θ₀ + τ (θ₁ − θ₀); sub-paths alternate black and blue"],
       ["crossing", "a facet crossing computed from the partition (step through them)"],
@@ -190,6 +205,7 @@ const Draw = (() => {
       s.setAttribute("viewBox", "0 0 28 18");
       s.setAttribute("aria-hidden", "true");
       if (cls === "region") el("rect", { x: 2, y: 2, width: 24, height: 14, fill: "#aec7e8", class: "swatch-region" }, s);
+      if (cls === "entered") el("rect", { x: 2, y: 2, width: 24, height: 14, fill: "#98df8a", "data-legend": "entered", class: "swatch-entered" }, s);
       if (cls === "infeasible") el("rect", { x: 2, y: 2, width: 24, height: 14, class: "infeasible" }, s);
       if (cls === "path") el("line", { x1: 2, y1: 9, x2: 26, y2: 9, class: "path" }, s);
       if (cls === "crossing") el("circle", { cx: 14, cy: 9, r: 5, class: "crossing" }, s);

@@ -92,7 +92,11 @@
       });
     });
     const c = state.crossings[state.current];
+    // The region entered at the current crossing, outlined and drawn last
+    // so that its neighbours do not hide the outline.
     shapes.forEach((s) => s.classList.toggle("highlight", c !== undefined && +s.dataset.region === c.to));
+    const entered = c !== undefined && c.to !== null ? shapes[c.to] : null;
+    if (entered) entered.parentNode.appendChild(entered);
     renderSummary();
     renderStep();
     renderList();
@@ -301,6 +305,11 @@
   useSource(data.traces.length > 0 ? "trace:0" : "user");
   if (data.traces.length === 0) showRegion(regions[0].chebyshev.center, "Region centre:");
   else showRegion(data.traces[0].trace.theta_from, "At θ₀:");
+
+  // An address ending in #crossing=K opens at crossing K (1-based), so a
+  // link or a screenshot can show one step.
+  const linked = /^#crossing=(\d+)$/.exec(location.hash);
+  if (linked) stepTo(+linked[1] - 1);
 
   // 5. Self-test for the browser test: step through by keyboard events.
   if (location.hash === "#selftest") {
