@@ -201,3 +201,27 @@ fn bad_inputs_exit_with_2() {
     ]);
     assert_eq!(code, Some(0), "{err}");
 }
+
+#[test]
+fn readme_example_runs() {
+    let readme = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../notes/readme-html.md");
+    let text = std::fs::read_to_string(&readme).unwrap();
+    let block = between(&text, "```sh\n", "```").expect("the example block");
+    let dir = work_dir("html_readme_example");
+    let mut commands = 0;
+    for line in block.lines().filter(|l| !l.trim().is_empty()) {
+        let mut words = line.split_whitespace();
+        assert_eq!(words.next(), Some("empc"), "{line}");
+        let out = empc().args(words).current_dir(&dir).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{line}:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        commands += 1;
+    }
+    assert_eq!(commands, 4);
+    let data = embedded(&std::fs::read_to_string(dir.join("oass.html")).unwrap());
+    assert_eq!(data["traces"][0]["verdict"]["ok"], true);
+    assert!(!data["traces"][0]["events"].as_array().unwrap().is_empty());
+}
