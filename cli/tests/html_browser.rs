@@ -7,8 +7,10 @@
 //! the online solver on the Rust side), no Content-Security-Policy
 //! violation (the policy forbids every fetch, so any request would show up
 //! as one) and no src/href attribute at all. A copy of the page with an
-//! injected remote image shows that a request is caught. A screenshot is
-//! written for people to look at.
+//! injected remote image shows that a request is caught. The same checks
+//! run on a slice of a p = 3 partition, whose drawn regions are those whose
+//! section by the plane has an interior (computed here with the regions
+//! crate's Chebyshev ball). A screenshot is written for people to look at.
 //!
 //! Skipped, with a message, when no chromium is installed (set
 //! `EMPC_CHROMIUM` to use another binary).
@@ -19,7 +21,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use html_common::{between, build, work_dir};
+use empc::trace::TraceEvent;
+use empc_regions::Polytope;
+use html_common::{between, build, build_slice, work_dir, Fixture};
 use serde_json::Value;
 
 /// The browser binary, if any.
@@ -91,37 +95,41 @@ fn selftest(dom: &str) -> Value {
     serde_json::from_str(&unescape(raw)).unwrap_or_else(|e| panic!("{e}: {raw}"))
 }
 
-#[test]
-fn stepping_in_chromium_visits_the_oass_events() {
-    let Some(browser) = chromium() else {
-        eprintln!(
-            "skipping html_browser: no chromium on PATH (apt-get install -y chromium, or set EMPC_CHROMIUM)"
-        );
-        return;
-    };
-    let dir = work_dir("html_browser");
-    let fx = build(&dir, &["--ns", "3"]);
-    let url = format!("file://{}#selftest", fx.page.display());
-    let profile = dir.join("profile");
-    let dom = run_chromium(&browser, &profile, &url, &["--dump-dom".into()]);
-    let record = selftest(&dom);
-
-    // One shape per region, in the record and in the DOM itself.
-    let regions = fx.partition.regions.len();
-    assert_eq!(record["regions_drawn"], regions, "{record}");
-    assert_eq!(dom.matches("data-region=\"").count(), regions);
-
-    // The trace's changes, as the online solver wrote them.
-    let events: Vec<(f64, usize, &str)> = fx
-        .trace
+/// The trace's added and removed rows, in step order with each group of
+/// simultaneous changes (taus within 1e-6) in the page's order: removals,
+/// then additions, each by row.
+fn expected_changes(trace: &empc::trace::Trace) -> Vec<(f64, usize, &'static str)> {
+    let mut events: Vec<(f64, usize, &'static str)> = trace
         .steps
         .iter()
         .filter_map(|s| match s.event {
-            empc::trace::TraceEvent::Added { row } => Some((s.tau_to, row, "added")),
-            empc::trace::TraceEvent::Removed { row } => Some((s.tau_to, row, "removed")),
+            TraceEvent::Added { row } => Some((s.tau_to, row, "added")),
+            TraceEvent::Removed { row } => Some((s.tau_to, row, "removed")),
             _ => None,
         })
         .collect();
+    let mut start = 0;
+    for k in 1..=events.len() {
+        if k == events.len() || (events[k].0 - events[k - 1].0).abs() > 1e-6 {
+            events[start..k].sort_by_key(|&(_, row, kind)| (kind != "removed", row));
+            start = k;
+        }
+    }
+    events
+}
+
+/// Opens `fx.page#selftest` and checks the record: `shapes` region shapes,
+/// the crossings visited in order carry the trace's changes, no request.
+fn check_stepping(browser: &Path, dir: &Path, fx: &Fixture, shapes: usize) {
+    let url = format!("file://{}#selftest", fx.page.display());
+    let dom = run_chromium(browser, &dir.join("profile"), &url, &["--dump-dom".into()]);
+    let record = selftest(&dom);
+
+    // One shape per region, in the record and in the DOM itself.
+    assert_eq!(record["regions_drawn"], shapes, "{record}");
+    assert_eq!(dom.matches("data-region=\"").count(), shapes);
+
+    let events = expected_changes(&fx.trace);
     assert!(events.len() >= 2, "{events:?}");
     let markers = record["crossing_markers"].as_u64().unwrap() as usize;
     assert_eq!(dom.matches("data-crossing=\"").count(), markers);
@@ -135,10 +143,15 @@ fn stepping_in_chromium_visits_the_oass_events() {
         assert_eq!(v["marker"], k.min(markers - 1), "step {k}: {v}");
         if k < markers {
             let tau = v["tau"].as_f64().unwrap();
-            for (key, kind) in [("removed", "removed"), ("added", "added")] {
-                for row in v[key].as_array().unwrap() {
-                    walked.push((tau, row.as_u64().unwrap() as usize, kind));
-                }
+            for key in ["removed", "added"] {
+                let mut rows: Vec<u64> = v[key]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|r| r.as_u64().unwrap())
+                    .collect();
+                rows.sort_unstable();
+                walked.extend(rows.into_iter().map(|r| (tau, r as usize, key)));
             }
             assert!(
                 v["text"].as_str().unwrap().contains("New active set"),
@@ -157,12 +170,25 @@ fn stepping_in_chromium_visits_the_oass_events() {
     for attr in [" src=", " href="] {
         assert!(!dom.contains(attr), "the DOM has a{attr} attribute");
     }
+}
+
+#[test]
+fn stepping_in_chromium_visits_the_oass_events() {
+    let Some(browser) = chromium() else {
+        eprintln!(
+            "skipping html_browser: no chromium on PATH (apt-get install -y chromium, or set EMPC_CHROMIUM)"
+        );
+        return;
+    };
+    let dir = work_dir("html_browser");
+    let fx = build(&dir, &["--ns", "3"]);
+    check_stepping(&browser, &dir, &fx, fx.partition.regions.len());
 
     // A screenshot at laptop size, kept for people to look at.
     let shot = dir.join("oass.png");
     run_chromium(
         &browser,
-        &profile,
+        &dir.join("profile"),
         &format!("file://{}", fx.page.display()),
         &[
             format!("--screenshot={}", shot.display()),
@@ -172,6 +198,33 @@ fn stepping_in_chromium_visits_the_oass_events() {
     let png = std::fs::read(&shot).expect("the screenshot");
     assert!(png.starts_with(b"\x89PNG"), "not a PNG");
     eprintln!("screenshot: {}", shot.display());
+}
+
+#[test]
+fn a_slice_in_chromium_draws_the_regions_meeting_the_plane() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipping html_browser: no chromium on PATH");
+        return;
+    };
+    let dir = work_dir("html_browser_slice");
+    let fx = build_slice(&dir, &[]);
+    // The regions whose section by theta3 = 1 has an interior: a Chebyshev
+    // ball of the restricted rows, A_(0,1) u <= b - A_2 * 1.
+    let meeting = fx
+        .partition
+        .regions
+        .iter()
+        .filter(|r| {
+            let a = &r.polytope.a;
+            let plane = a.columns(0, 2).into_owned();
+            let rhs = &r.polytope.b - a.column(2) * 1.0;
+            Polytope::new(plane, rhs, r.polytope.origins.clone())
+                .chebyshev()
+                .is_some_and(|(_, radius)| radius > 1e-6)
+        })
+        .count();
+    assert!(meeting >= 3 && meeting <= fx.partition.regions.len());
+    check_stepping(&browser, &dir, &fx, meeting);
 }
 
 #[test]

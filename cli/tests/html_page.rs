@@ -7,7 +7,7 @@
 mod html_common;
 
 use empc::trace::TraceEvent;
-use html_common::{between, build, empc, work_dir};
+use html_common::{between, build, build_slice, empc, work_dir};
 use serde_json::Value;
 
 fn embedded(page: &str) -> Value {
@@ -224,4 +224,53 @@ fn readme_example_runs() {
     let data = embedded(&std::fs::read_to_string(dir.join("oass.html")).unwrap());
     assert_eq!(data["traces"][0]["verdict"]["ok"], true);
     assert!(!data["traces"][0]["events"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn a_slice_for_p_3_is_embedded_and_checked() {
+    let dir = work_dir("html_page_slice");
+    let fx = build_slice(&dir, &[]);
+    let data = embedded(&std::fs::read_to_string(&fx.page).unwrap());
+    assert_eq!(data["view"]["axes"], serde_json::json!([0, 1]));
+    assert_eq!(data["view"]["at"], serde_json::json!([0.0, 0.0, 1.0]));
+    assert_eq!(
+        data["traces"][0]["verdict"]["ok"], true,
+        "{}",
+        data["traces"][0]["verdict"]
+    );
+
+    let run = |args: &[&str]| {
+        let out = empc().arg("html").args(args).output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let partition = fx.partition_path.to_str().unwrap();
+    let trace = fx.trace_path.to_str().unwrap();
+    let page = dir.join("x.html");
+    let page = page.to_str().unwrap();
+    // p = 3 needs a plane.
+    let (code, err) = run(&[partition, "-o", page]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--slice i,j --at theta"), "{err}");
+    // Axes must be two different coordinates below p.
+    let (code, err) = run(&[partition, "--slice", "0,3", "--at", "0,0,1", "-o", page]);
+    assert_eq!(code, Some(2), "{err}");
+    let (code, err) = run(&[partition, "--slice", "1,1", "--at", "0,0,1", "-o", page]);
+    assert_eq!(code, Some(2), "{err}");
+    let (code, err) = run(&[partition, "--slice", "0,1", "--at", "0,1", "-o", page]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--at"), "{err}");
+    // The trace lies in theta3 = 1, not in theta3 = 0.5.
+    let (code, err) = run(&[
+        partition, "--slice", "0,1", "--at", "0,0,0.5", "--trace", trace, "-o", page,
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("leaves the plane"), "{err}");
+    // Its valid twin.
+    let (code, err) = run(&[
+        partition, "--slice", "0,1", "--at", "9,9,1", "--trace", trace, "-o", page,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
 }

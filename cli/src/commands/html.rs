@@ -13,8 +13,9 @@ use empc::Tolerances;
 use empc_regions::Partition;
 use empc_verify::VerifyError;
 
+use crate::html::data::View;
 use crate::html::{self, colors, data, PageData};
-use crate::output::{bad_input, failed, CliError};
+use crate::output::{bad_input, failed, parse_vector, CliError};
 
 #[derive(Args)]
 pub struct HtmlArgs {
@@ -27,6 +28,12 @@ pub struct HtmlArgs {
     /// (1 = the plain OASS step; the page lets the reader change it).
     #[arg(long, default_value_t = 1)]
     pub ns: usize,
+    /// For p > 2: the two coordinates to draw, `i,j` (counted from 0).
+    #[arg(long, requires = "at")]
+    pub slice: Option<String>,
+    /// For p > 2: the point whose other coordinates fix the plane.
+    #[arg(long, requires = "slice", allow_hyphen_values = true)]
+    pub at: Option<String>,
     /// The page's title (default: the problem's name).
     #[arg(long)]
     pub title: Option<String>,
@@ -42,6 +49,43 @@ fn file_name(path: &Path) -> String {
     )
 }
 
+/// The plane to draw: all of it for p = 2 (unless --slice picks the axes),
+/// a slice through --at for p > 2.
+fn view(args: &HtmlArgs, p: usize) -> Result<View, CliError> {
+    let Some(slice) = &args.slice else {
+        if p == 2 {
+            return Ok(View {
+                axes: [0, 1],
+                at: None,
+            });
+        }
+        return Err(bad_input(anyhow::anyhow!(
+            "the parameter has p = {p} coordinates: the page draws a plane; choose two coordinates and a point to slice through (--slice i,j --at theta)"
+        )));
+    };
+    let axes: Vec<usize> = slice
+        .split(',')
+        .map(|s| s.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad_input(anyhow::anyhow!("--slice: expected `i,j`, got `{slice}`")))?;
+    if axes.len() != 2 || axes[0] == axes[1] || axes.iter().any(|&a| a >= p) {
+        return Err(bad_input(anyhow::anyhow!(
+            "--slice: two different coordinates below p = {p} (counted from 0), got `{slice}`"
+        )));
+    }
+    let at = parse_vector("--at", args.at.as_deref().unwrap_or_default())?;
+    if at.len() != p {
+        return Err(bad_input(anyhow::anyhow!(
+            "--at: {p} entries expected, got {}",
+            at.len()
+        )));
+    }
+    Ok(View {
+        axes: [axes[0], axes[1]],
+        at: Some(at.iter().copied().collect()),
+    })
+}
+
 pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
     if args.ns == 0 {
@@ -51,12 +95,7 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     }
     let partition = Partition::read(&args.partition).map_err(bad_input)?;
     let p = partition.problem.problem.p();
-    if p != 2 {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: the page draws partitions of a 2D parameter space; this problem has p = {p}",
-            args.partition.display()
-        )));
-    }
+    let view = view(&args, p)?;
     if partition.regions.is_empty() {
         return Err(bad_input(anyhow::anyhow!(
             "{}: the partition has no regions",
@@ -67,6 +106,15 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     for path in &args.traces {
         let trace = Trace::read(path).map_err(bad_input)?;
         let name = file_name(path);
+        if trace.theta_from.len() == p
+            && trace.theta_to.len() == p
+            && !(view.contains(&trace.theta_from, &tol) && view.contains(&trace.theta_to, &tol))
+        {
+            return Err(bad_input(anyhow::anyhow!(
+                "{}: the trace's path leaves the plane of --slice/--at (its fixed coordinates differ from --at)",
+                path.display()
+            )));
+        }
         let entry =
             data::trace_data(&partition, trace, &name, args.ns, &tol).map_err(|e| match e {
                 VerifyError::Problem(_) => bad_input(anyhow::Error::new(e).context(format!(
@@ -92,6 +140,7 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
         colors: colors::region_colors(&partition),
         ns: args.ns,
         traces,
+        view,
     };
     let text = html::render(&page);
     std::fs::write(&args.output, text)

@@ -7,7 +7,7 @@ pub mod example;
 pub mod html;
 pub mod info;
 pub mod locate;
+pub mod oass;
 pub mod regions;
 pub mod solve;
-pub mod oass;
 pub mod verify;

@@ -101,6 +101,27 @@ pub struct PageData {
     /// Sample intervals the page starts with.
     pub ns: usize,
     pub traces: Vec<TraceData>,
+    pub view: View,
+}
+
+/// The plane the page draws: coordinates `axes` vary, the others stay at
+/// their value in `at` (`None` for p = 2, where the plane is everything).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct View {
+    pub axes: [usize; 2],
+    pub at: Option<Vec<f64>>,
+}
+
+impl View {
+    /// True when theta lies in the plane: every fixed coordinate equals its
+    /// value in `at` within `tol.primal_feasibility` (relative to
+    /// max(1, |at_k|)).
+    pub fn contains(&self, theta: &nalgebra::DVector<f64>, tol: &Tolerances) -> bool {
+        let Some(at) = &self.at else { return true };
+        (0..at.len())
+            .filter(|k| !self.axes.contains(k))
+            .all(|k| (theta[k] - at[k]).abs() <= tol.primal_feasibility * 1.0_f64.max(at[k].abs()))
+    }
 }
 
 impl PageData {
@@ -113,6 +134,7 @@ impl PageData {
             "colors": self.colors,
             "ns": self.ns,
             "traces": self.traces,
+            "view": self.view,
         })
     }
 }

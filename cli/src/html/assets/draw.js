@@ -29,7 +29,7 @@ const Draw = (() => {
     return out;
   }
 
-  function setup(svg, box, words) {
+  function setup(svg, box, words, viewAxes) {
     svg.setAttribute("viewBox", "0 0 " + W + " " + H);
     const pad = [0.03 * (box.hi[0] - box.lo[0]) || 1, 0.03 * (box.hi[1] - box.lo[1]) || 1];
     const lo = [box.lo[0] - pad[0], box.lo[1] - pad[1]];
@@ -51,10 +51,10 @@ const Draw = (() => {
       el("text", { x: M.left - 10, y: y + 5, "text-anchor": "end" }, axes).textContent = Words.num(t);
     }
     el("text", { x: (M.left + W - M.right) / 2, y: H - 10, "text-anchor": "middle", class: "axis-label" }, axes).textContent =
-      words.thetaName(0) + "  (parameter 1)";
+      words.thetaName(viewAxes[0]) + "  (parameter " + (viewAxes[0] + 1) + ")";
     const yl = el("text", { x: 18, y: (M.top + H - M.bottom) / 2, "text-anchor": "middle", class: "axis-label" }, axes);
     yl.setAttribute("transform", "rotate(-90 18 " + (M.top + H - M.bottom) / 2 + ")");
-    yl.textContent = words.thetaName(1) + "  (parameter 2)";
+    yl.textContent = words.thetaName(viewAxes[1]) + "  (parameter " + (viewAxes[1] + 1) + ")";
     const clipId = "plot-area";
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: clipId }, defs);
@@ -69,30 +69,34 @@ const Draw = (() => {
 
   const pointsAttr = (ctx, poly) => poly.map((p) => ctx.toScreen(p).map((v) => v.toFixed(2)).join(",")).join(" ");
 
-  // One polygon per region (data-region = id), focusable, with its id as a
-  // label where it fits.
-  function regions(ctx, data, words) {
-    const problem = data.partition.problem;
-    const set = Geo.polygon(problem.theta_A, problem.theta_b, ctx.lo, ctx.hi);
+  // One polygon per region of the section (data-region = id), focusable,
+  // with its id as a label where it fits; regions that meet the plane only
+  // in an edge or a point get no shape. Each drawn region gets `view`: an
+  // interior point and radius in the plane. Returns id -> shape.
+  function regions(ctx, sec, colors, words) {
+    const set = Geo.polygon(sec.set.A, sec.set.b, ctx.lo, ctx.hi);
     if (set.length > 2) {
       const s = el("polygon", { points: pointsAttr(ctx, set), class: "infeasible" }, ctx.setLayer);
       title(s, "inside the parameter set but outside every region: QP(θ) is infeasible here");
     }
-    const shapes = [];
-    for (const r of data.partition.regions) {
+    const boxArea = (ctx.hi[0] - ctx.lo[0]) * (ctx.hi[1] - ctx.lo[1]);
+    const shapes = new Map();
+    for (const r of sec.regions) {
       const poly = Geo.polygon(r.polytope.A, r.polytope.b, ctx.lo, ctx.hi);
+      if (poly.length < 3 || Math.abs(Geo.area2(poly)) <= 1e-12 * boxArea) continue;
+      r.view = Geo.inner(poly);
       const shape = el("polygon", {
         points: pointsAttr(ctx, poly),
-        fill: data.colors[r.id] || "#ddd",
+        fill: colors[r.id] || "#ddd",
         "data-region": r.id,
         tabindex: "0",
         role: "button",
         "aria-label": "region " + r.id + ", active set " + words.set(r.active_set),
       }, ctx.regionsLayer);
       title(shape, "region " + r.id + ": active set " + words.set(r.active_set));
-      shapes.push(shape);
-      const [cx, cy] = ctx.toScreen(r.chebyshev.center);
-      const rpx = r.chebyshev.radius * Math.min(ctx.sx, ctx.sy);
+      shapes.set(r.id, shape);
+      const [cx, cy] = ctx.toScreen(r.view.center);
+      const rpx = r.view.radius * Math.min(ctx.sx, ctx.sy);
       if (rpx >= 7) {
         const size = Math.max(10, Math.min(16, rpx * 0.8));
         el("text", { x: cx, y: cy + size * 0.35, "text-anchor": "middle", "font-size": size.toFixed(1), class: "region-id" }, ctx.labelsLayer).textContent = r.id;

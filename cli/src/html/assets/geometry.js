@@ -109,7 +109,8 @@ const Geo = (() => {
     }
     pieces.sort((p, q) => p.lo - q.lo || p.hi - q.hi);
     const result = [];
-    const activeOf = (id) => (id === null ? [] : regions[id].active_set);
+    const byId = new Map(regions.map((r) => [r.id, r]));
+    const activeOf = (id) => (id === null ? [] : byId.get(id).active_set);
     const push = (tau, from, to, facet) => {
       const before = activeOf(from);
       const after = activeOf(to);
@@ -124,7 +125,7 @@ const Geo = (() => {
       });
     };
     const facetOf = (piece, row) =>
-      row < 0 ? null : regions[piece.region].polytope.origins[row];
+      row < 0 ? null : byId.get(piece.region).polytope.origins[row];
     if (pieces.length > 0 && pieces[0].lo > TAU_TOL) {
       push(pieces[0].lo, null, pieces[0].region, null);
     }
@@ -166,25 +167,88 @@ const Geo = (() => {
     return { z, lambda, objective };
   }
 
-  // A box around the parameter set: its clipped polygon within a large box,
-  // or the regions' Chebyshev balls when the set is unbounded there.
-  function viewBox(problem, regions) {
+  // A box around the parameter set { setA x <= setB }: its clipped polygon
+  // within a large box, or the regions' polygons when it is unbounded there.
+  function viewBox(setA, setB, regions) {
     const big = 1e7;
-    const setPoly = polygon(problem.theta_A, problem.theta_b, [-big, -big], [big, big]);
-    let pts = setPoly;
+    let pts = polygon(setA, setB, [-big, -big], [big, big]);
     const unbounded = pts.some((p) => Math.abs(p[0]) >= big * 0.999 || Math.abs(p[1]) >= big * 0.999);
     if (unbounded || pts.length === 0) {
       pts = [];
       for (const r of regions) {
-        const { center, radius } = r.chebyshev;
-        pts.push([center[0] - 3 * radius, center[1] - 3 * radius]);
-        pts.push([center[0] + 3 * radius, center[1] + 3 * radius]);
+        const poly = polygon(r.polytope.A, r.polytope.b, [-big, -big], [big, big]);
+        if (!poly.some((p) => Math.abs(p[0]) >= big * 0.999 || Math.abs(p[1]) >= big * 0.999)) pts.push(...poly);
       }
     }
+    if (pts.length === 0) pts = [[-1, -1], [1, 1]];
     const xs = pts.map((p) => p[0]);
     const ys = pts.map((p) => p[1]);
     return { lo: [Math.min(...xs), Math.min(...ys)], hi: [Math.max(...xs), Math.max(...ys)] };
   }
+
+  // Rows a theta <= b restricted to the plane where every coordinate but
+  // axes[0], axes[1] is fixed at `at`: a_i x + a_j y <= b - sum_k a_k at_k,
+  // scaled to unit norm. Rows that vanish in the plane are dropped when they
+  // hold there; null when one fails (the set misses the plane).
+  function restrict(A, b, origins, axes, at) {
+    const [i, j] = axes;
+    const out = { A: [], b: [], origins: [] };
+    for (let r = 0; r < A.length; r++) {
+      let rest = b[r];
+      A[r].forEach((v, k) => {
+        if (k !== i && k !== j) rest -= v * at[k];
+      });
+      const norm = Math.hypot(A[r][i], A[r][j]);
+      if (norm <= 1e-12 * Math.max(1, Math.abs(b[r]))) {
+        if (rest < -SLACK_TOL * Math.max(1, Math.abs(b[r]))) return null;
+        continue;
+      }
+      out.A.push([A[r][i] / norm, A[r][j] / norm]);
+      out.b.push(rest / norm);
+      out.origins.push(origins ? origins[r] : null);
+    }
+    return out;
+  }
+
+  // The section of the partition by the plane of two coordinates through
+  // `at` (for p = 2 the whole plane): regions with 2D polytopes, the
+  // parameter set's rows, and the maps between the plane and theta.
+  function section(problem, regions, axes, at) {
+    const toView = (theta) => [theta[axes[0]], theta[axes[1]]];
+    const toFull = (u) => {
+      const theta = at.slice();
+      theta[axes[0]] = u[0];
+      theta[axes[1]] = u[1];
+      return theta;
+    };
+    const set = restrict(problem.theta_A, problem.theta_b, null, axes, at) || { A: [], b: [] };
+    const cut = [];
+    for (const r of regions) {
+      const polytope = restrict(r.polytope.A, r.polytope.b, r.polytope.origins, axes, at);
+      if (polytope) cut.push({ ...r, polytope });
+    }
+    return { regions: cut, set, toView, toFull };
+  }
+
+  // An interior point of a convex polygon (its vertex centroid) and the
+  // radius of the largest circle around it inside the polygon.
+  function inner(poly) {
+    const c = [0, 1].map((k) => poly.reduce((s, p) => s + p[k], 0) / poly.length);
+    let radius = Infinity;
+    for (let k = 0; k < poly.length; k++) {
+      const p = poly[k];
+      const q = poly[(k + 1) % poly.length];
+      const len = Math.hypot(q[0] - p[0], q[1] - p[1]);
+      if (len > 0) radius = Math.min(radius, Math.abs((q[0] - p[0]) * (p[1] - c[1]) - (p[0] - c[0]) * (q[1] - p[1])) / len);
+    }
+    return { center: c, radius: Number.isFinite(radius) ? radius : 0 };
+  }
+
+  // Twice the signed area of a polygon.
+  const area2 = (poly) => poly.reduce((s, p, k) => {
+    const q = poly[(k + 1) % poly.length];
+    return s + p[0] * q[1] - q[0] * p[1];
+  }, 0);
 
   // Which of n_s equal sample intervals a tau falls in (tau = k / n_s belongs
   // to interval k - 1: the sub-path that ends there reaches it).
@@ -192,5 +256,5 @@ const Geo = (() => {
     return Math.min(ns - 1, Math.max(0, Math.ceil(tau * ns - 1e-9) - 1));
   }
 
-  return { along, clip, polygon, locate, interval, crossings, changes, law, viewBox, intervalOf, TAU_TOL };
+  return { along, clip, polygon, locate, interval, crossings, changes, law, viewBox, section, inner, area2, intervalOf, TAU_TOL };
 })();

@@ -13,8 +13,21 @@
   const words = Words.make(problem);
   const $ = (id) => document.getElementById(id);
   const svg = $("plot");
-  const ctx = Draw.setup(svg, Geo.viewBox(problem, regions), words);
-  const shapes = Draw.regions(ctx, data, words);
+  // The plane shown: two coordinates, the others fixed (p > 2), in which
+  // every point and path below lives; sec.toFull gives the full theta.
+  const p = problem.theta_A[0] ? problem.theta_A[0].length : 2;
+  const view = data.view || { axes: [0, 1], at: null };
+  const sec = Geo.section(problem, regions, view.axes, view.at || new Array(p).fill(0));
+  const byId = new Map(regions.map((r) => [r.id, r]));
+  const ctx = Draw.setup(svg, Geo.viewBox(sec.set.A, sec.set.b, sec.regions), words, view.axes);
+  const shapes = Draw.regions(ctx, sec, data.colors, words);
+  const drawn = sec.regions.filter((r) => shapes.has(r.id));
+  if (view.at) {
+    const fixed = view.at.map((v, k) => [k, v]).filter(([k]) => !view.axes.includes(k));
+    const note = $("slice-note");
+    note.hidden = false;
+    note.textContent = "A slice of the " + p + "-dimensional parameter space: " + words.thetaName(view.axes[0]) + " and " + words.thetaName(view.axes[1]) + " vary, " + fixed.map(([k, v]) => words.thetaName(k) + " = " + Words.num(v)).join(", ") + " stay fixed. " + drawn.length + " of " + regions.length + " regions meet this plane.";
+  }
   Draw.legend($("legend"));
 
   const state = { source: "user", theta0: null, theta1: null, crossings: [], changes: [], events: [], trace: null, current: -1, ns: Math.max(1, data.ns | 0) };
@@ -26,17 +39,18 @@
   };
 
   // 1. Region readout at a point.
-  function showRegion(theta, how) {
+  function showRegion(u, how) {
     const body = $("region-body");
     body.replaceChildren();
-    const id = Geo.locate(regions, theta);
+    const theta = sec.toFull(u);
+    const id = Geo.locate(sec.regions, u);
     body.appendChild(h("p", how + " θ = " + Words.vec(theta), "where"));
     shapes.forEach((s) => s.classList.toggle("selected", +s.dataset.region === id));
     if (id === null) {
       body.appendChild(h("p", "Outside every region: QP(θ) is infeasible here (or θ is outside the parameter set)."));
       return;
     }
-    const r = regions[id];
+    const r = byId.get(id);
     const law = Geo.law(problem, r, theta);
     body.appendChild(h("p", "Region " + id + " · active set " + words.set(r.active_set), "region-title"));
     const dl = h("dl");
@@ -57,15 +71,35 @@
     }
   }
 
+  // Changes at one tau (a path through a vertex, or a degenerate exchange)
+  // have no geometric order: within each group of events closer than 1e-6
+  // in tau, removals first, then additions, each by row, as Geo.changes
+  // orders the rows of one crossing.
+  function canonical(events) {
+    const out = [];
+    let group = [];
+    const flush = () => {
+      group.sort((a, b) => (a.kind === b.kind ? a.row - b.row : a.kind === "removed" ? -1 : 1));
+      out.push(...group);
+      group = [];
+    };
+    for (const e of events) {
+      if (group.length > 0 && Math.abs(e.tau - group[group.length - 1].tau) > 1e-6) flush();
+      group.push(e);
+    }
+    flush();
+    return out;
+  }
+
   // 2. A path and its crossings.
   function setPath(theta0, theta1, trace) {
     state.theta0 = theta0;
     state.theta1 = theta1;
     state.trace = trace;
-    state.events = trace ? trace.events : [];
+    state.events = trace ? canonical(trace.events) : [];
     state.current = -1;
     if (theta0 && theta1) {
-      state.crossings = Geo.crossings(regions, theta0, theta1).crossings;
+      state.crossings = Geo.crossings(sec.regions, theta0, theta1).crossings;
     } else {
       state.crossings = [];
     }
@@ -95,7 +129,7 @@
     // The region entered at the current crossing, outlined and drawn last
     // so that its neighbours do not hide the outline.
     shapes.forEach((s) => s.classList.toggle("highlight", c !== undefined && +s.dataset.region === c.to));
-    const entered = c !== undefined && c.to !== null ? shapes[c.to] : null;
+    const entered = c !== undefined && c.to !== null ? shapes.get(c.to) : null;
     if (entered) entered.parentNode.appendChild(entered);
     renderSummary();
     renderStep();
@@ -113,8 +147,8 @@
   function renderSummary() {
     const p = $("path-summary");
     if (!state.theta0) p.textContent = "No path yet: click a start point θ₀ in the plot, then an end point θ₁ (or pick a saved trace).";
-    else if (!state.theta1) p.textContent = "Start θ₀ = " + Words.vec(state.theta0) + ". Now click the end point θ₁.";
-    else p.textContent = "From θ₀ = " + Words.vec(state.theta0) + " to θ₁ = " + Words.vec(state.theta1) + ": " + state.crossings.length + " facet crossing" + (state.crossings.length === 1 ? "" : "s") + ".";
+    else if (!state.theta1) p.textContent = "Start θ₀ = " + Words.vec(sec.toFull(state.theta0)) + ". Now click the end point θ₁.";
+    else p.textContent = "From θ₀ = " + Words.vec(sec.toFull(state.theta0)) + " to θ₁ = " + Words.vec(sec.toFull(state.theta1)) + ": " + state.crossings.length + " facet crossing" + (state.crossings.length === 1 ? "" : "s") + ".";
     for (const id of ["first", "prev", "next", "last"]) $(id).disabled = !state.theta1 || state.crossings.length === 0;
   }
 
@@ -123,15 +157,15 @@
     box.replaceChildren();
     if (!state.theta1) return;
     if (state.current < 0) {
-      const start = Geo.locate(regions, state.theta0);
-      box.appendChild(h("p", "τ = 0: " + (start === null ? "θ₀ is outside the feasible parameter set." : "region " + start + ", active set " + words.set(regions[start].active_set) + "."), "step-head"));
+      const start = Geo.locate(sec.regions, state.theta0);
+      box.appendChild(h("p", "τ = 0: " + (start === null ? "θ₀ is outside the feasible parameter set." : "region " + start + ", active set " + words.set(byId.get(start).active_set) + "."), "step-head"));
       box.appendChild(h("p", "Press Next (→) to move to the first crossing."));
       return;
     }
     const c = state.crossings[state.current];
-    box.appendChild(h("p", "Crossing " + (state.current + 1) + " of " + state.crossings.length + " · τ = " + Words.num(c.tau) + " · θ = " + Words.vec(c.theta), "step-head"));
+    box.appendChild(h("p", "Crossing " + (state.current + 1) + " of " + state.crossings.length + " · τ = " + Words.num(c.tau) + " · θ = " + Words.vec(sec.toFull(c.theta)), "step-head"));
     box.appendChild(h("p", words.crossing(c) + "."));
-    if (c.to !== null) box.appendChild(h("p", "New active set " + words.set(regions[c.to].active_set) + " (region " + c.to + ")."));
+    if (c.to !== null) box.appendChild(h("p", "New active set " + words.set(byId.get(c.to).active_set) + " (region " + c.to + ")."));
     if (c.facet) box.appendChild(h("p", "Facet of region " + c.from + ": " + words.origin(c.facet) + ".", "aside"));
     if (state.trace) {
       const mine = state.changes.map((g, i) => [g, i]).filter(([g]) => g.crossing === state.current);
@@ -230,7 +264,7 @@
     select.value = value;
     if (value.startsWith("trace:")) {
       const t = data.traces[+value.slice(6)];
-      setPath(t.trace.theta_from, t.trace.theta_to, t);
+      setPath(sec.toView(t.trace.theta_from), sec.toView(t.trace.theta_to), t);
     } else {
       setPath(null, null, null);
     }
@@ -262,13 +296,13 @@
   });
   svg.addEventListener("click", (ev) => pick(pointer(ev)));
   shapes.forEach((s) => {
-    const r = regions[+s.dataset.region];
-    s.addEventListener("focus", () => showRegion(r.chebyshev.center, "Region centre:"));
+    const r = sec.regions.find((x) => x.id === +s.dataset.region);
+    s.addEventListener("focus", () => showRegion(r.view.center, "Region centre:"));
     s.addEventListener("keydown", (ev) => {
       if (ev.key === "Enter" || ev.key === " ") {
         ev.preventDefault();
         ev.stopPropagation();
-        pick(r.chebyshev.center);
+        pick(r.view.center);
       }
     });
   });
@@ -303,8 +337,8 @@
   });
 
   useSource(data.traces.length > 0 ? "trace:0" : "user");
-  if (data.traces.length === 0) showRegion(regions[0].chebyshev.center, "Region centre:");
-  else showRegion(data.traces[0].trace.theta_from, "At θ₀:");
+  if (data.traces.length > 0) showRegion(sec.toView(data.traces[0].trace.theta_from), "At θ₀:");
+  else if (drawn.length > 0) showRegion(drawn[0].view.center, "Region centre:");
 
   // An address ending in #crossing=K opens at crossing K (1-based), so a
   // link or a screenshot can show one step.
