@@ -5,13 +5,16 @@
 //!   (`empc_verify::reference`) and the region law of the reached active set;
 //! - every breakpoint satisfies the KKT conditions of QP(theta(tau));
 //! - the updated factorization reconstructs the KKT matrix;
+//! - the trace passes `empc_verify::homotopy::check_trace`;
 //! - an infeasible status is confirmed by Clarabel at the target (the
 //!   feasible parameter set is convex and theta0 lies in it).
 
 use empc::kkt::{affine_law, kkt_residuals, HessianFactor};
 use empc::oass::{cold_solve, Budget, OnlineSolver, Status};
 use empc::{Mpqp, MpqpData, Tolerances};
+use empc_verify::homotopy::check_trace;
 use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
+use empc_verify::report::Report;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
