@@ -121,16 +121,22 @@ proptest! {
 
     #[test]
     fn homotopy_ends_at_the_reference_optimum(case in case()) {
-        check_case(&case)?;
+        check_case(&case, true)?;
     }
 
     #[test]
     fn degenerate_rows_do_not_break_the_path(case in degenerate_case()) {
-        check_case(&case)?;
+        check_case(&case, false)?;
     }
 }
 
-fn check_case(case: &Case) -> Result<(), TestCaseError> {
+/// `strict_reference`: hold the trace to Clarabel at every breakpoint and
+/// step middle too. Off for the degenerate variants, where Clarabel's
+/// iterate at a point with dependent active rows can miss the optimum by
+/// more than `Tolerances::agreement` (seen: 6e-5) or stop at MaxIterations
+/// while the trace's point passes every KKT check, which for a positive
+/// definite H makes it the unique optimum.
+fn check_case(case: &Case, strict_reference: bool) -> Result<(), TestCaseError> {
     let tol = Tolerances::default();
     let qp = &case.qp;
     let hf = HessianFactor::new(qp);
@@ -144,11 +150,30 @@ fn check_case(case: &Case) -> Result<(), TestCaseError> {
         return Ok(());
     }
     for theta1 in &case.thetas {
+        let initial = solver.solution().clone();
         let h = solver.homotopy(theta1, Budget::unlimited()).unwrap();
         for step in &h.steps {
             let r = kkt_residuals(qp, &step.theta_to, &step.z, &step.active_set, &step.lambda);
             prop_assert!(r.max() < 1e-7, "breakpoint KKT {:?} at {:?}", r, step);
         }
+        // The verifier's homotopy checks on the trace (exchanges included).
+        let trace = h.to_trace(&initial.theta, theta1, &initial, "random");
+        let mut report = Report::new();
+        check_trace(qp, &trace, &tol, &mut reference, "", &mut report).unwrap();
+        let failed: Vec<&String> = report
+            .checks()
+            .iter()
+            .filter(|(name, c)| {
+                c.failed > 0 && (strict_reference || !name.starts_with("homotopy.reference"))
+            })
+            .map(|(name, _)| name)
+            .collect();
+        prop_assert!(
+            failed.is_empty(),
+            "trace checks {:?}: {:?}",
+            failed,
+            report.failures()
+        );
         prop_assert!(solver.factor_reconstruction_error() < 1e-9);
         let outcome = reference.solve(theta1).unwrap();
         match (&h.status, &outcome) {
