@@ -3,7 +3,8 @@
 //! - `sequence/*`: the shared sequences, per QP (criterion's throughput is
 //!   one element per QP after the first): warm (OASS from the previous
 //!   optimum), cold (the cold start for every QP), split (n_s = 4, all
-//!   sub-steps). Compare with the qpOASES figures in notes/readme-oass.md.
+//!   sub-steps), and `cold_solve` from scratch (H factored every call) on the
+//!   first 200 QPs. Compare with the qpOASES figures in notes/readme-oass.md.
 //! - `factor_update/n`: one row added to and one removed from a factor with
 //!   n/2 active rows, for n = 10 .. 160: the O(n^2) cost per change.
 //!
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use empc::oass::factorization::KktFactor;
-use empc::oass::{Budget, OnlineSolver};
+use empc::oass::{cold_solve, Budget, OnlineSolver};
 use empc::{MpqpFile, Tolerances};
 use nalgebra::{DMatrix, DVector};
 
@@ -54,6 +55,19 @@ fn sequences(c: &mut Criterion) {
                 black_box(changes)
             })
         });
+        // From scratch, the factor of H included: the first 200 QPs.
+        let few = &thetas[1..thetas.len().min(201)];
+        group.throughput(Throughput::Elements(few.len() as u64));
+        group.bench_function(BenchmarkId::new("cold_solve_from_scratch", name), |b| {
+            b.iter(|| {
+                let mut changes = 0;
+                for theta in few {
+                    changes += cold_solve(qp, theta, &tol).unwrap().1;
+                }
+                black_box(changes)
+            })
+        });
+        group.throughput(Throughput::Elements((thetas.len() - 1) as u64));
         let ns = 4;
         group.bench_function(BenchmarkId::new("split4_all_substeps", name), |b| {
             let mut target = DVector::zeros(qp.p());

@@ -266,7 +266,7 @@ impl OnlineSolver {
 
     /// Primal ratio test: the first inactive row (inequality or
     /// parameter-only) whose slack reaches zero before the target.
-    fn primal_ratio(&mut self, tau: f64, counters: &mut Counters) -> Option<(usize, f64)> {
+    fn primal_ratio(&self) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..self.kinds.len() {
             if self.active[i]
@@ -283,22 +283,16 @@ impl OnlineSolver {
             if t >= 1.0 {
                 continue;
             }
-            if self.cycling
-                && self.tol.is_tie(t * (1.0 - tau), 0.0)
-                && self.chain.contains(&(i, false))
-            {
-                counters.guard_skips += 1;
-                continue;
-            }
             // Ties: the row approached fastest (per unit row norm), then the
             // smallest index: deterministic, and the steepest row is the one
-            // a dual method would pick.
+            // a dual method would pick. Once a cycle is detected, the
+            // smallest index only (Murty's least-index rule).
             let rate = den / self.qp.row_norm(i).max(f64::MIN_POSITIVE);
             best = match best {
                 None => Some((i, t, rate)),
                 Some((bi, bt, br)) => {
                     if self.tol.is_tie(t, bt) {
-                        if rate > br {
+                        if rate > br && !self.cycling {
                             Some((i, t.min(bt), rate))
                         } else {
                             Some((bi, t.min(bt), br))
@@ -316,7 +310,7 @@ impl OnlineSolver {
 
     /// Dual ratio test: the first active inequality row whose multiplier
     /// reaches zero before the target (position in factor order).
-    fn dual_ratio(&mut self, tau: f64, counters: &mut Counters) -> Option<(usize, f64)> {
+    fn dual_ratio(&self) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64)> = None;
         let rows = self.factor.rows();
         for (p, &row) in rows.iter().enumerate() {
@@ -330,13 +324,6 @@ impl OnlineSolver {
             }
             let t = num / den;
             if t >= 1.0 {
-                continue;
-            }
-            if self.cycling
-                && self.tol.is_tie(t * (1.0 - tau), 0.0)
-                && self.chain.contains(&(row, true))
-            {
-                counters.guard_skips += 1;
                 continue;
             }
             best = match best {
@@ -377,8 +364,11 @@ impl OnlineSolver {
             // 1. Optimum at the target for the active set in force.
             self.target_solution();
             // 2. Ratio tests; ties go to the removal.
-            let primal = self.primal_ratio(tau, counters);
-            let dual = self.dual_ratio(tau, counters);
+            let primal = self.primal_ratio();
+            let dual = self.dual_ratio();
+            if self.cycling {
+                counters.least_index_steps += 1;
+            }
             let ratios = |tau: f64, solver: &Self| {
                 (
                     primal.map(|(row, t)| Ratio {
@@ -396,7 +386,15 @@ impl OnlineSolver {
                 (Some((row, t)), None) => Some(Blocking::Primal { row, t }),
                 (None, Some((pos, t))) => Some(Blocking::Dual { pos, t }),
                 (Some((row, tp)), Some((pos, td))) => {
-                    if td < tp || self.tol.is_tie(td, tp) {
+                    let tie = self.tol.is_tie(td, tp);
+                    if tie && self.cycling {
+                        // Least index over both tests.
+                        if self.factor.rows()[pos] < row {
+                            Some(Blocking::Dual { pos, t: td })
+                        } else {
+                            Some(Blocking::Primal { row, t: tp })
+                        }
+                    } else if td < tp || tie {
                         Some(Blocking::Dual { pos, t: td })
                     } else {
                         Some(Blocking::Primal { row, t: tp })
@@ -611,8 +609,8 @@ impl OnlineSolver {
     }
 
     /// Records a change made at the current tau; an active set seen before
-    /// at this tau means the ratio tests cycle, and (with the guard on) the
-    /// candidates that would undo a change of this run are skipped from now on.
+    /// at this tau means the ratio tests cycle, and (with the guard on) ties
+    /// are broken by the least row index from now until tau advances.
     fn note_change(&mut self, row: usize, added: bool, counters: &mut Counters) {
         self.chain.push((row, added));
         if self.chain_hashes.contains(&self.set_hash) && self.options.anti_cycling {

@@ -20,9 +20,11 @@
 //!   per unit norm, then to the smallest row index. Cycling guard
 //!   ([`SolverOptions::anti_cycling`]): the solver hashes the active set
 //!   after each change; when a run of zero-length steps returns to a set it
-//!   already visited at that tau, candidates that would undo a change of the
-//!   run are skipped until tau advances. A step cap ends any remaining cycle
-//!   with an error instead of a hang.
+//!   already visited at that tau, every tie is broken by the least row index
+//!   over both ratio tests until tau advances (Murty's least-index rule for
+//!   principal pivoting, which is finite for the positive definite
+//!   `G_D H^-1 G_D'` of linearly independent degenerate rows D). A step cap
+//!   ends any remaining cycle with an error instead of a hang.
 //! - Interruption: [`Budget`] caps the active-set changes of one call; the
 //!   point reached is optimal for theta(tau) and the next call may aim
 //!   anywhere.
@@ -177,8 +179,8 @@ pub struct Counters {
     /// Runs of zero-length steps that returned to an active set already
     /// visited at the same tau (detected only with the guard on).
     pub cycles_detected: usize,
-    /// Ratio-test candidates skipped by the anti-cycling rule.
-    pub guard_skips: usize,
+    /// Iterations run under the least-index rule after a detected cycle.
+    pub least_index_steps: usize,
 }
 
 impl Counters {
@@ -192,7 +194,7 @@ impl Counters {
         self.refactorizations += other.refactorizations;
         self.rotations += other.rotations;
         self.cycles_detected += other.cycles_detected;
-        self.guard_skips += other.guard_skips;
+        self.least_index_steps += other.least_index_steps;
     }
 }
 
@@ -242,9 +244,9 @@ impl Homotopy {
 /// Settings of the online solver that are counts, not tolerances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SolverOptions {
-    /// Once a run of zero-length steps revisits an active set, skip
-    /// ratio-test candidates that would undo a change of that run. Default
-    /// true; false only to show cycling.
+    /// Once a run of zero-length steps revisits an active set, break ties
+    /// by the least row index until tau advances. Default true; false only
+    /// to show cycling.
     pub anti_cycling: bool,
     /// Largest number of loop iterations of one call; `None` for
     /// `10 (m + n) + 10`. Ends a cycle with [`OassError::StepLimit`].
