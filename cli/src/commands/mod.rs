@@ -6,7 +6,7 @@ pub mod demo;
 pub mod example;
 pub mod info;
 pub mod locate;
+pub mod oass;
 pub mod regions;
 pub mod solve;
-pub mod oass;
 pub mod verify;
