@@ -91,3 +91,30 @@ fn every_warm_breakpoint_satisfies_kkt() {
         }
     }
 }
+
+#[test]
+fn refactorizing_after_every_change_changes_nothing() {
+    let file = sequence("randmpqp-n40-m120-p6");
+    let qp = &file.problem;
+    let thetas = &file.thetas.as_ref().unwrap()[..200];
+    let tol = Tolerances::default();
+    let options = SolverOptions {
+        refactorization_interval: 1,
+        ..SolverOptions::default()
+    };
+    let mut updated = OnlineSolver::new(qp, tol);
+    let mut rebuilt = OnlineSolver::with_options(qp, tol, options);
+    updated.cold_start(&thetas[0]).unwrap();
+    rebuilt.cold_start(&thetas[0]).unwrap();
+    let mut refactorizations = 0;
+    for theta in &thetas[1..] {
+        let a = updated.advance(theta, Budget::unlimited()).unwrap();
+        let b = rebuilt.advance(theta, Budget::unlimited()).unwrap();
+        refactorizations += b.counters.refactorizations;
+        assert_eq!(a.changes, b.changes);
+        assert_eq!(updated.solution().active_set, rebuilt.solution().active_set);
+        assert!((&updated.solution().z - &rebuilt.solution().z).amax() < 1e-10);
+    }
+    assert!(refactorizations > 0);
+    assert!(updated.factor_reconstruction_error() < 1e-10);
+}
