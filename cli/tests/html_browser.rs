@@ -10,7 +10,9 @@
 //! injected remote image shows that a request is caught. The same checks
 //! run on a slice of a p = 3 partition, whose drawn regions are those whose
 //! section by the plane has an interior (computed here with the regions
-//! crate's Chebyshev ball). A screenshot is written for people to look at.
+//! crate's Chebyshev ball). Two clicks (mouse events at two region centres)
+//! make a path whose crossings must match the online solver's run on the
+//! same path. A screenshot is written for people to look at.
 //!
 //! Skipped, with a message, when no chromium is installed (set
 //! `EMPC_CHROMIUM` to use another binary).
@@ -23,7 +25,7 @@ use std::time::{Duration, Instant};
 
 use empc::trace::TraceEvent;
 use empc_regions::Polytope;
-use html_common::{between, build, build_slice, work_dir, Fixture};
+use html_common::{between, build, build_slice, oass_path, work_dir, Fixture};
 use serde_json::Value;
 
 /// The browser binary, if any.
@@ -124,12 +126,17 @@ fn check_stepping(browser: &Path, dir: &Path, fx: &Fixture, shapes: usize) {
     let url = format!("file://{}#selftest", fx.page.display());
     let dom = run_chromium(browser, &dir.join("profile"), &url, &["--dump-dom".into()]);
     let record = selftest(&dom);
+    assert_eq!(record["source"], "trace:0");
+    check_record(&dom, &record, &fx.trace, shapes);
+}
 
+/// Checks a self-test record against the changes of `trace`.
+fn check_record(dom: &str, record: &Value, trace: &empc::trace::Trace, shapes: usize) {
     // One shape per region, in the record and in the DOM itself.
     assert_eq!(record["regions_drawn"], shapes, "{record}");
     assert_eq!(dom.matches("data-region=\"").count(), shapes);
 
-    let events = expected_changes(&fx.trace);
+    let events = expected_changes(trace);
     assert!(events.len() >= 2, "{events:?}");
     let markers = record["crossing_markers"].as_u64().unwrap() as usize;
     assert_eq!(dom.matches("data-crossing=\"").count(), markers);
@@ -198,6 +205,31 @@ fn stepping_in_chromium_visits_the_oass_events() {
     let png = std::fs::read(&shot).expect("the screenshot");
     assert!(png.starts_with(b"\x89PNG"), "not a PNG");
     eprintln!("screenshot: {}", shot.display());
+}
+
+#[test]
+fn two_clicks_in_chromium_make_a_path_that_oass_agrees_with() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipping html_browser: no chromium on PATH");
+        return;
+    };
+    let dir = work_dir("html_browser_clicks");
+    let fx = build(&dir, &[]);
+    let url = format!("file://{}#selftest-clicks", fx.page.display());
+    let dom = run_chromium(&browser, &dir.join("profile"), &url, &["--dump-dom".into()]);
+    let record = selftest(&dom);
+    assert_eq!(record["source"], "user", "{record}");
+    let point = |key: &str| -> Vec<f64> {
+        record[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("{key}: {record}"))
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    // The online solver on the path the clicks made.
+    let trace = oass_path(&fx.partition, &point("path_from"), &point("path_to"));
+    check_record(&dom, &record, &trace, fx.partition.regions.len());
 }
 
 #[test]

@@ -1,9 +1,9 @@
 // page.js: state and interaction. The reader points at the plot (region
 // readout), clicks two points or picks a saved trace (a path), and steps
-// through the crossings with the buttons or the keys. `#selftest` in the
-// address makes the page step through the first trace by keyboard events
-// and write what it visited into the hidden element #selftest for the
-// browser test.
+// through the crossings with the buttons or the keys. `#selftest` and
+// `#selftest-clicks` in the address make the page drive itself with key and
+// mouse events and write what it visited into the hidden element #selftest
+// for the browser test (section 5).
 "use strict";
 
 (() => {
@@ -345,8 +345,24 @@
   const linked = /^#crossing=(\d+)$/.exec(location.hash);
   if (linked) stepTo(+linked[1] - 1);
 
-  // 5. Self-test for the browser test: step through by keyboard events.
-  if (location.hash === "#selftest") {
+  // 5. Self-test for the browser test: `#selftest` steps through the first
+  // trace by keyboard events; `#selftest-clicks` first clicks (mouse events
+  // at the screen points of two region centres, delivered to whatever lies
+  // under them) to make the reader's own path, then steps through it.
+  const selftest = { "#selftest": "trace", "#selftest-clicks": "clicks" }[location.hash];
+  if (selftest === "clicks") {
+    const sum = (r) => r.view.center[0] + r.view.center[1];
+    const ends = [...drawn].sort((a, b) => sum(a) - sum(b));
+    for (const r of [ends[0], ends[ends.length - 1]]) {
+      const [x, y] = ctx.toScreen(r.view.center);
+      const m = svg.getScreenCTM();
+      const clientX = m.a * x + m.c * y + m.e;
+      const clientY = m.b * x + m.d * y + m.f;
+      const target = document.elementFromPoint(clientX, clientY) || svg;
+      target.dispatchEvent(new MouseEvent("click", { clientX, clientY, bubbles: true }));
+    }
+  }
+  if (selftest) {
     const visited = [];
     const press = (key) => document.dispatchEvent(new KeyboardEvent("keydown", { key, bubbles: true }));
     press("Home");
@@ -361,6 +377,9 @@
       crossing_markers: svg.querySelectorAll("[data-crossing]").length,
       changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
       visited,
+      source: state.source,
+      path_from: state.theta0 ? sec.toFull(state.theta0) : null,
+      path_to: state.theta1 ? sec.toFull(state.theta1) : null,
     };
     // Violation events arrive as later tasks: rewrite the record on each.
     const write = () => {
