@@ -63,7 +63,7 @@ const Draw = (() => {
     const regionsLayer = el("g", { class: "regions", "clip-path": "url(#" + clipId + ")" }, svg);
     const labelsLayer = el("g", { class: "region-labels", "aria-hidden": "true" }, svg);
     const pathLayer = el("g", { class: "path-layer", "clip-path": "url(#" + clipId + ")" }, svg);
-    const markLayer = el("g", { class: "marks" }, svg);
+    const markLayer = el("g", { class: "marks", "clip-path": "url(#" + clipId + ")" }, svg);
     return { svg, lo, hi, toScreen, fromScreen, setLayer, regionsLayer, labelsLayer, pathLayer, markLayer, sx, sy };
   }
 

@@ -19,8 +19,18 @@
   const view = data.view || { axes: [0, 1], at: null };
   const sec = Geo.section(problem, regions, view.axes, view.at || new Array(p).fill(0));
   const byId = new Map(regions.map((r) => [r.id, r]));
-  const ctx = Draw.setup(svg, Geo.viewBox(sec.set.A, sec.set.b, sec.regions), words, view.axes);
-  const shapes = Draw.regions(ctx, sec, data.colors, words);
+  // The visible box (zoom changes it) and what is drawn in it.
+  const fullBox = Geo.viewBox(sec.set.A, sec.set.b, sec.regions);
+  let box = fullBox;
+  let ctx = null;
+  let shapes = new Map();
+  function layout() {
+    svg.replaceChildren();
+    ctx = Draw.setup(svg, box, words, view.axes);
+    shapes = Draw.regions(ctx, sec, data.colors, words);
+    bindShapes();
+  }
+  layout();
   const drawn = sec.regions.filter((r) => shapes.has(r.id));
   if (view.at) {
     const fixed = view.at.map((v, k) => [k, v]).filter(([k]) => !view.axes.includes(k));
@@ -295,7 +305,32 @@
     showRegion(theta, "Under the pointer:");
   });
   svg.addEventListener("click", (ev) => pick(pointer(ev)));
-  shapes.forEach((s) => {
+  // Zoom by `factor` around the plane point `center`; never beyond the
+  // whole partition.
+  function zoom(factor, center) {
+    const lo = box.lo.map((v, k) => center[k] + (v - center[k]) * factor);
+    const hi = box.hi.map((v, k) => center[k] + (v - center[k]) * factor);
+    box = hi[0] - lo[0] >= fullBox.hi[0] - fullBox.lo[0] ? fullBox : { lo, hi };
+    layout();
+    render();
+    $("zoom-note").textContent = box === fullBox ? "" : "zoomed in: +/− or the wheel to zoom, 0 for the whole partition";
+  }
+  const focusPoint = () => {
+    const c = state.crossings[state.current];
+    return c ? c.theta : [0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1])];
+  };
+  $("zoom-in").addEventListener("click", () => zoom(0.5, focusPoint()));
+  $("zoom-out").addEventListener("click", () => zoom(2, focusPoint()));
+  $("zoom-reset").addEventListener("click", () => zoom(1e9, focusPoint()));
+  svg.addEventListener("wheel", (ev) => {
+    ev.preventDefault();
+    zoom(ev.deltaY < 0 ? 0.8 : 1.25, pointer(ev));
+  }, { passive: false });
+
+  function bindShapes() {
+    shapes.forEach((s) => bindShape(s));
+  }
+  function bindShape(s) {
     const r = sec.regions.find((x) => x.id === +s.dataset.region);
     s.addEventListener("focus", () => showRegion(r.view.center, "Region centre:"));
     s.addEventListener("keydown", (ev) => {
@@ -305,7 +340,7 @@
         pick(r.view.center);
       }
     });
-  });
+  }
 
   // 4. Buttons and keys.
   $("first").addEventListener("click", () => stepTo(0));
@@ -329,6 +364,10 @@
       Home: () => stepTo(-1),
       End: () => stepTo(state.crossings.length - 1),
       Escape: () => useSource("user"),
+      "+": () => zoom(0.5, focusPoint()),
+      "=": () => zoom(0.5, focusPoint()),
+      "-": () => zoom(2, focusPoint()),
+      0: () => zoom(1e9, focusPoint()),
     };
     if (keys[ev.key]) {
       ev.preventDefault();
@@ -340,10 +379,14 @@
   if (data.traces.length > 0) showRegion(sec.toView(data.traces[0].trace.theta_from), "At θ₀:");
   else if (drawn.length > 0) showRegion(drawn[0].view.center, "Region centre:");
 
-  // An address ending in #crossing=K opens at crossing K (1-based), so a
-  // link or a screenshot can show one step.
-  const linked = /^#crossing=(\d+)$/.exec(location.hash);
-  if (linked) stepTo(+linked[1] - 1);
+  // An address ending in #crossing=K opens at crossing K (1-based), and
+  // #crossing=K&zoom=F magnified F times around it, so that a link or a
+  // screenshot can show one step.
+  const linked = /^#crossing=(\d+)(?:&zoom=(\d+(?:\.\d+)?))?$/.exec(location.hash);
+  if (linked) {
+    stepTo(+linked[1] - 1);
+    if (linked[2] && +linked[2] > 1) zoom(1 / +linked[2], focusPoint());
+  }
 
   // 5. Self-test for the browser test: `#selftest` steps through the first
   // trace by keyboard events; `#selftest-clicks` first clicks (mouse events
