@@ -74,7 +74,7 @@
     if (r.active_set.length > 0) {
       body.appendChild(h("p", "Active rows and their multipliers λ(θ) = Lθ + l:"));
       const ul = h("ul", undefined, "rows");
-      r.active_set.forEach((row, k) => ul.appendChild(h("li", words.row(row) + "   λ = " + Words.num(law.lambda[k]))));
+      r.active_set.forEach((row, k) => ul.appendChild(h("li", words.row(row) + " — λ = " + Words.num(law.lambda[k]))));
       body.appendChild(ul);
     } else {
       body.appendChild(h("p", "No constraint is active: z(θ) is the unconstrained minimizer."));
