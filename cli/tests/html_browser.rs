@@ -12,7 +12,9 @@
 //! section by the plane has an interior (computed here with the regions
 //! crate's Chebyshev ball). Two clicks (mouse events at two region centres)
 //! make a path whose crossings must match the online solver's run on the
-//! same path. A screenshot is written for people to look at.
+//! same path; a trace opened in the page (through its file loader) is
+//! stepped the same way and marked unverified. A screenshot is written for
+//! people to look at.
 //!
 //! Skipped, with a message, when no chromium is installed (set
 //! `EMPC_CHROMIUM` to use another binary).
@@ -230,6 +232,26 @@ fn two_clicks_in_chromium_make_a_path_that_oass_agrees_with() {
     // The online solver on the path the clicks made.
     let trace = oass_path(&fx.partition, &point("path_from"), &point("path_to"));
     check_record(&dom, &record, &trace, fx.partition.regions.len());
+}
+
+#[test]
+fn a_trace_opened_in_the_page_is_drawn_and_marked_unverified() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipping html_browser: no chromium on PATH");
+        return;
+    };
+    let dir = work_dir("html_browser_open");
+    let fx = build(&dir, &[]);
+    // The page feeds the embedded trace's JSON text through its file loader.
+    let url = format!("file://{}#selftest-open", fx.page.display());
+    let dom = run_chromium(&browser, &dir.join("profile"), &url, &["--dump-dom".into()]);
+    let record = selftest(&dom);
+    assert_eq!(record["source"], "trace:1", "{record}");
+    assert!(
+        record["verdict"].as_str().unwrap().contains("not verified"),
+        "{record}"
+    );
+    check_record(&dom, &record, &fx.trace, fx.partition.regions.len());
 }
 
 #[test]

@@ -149,6 +149,7 @@
     $("computed").textContent = JSON.stringify({
       regions_drawn: svg.querySelectorAll("[data-region]").length,
       source: state.source,
+      verdict: state.trace ? state.trace.verdict.summary : null,
       crossings: state.crossings.map((x) => ({ tau: x.tau, from: x.from, to: x.to, added: x.added, removed: x.removed })),
       changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
     });
@@ -206,7 +207,7 @@
     const v = state.trace.verdict;
     const verdict = $("verdict");
     verdict.textContent = "Verifier (Clarabel reference, KKT, event checks): " + v.summary;
-    verdict.className = v.ok ? "agree" : "disagree";
+    verdict.className = v.unverified ? "aside" : v.ok ? "agree" : "disagree";
     const table = $("compare");
     table.replaceChildren();
     const head = h("tr");
@@ -280,6 +281,46 @@
     }
   }
   select.addEventListener("change", () => useSource(select.value));
+
+  // A trace file opened in the page: its shape is checked and it is drawn
+  // against the partition, but not verified (that needs Clarabel: pass it
+  // to `empc html --trace`). Returns an error message or null.
+  function loadTrace(text, name) {
+    let t;
+    try {
+      t = JSON.parse(text);
+    } catch (e) {
+      return name + " is not JSON: " + e.message;
+    }
+    if (!t || t.format !== "empc-trace-v1") return name + " is not an empc-trace-v1 file";
+    const finite = (v) => Array.isArray(v) && v.length === p && v.every(Number.isFinite);
+    if (!finite(t.theta_from) || !finite(t.theta_to)) return name + ": theta_from and theta_to need " + p + " finite numbers";
+    if (!Array.isArray(t.steps)) return name + ": no steps";
+    const inPlane = (theta) => !view.at || theta.every((v, k) => view.axes.includes(k) || Math.abs(v - view.at[k]) <= 1e-9 * Math.max(1, Math.abs(view.at[k])));
+    if (!inPlane(t.theta_from) || !inPlane(t.theta_to)) return name + ": the path leaves the plane of this slice";
+    const events = [];
+    for (const st of t.steps) {
+      const e = (st && st.event) || {};
+      if ((e.kind === "added" || e.kind === "removed") && Number.isInteger(e.row) && Number.isFinite(st.tau_to)) events.push({ tau: st.tau_to, row: e.row, kind: e.kind });
+    }
+    const summary = "not verified: a page cannot run the verifier; give the file to empc html --trace for the verdict";
+    data.traces.push({ name, trace: t, events, verdict: { ok: false, unverified: true, summary }, split: null });
+    const k = data.traces.length - 1;
+    const o = h("option", "Trace " + (k + 1) + ": " + name + " (opened here, not verified)");
+    o.value = "trace:" + k;
+    select.insertBefore(o, mine);
+    useSource(o.value);
+    return null;
+  }
+  $("load-trace").addEventListener("change", () => {
+    const file = $("load-trace").files[0];
+    if (!file) return;
+    const reader = new FileReader();
+    reader.onload = () => {
+      $("load-error").textContent = loadTrace(String(reader.result), file.name) || "";
+    };
+    reader.readAsText(file);
+  });
 
   function pick(theta) {
     if (state.source !== "user" || !state.theta0 || state.theta1) {
@@ -392,7 +433,11 @@
   // trace by keyboard events; `#selftest-clicks` first clicks (mouse events
   // at the screen points of two region centres, delivered to whatever lies
   // under them) to make the reader's own path, then steps through it.
-  const selftest = { "#selftest": "trace", "#selftest-clicks": "clicks" }[location.hash];
+  const selftest = { "#selftest": "trace", "#selftest-clicks": "clicks", "#selftest-open": "open" }[location.hash];
+  if (selftest === "open") {
+    const error = loadTrace(JSON.stringify(data.traces[0].trace), "opened.json");
+    if (error) $("load-error").textContent = error;
+  }
   if (selftest === "clicks") {
     const sum = (r) => r.view.center[0] + r.view.center[1];
     const ends = [...drawn].sort((a, b) => sum(a) - sum(b));
@@ -421,6 +466,7 @@
       changes: state.changes.map(({ tau, row, kind }) => ({ tau, row, kind })),
       visited,
       source: state.source,
+      verdict: state.trace ? state.trace.verdict.summary : null,
       path_from: state.theta0 ? sec.toFull(state.theta0) : null,
       path_to: state.theta1 ? sec.toFull(state.theta1) : null,
     };
