@@ -204,9 +204,13 @@ fn bad_inputs_exit_with_2() {
 
 #[test]
 fn readme_example_runs() {
-    let readme = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../notes/readme-html.md");
+    let readme = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md");
     let text = std::fs::read_to_string(&readme).unwrap();
-    let block = between(&text, "```sh\n", "```").expect("the example block");
+    let section = text
+        .split_once("## The teaching page")
+        .expect("the README's teaching-page section")
+        .1;
+    let block = between(section, "```sh\n", "```").expect("the example block");
     let dir = work_dir("html_readme_example");
     let mut commands = 0;
     for line in block.lines().filter(|l| !l.trim().is_empty()) {

@@ -8,7 +8,7 @@
 //! to the scan when the walk leaves the partition or exceeds its step budget,
 //! so both always agree on which law applies.
 //!
-//! The format (documented in notes/readme-regions.md):
+//! The format (documented in README.md):
 //!
 //! ```text
 //! { "format": "empc-partition-v1",

@@ -115,7 +115,7 @@ impl Controller for FixedTime {
 }
 
 /// One closed-loop run, per cycle and in total. Stable JSON keys (see
-/// notes/readme-traffic.md).
+/// README.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunRecord {
     pub strategy: String,

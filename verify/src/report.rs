@@ -6,7 +6,7 @@
 //! [`Report::MAX_FAILURES`] per check so that a broken input cannot flood
 //! the output.
 //!
-//! JSON shape (stable, documented in notes/readme-verify.md):
+//! JSON shape (stable, documented in README.md):
 //! `{"ok": bool, "checks": {name: {"checked": n, "failed": k}},
 //!   "failures": [{check, location, message, found, expected}],
 //!   "worst": {measure: {value, location}}}`.
