@@ -2,6 +2,7 @@
 //! context; exit code 2 for bad input, 1 for failed checks, 0 otherwise.
 
 mod commands;
+mod html;
 mod output;
 
 use std::process::ExitCode;
@@ -41,6 +42,8 @@ enum Command {
     Example(commands::example::ExampleArgs),
     /// Draw a partition (SVG or PNG) with OASS traces over it.
     Plot(commands::plot::PlotArgs),
+    /// Write the interactive teaching page of a partition and OASS traces.
+    Html(commands::html::HtmlArgs),
     /// Online active set strategy: one homotopy path, or a parameter sequence.
     Oass(commands::oass::OassArgs),
 }
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
         Command::Plot(args) => commands::plot::run(args),
+        Command::Html(args) => commands::html::run(args),
         Command::Oass(args) => commands::oass::run(args),
     };
     match result {

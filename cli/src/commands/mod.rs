@@ -4,6 +4,7 @@ pub mod bench;
 pub mod condense;
 pub mod demo;
 pub mod example;
+pub mod html;
 pub mod info;
 pub mod locate;
 pub mod oass;
