@@ -496,12 +496,15 @@ fn value_range(scene: &PartitionScene) -> Option<ValueRange> {
     ValueRange::of(scene.cells.iter().filter_map(|c| c.value).chain(fields))
 }
 
-/// Subdivisions per edge of each fan triangle when shading a field.
-const SHADE_STEPS: usize = 4;
+/// Largest side, in pixels, of the small triangles that shade a field.
+const SHADE_PIXELS: f64 = 30.0;
+/// Most subdivisions per edge of one fan triangle.
+const SHADE_MAX_STEPS: usize = 10;
 
 /// Fills a cell (pixels) with its field: a fan of triangles from the
-/// centroid, each cut into `SHADE_STEPS^2` small triangles coloured by the
-/// field at their centroids. Drawn over the region's own fill.
+/// centroid, each cut into small triangles of at most about
+/// `SHADE_PIXELS` a side, coloured by the field at their centroids. Drawn
+/// over the region's own fill.
 fn shade<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     frame: &Frame,
@@ -511,9 +514,11 @@ fn shade<DB: DrawingBackend>(
     tags: &mut SvgTags,
 ) -> DrawResult {
     let center = geometry::centroid(poly);
-    let n = SHADE_STEPS;
+    let side = |p: Point, q: Point| (p[0] - q[0]).hypot(p[1] - q[1]);
     for k in 0..poly.len() {
         let (a, b, c) = (center, poly[k], poly[(k + 1) % poly.len()]);
+        let longest = side(a, b).max(side(b, c)).max(side(a, c));
+        let n = ((longest / SHADE_PIXELS).ceil() as usize).clamp(1, SHADE_MAX_STEPS);
         let at = |i: usize, j: usize| {
             let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
             [
