@@ -166,8 +166,10 @@ pub fn pole_of_inaccessibility(poly: &[Point], precision: f64) -> (Point, f64) {
         return ([0.0, 0.0], 0.0);
     };
     let (w, h) = (b[2] - b[0], b[3] - b[1]);
-    let cell = w.min(h);
-    if poly.len() < 3 || cell <= 0.0 || !cell.is_finite() {
+    // At most 256 starting squares along the long side: a sliver a
+    // millionth as thick as it is long must not start a million probes.
+    let cell = w.min(h).max(w.max(h) / 256.0);
+    if poly.len() < 3 || w.min(h) <= 0.0 || !cell.is_finite() {
         return (centroid(poly), 0.0);
     }
     let precision = precision.max(cell * 1e-6);
@@ -443,6 +445,13 @@ mod tests {
         assert!(p[0] < 4.0 && contains(&l, p));
         let (p, d) = pole_of_inaccessibility(&square(), 1e-6);
         assert!((p[0] - 1.0).abs() < 1e-3 && (d - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn pole_of_a_sliver_is_quick_and_inside() {
+        let sliver = vec![[0.0, 0.0], [1000.0, 0.0], [1000.0, 1e-6], [0.0, 1e-6]];
+        let (p, d) = pole_of_inaccessibility(&sliver, 0.5);
+        assert!(d <= 1e-6 && (0.0..=1000.0).contains(&p[0]), "{p:?} {d}");
     }
 
     #[test]
