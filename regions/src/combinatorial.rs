@@ -16,13 +16,12 @@
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
-use rayon::prelude::*;
 
 use empc::kkt::HessianFactor;
 use empc::{ActiveSet, Mpqp, RowKind};
 
 use crate::error::RegionsError;
-use crate::explore::{probe_point, Collector, ExploreOptions, Progress};
+use crate::explore::{map_all, probe_point, Collector, ExploreOptions, Progress};
 use crate::lp::{self, LpOutcome};
 use crate::partition::ExploreStats;
 use crate::polytope::RowOrigin;
@@ -42,6 +41,7 @@ pub(crate) fn enumerate(
     progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<(Vec<CriticalRegion>, ExploreStats), RegionsError> {
     let tol = &options.tolerances;
+    let parallel = options.threads != 1;
     let hf = HessianFactor::new(qp);
     let mut stats = ExploreStats::default();
     let inequalities: Vec<usize> = (0..qp.m())
@@ -60,10 +60,9 @@ pub(crate) fn enumerate(
                 limit: options.max_candidates,
             });
         }
-        let tested: Vec<Tested> = level
-            .par_iter()
-            .map(|(active, _)| test(qp, &hf, &lifted_a, &lifted_b, active, tol))
-            .collect();
+        let tested: Vec<Tested> = map_all(&level, parallel, |(active, _)| {
+            test(qp, &hf, &lifted_a, &lifted_b, active, tol)
+        });
         let mut next = Vec::new();
         for ((active, from), t) in level.iter().zip(tested) {
             stats.lps += t.lps;
@@ -95,25 +94,22 @@ pub(crate) fn enumerate(
     let mut regions: Vec<CriticalRegion> = Vec::with_capacity(collector.built.len());
     let built = collector.built;
     // Neighbours: the region holding the probe beyond each facet.
-    let neighbors: Vec<Vec<Option<usize>>> = built
-        .par_iter()
-        .map(|b| {
-            b.facets
-                .iter()
-                .map(|f| {
-                    if let RowOrigin::ParamSet(_) = b.region.polytope.origins[f.row] {
-                        return None;
-                    }
-                    let probe = probe_point(&b.region, f, tol, 1.0);
-                    built
-                        .iter()
-                        .filter(|o| o.region.id != b.region.id)
-                        .find(|o| o.region.polytope.contains(&probe, tol))
-                        .map(|o| o.region.id)
-                })
-                .collect()
-        })
-        .collect();
+    let neighbors: Vec<Vec<Option<usize>>> = map_all(&built, parallel, |b| {
+        b.facets
+            .iter()
+            .map(|f| {
+                if let RowOrigin::ParamSet(_) = b.region.polytope.origins[f.row] {
+                    return None;
+                }
+                let probe = probe_point(&b.region, f, tol, 1.0);
+                built
+                    .iter()
+                    .filter(|o| o.region.id != b.region.id)
+                    .find(|o| o.region.polytope.contains(&probe, tol))
+                    .map(|o| o.region.id)
+            })
+            .collect()
+    });
     for (b, n) in built.into_iter().zip(neighbors) {
         let mut r = b.region;
         r.neighbors = n;

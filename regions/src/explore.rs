@@ -115,21 +115,28 @@ pub fn explore_file(
             reason: "must be at least 1".into(),
         });
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| RegionsError::BadOption {
-            field: "threads",
-            reason: e.to_string(),
-        })?;
-    let threads = pool.current_num_threads();
     let start = Instant::now();
-    let (regions, mut stats) = pool.install(|| match options.algorithm {
+    let run = |progress: &mut (dyn FnMut(Progress) + Send)| match options.algorithm {
         Algorithm::Graph => graph(&file.problem, options, &start, progress),
         Algorithm::Combinatorial => {
             combinatorial::enumerate(&file.problem, options, &start, progress)
         }
-    })?;
+    };
+    // One thread runs in the caller without a pool (no start-up cost on the
+    // tiny problems); otherwise a pool of the requested size.
+    let (threads, result) = if options.threads == 1 {
+        (1, run(progress))
+    } else {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(options.threads)
+            .build()
+            .map_err(|e| RegionsError::BadOption {
+                field: "threads",
+                reason: e.to_string(),
+            })?;
+        (pool.current_num_threads(), pool.install(|| run(progress)))
+    };
+    let (regions, mut stats) = result?;
     stats.seconds = start.elapsed().as_secs_f64();
     stats.threads = threads;
     stats.algorithm = options.algorithm.name().to_string();
@@ -195,6 +202,19 @@ impl Collector {
     }
 }
 
+/// `items.map(f)` in order, on the current rayon pool when `parallel`.
+pub(crate) fn map_all<T: Sync, R: Send>(
+    items: &[T],
+    parallel: bool,
+    f: impl Fn(&T) -> R + Sync + Send,
+) -> Vec<R> {
+    if parallel {
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
+
 /// What lies beyond one facet.
 enum Crossing {
     Boundary,
@@ -218,6 +238,7 @@ fn graph(
     progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<(Vec<CriticalRegion>, ExploreStats), RegionsError> {
     let tol = &options.tolerances;
+    let parallel = options.threads != 1;
     let hf = HessianFactor::new(qp);
     let mut stats = ExploreStats::default();
     let first = first_region(qp, &hf, tol, &mut stats)?;
@@ -231,16 +252,13 @@ fn graph(
     while !frontier.is_empty() {
         // 1. Parallel: cross every facet of the layer against a read-only view.
         let view = &collector;
-        let results: Vec<Vec<(Crossing, Work)>> = frontier
-            .par_iter()
-            .map(|&rid| {
-                let b = &view.built[rid];
-                b.facets
-                    .iter()
-                    .map(|f| cross(qp, &hf, view, &b.region, f, tol))
-                    .collect()
-            })
-            .collect();
+        let results: Vec<Vec<(Crossing, Work)>> = map_all(&frontier, parallel, |&rid| {
+            let b = &view.built[rid];
+            b.facets
+                .iter()
+                .map(|f| cross(qp, &hf, view, &b.region, f, tol))
+                .collect()
+        });
         // 2. Sequential merge in region, then facet order.
         let first_new = collector.built.len();
         let mut next = Vec::new();
@@ -274,10 +292,12 @@ fn graph(
             }
         }
         // 3. Parallel: facets of the new regions (the tail of the list).
-        stats.lps += collector.built[first_new..]
-            .par_iter_mut()
-            .map(|b| b.finish(tol))
-            .sum::<usize>();
+        let fresh = &mut collector.built[first_new..];
+        stats.lps += if parallel {
+            fresh.par_iter_mut().map(|b| b.finish(tol)).sum::<usize>()
+        } else {
+            fresh.iter_mut().map(|b| b.finish(tol)).sum::<usize>()
+        };
         frontier = next;
         progress(Progress {
             regions: collector.built.len(),
