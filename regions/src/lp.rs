@@ -43,9 +43,36 @@ const DEGENERATE_RUN_BEFORE_BLAND: usize = 8;
 /// Minimizes `c'x` subject to `A x <= b` with x free. `tol` is the absolute
 /// pivot and optimality tolerance; callers scale rows to unit norm first.
 pub fn minimize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> LpOutcome {
-    let (m, d) = a.shape();
+    minimize_with(c.as_slice(), a.nrows(), |j, r| a[(j, r)], |j| b[j], tol)
+}
+
+/// Reusable tableau storage, one per thread: the explorer solves many
+/// thousands of tiny LPs, and allocation would otherwise dominate them.
+#[derive(Default)]
+struct Workspace {
+    t: Vec<f64>,
+    rc: Vec<f64>,
+    sign: Vec<f64>,
+    basis: Vec<usize>,
+}
+
+thread_local! {
+    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
+
+/// [`minimize`] with the rows given by accessors: `a(j, r)` is entry (j, r)
+/// of the m x d matrix A (d = `c.len()`), `b(j)` entry j of b. Lets callers
+/// pose LPs over subsets of their rows without copying them.
+pub fn minimize_with(
+    c: &[f64],
+    m: usize,
+    a: impl Fn(usize, usize) -> f64,
+    b: impl Fn(usize) -> f64,
+    tol: f64,
+) -> LpOutcome {
+    let d = c.len();
     if d == 0 {
-        return if b.iter().all(|&bi| bi >= -tol) {
+        return if (0..m).all(|j| b(j) >= -tol) {
             LpOutcome::Optimal {
                 x: DVector::zeros(0),
                 value: 0.0,
@@ -54,37 +81,61 @@ pub fn minimize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: f64) 
             LpOutcome::Infeasible
         };
     }
+    WORKSPACE.with(|ws| {
+        let mut ws = ws.borrow_mut();
+        let ws = &mut *ws;
+        solve(c, m, &a, &b, tol, ws)
+    })
+}
+
+fn solve(
+    c: &[f64],
+    m: usize,
+    a: &impl Fn(usize, usize) -> f64,
+    b: &impl Fn(usize) -> f64,
+    tol: f64,
+    ws: &mut Workspace,
+) -> LpOutcome {
+    let d = c.len();
     // Tableau: d rows; columns y_0..y_{m-1}, artificials a_0..a_{d-1}, rhs.
     let cols = m + d;
     let rhs = cols;
     let width = cols + 1;
-    let mut t = vec![0.0; d * width];
-    let mut sign = vec![1.0; d];
+    ws.t.clear();
+    ws.t.resize(d * width, 0.0);
+    ws.sign.clear();
+    ws.sign.resize(d, 1.0);
+    ws.basis.clear();
+    ws.basis.extend(m..m + d);
+    ws.rc.clear();
+    ws.rc.resize(width, 0.0);
+    let t = &mut ws.t;
+    let sign = &mut ws.sign;
+    let basis = &mut ws.basis;
+    let rc = &mut ws.rc;
     for r in 0..d {
         sign[r] = if -c[r] < 0.0 { -1.0 } else { 1.0 };
         for j in 0..m {
-            t[r * width + j] = sign[r] * a[(j, r)];
+            t[r * width + j] = sign[r] * a(j, r);
         }
         t[r * width + m + r] = 1.0;
         t[r * width + rhs] = sign[r] * -c[r];
     }
-    let mut basis: Vec<usize> = (m..m + d).collect();
 
     // Phase 1: minimize the sum of artificials. Reduced costs of the
     // artificial-basis start: -sum of rows for y columns, 0 for artificials.
-    let mut rc = vec![0.0; width];
     for r in 0..d {
         for j in 0..m {
             rc[j] -= t[r * width + j];
         }
         rc[rhs] -= t[r * width + rhs];
     }
-    if run(&mut t, &mut rc, &mut basis, d, width, m, tol).is_err() {
+    if run(t, rc, basis, d, width, m, tol).is_err() {
         // Phase 1 is bounded below by zero; an unbounded ray means round-off.
         return LpOutcome::Unbounded;
     }
     let infeasibility = -rc[rhs];
-    let scale = 1.0_f64.max(c.amax());
+    let scale = c.iter().fold(1.0_f64, |acc, x| acc.max(x.abs()));
     if infeasibility > tol * scale * (d as f64) {
         return LpOutcome::Unbounded;
     }
@@ -95,30 +146,30 @@ pub fn minimize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: f64) 
             let row = &t[r * width..r * width + m];
             if let Some(j) = (0..m).max_by(|&i, &k| row[i].abs().total_cmp(&row[k].abs())) {
                 if row[j].abs() > tol {
-                    pivot(&mut t, &mut rc, &mut basis, d, width, r, j);
+                    pivot(t, rc, basis, d, width, r, j);
                 }
             }
         }
     }
     // Phase 2: cost b on y, zero on artificials, artificials barred.
-    let mut rc = vec![0.0; width];
+    rc.iter_mut().for_each(|x| *x = 0.0);
     for j in 0..m {
-        rc[j] = b[j];
+        rc[j] = b(j);
     }
     for r in 0..d {
-        let cb = if basis[r] < m { b[basis[r]] } else { 0.0 };
+        let cb = if basis[r] < m { b(basis[r]) } else { 0.0 };
         if cb != 0.0 {
             for j in 0..width {
                 rc[j] -= cb * t[r * width + j];
             }
         }
     }
-    if run(&mut t, &mut rc, &mut basis, d, width, m, tol).is_err() {
+    if run(t, rc, basis, d, width, m, tol).is_err() {
         return LpOutcome::Infeasible;
     }
     // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
     let x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
-    let value = c.dot(&x);
+    let value = c.iter().zip(x.iter()).map(|(ci, xi)| ci * xi).sum();
     LpOutcome::Optimal { x, value }
 }
 

@@ -347,21 +347,24 @@ fn clarkson(
                 break;
             }
             let relaxed = offset[i] + 1.0_f64.max(offset[i].abs());
-            let mut a = DMatrix::zeros(known.len() + 1, p);
-            let mut b = DVector::zeros(known.len() + 1);
-            for (r, &k) in known.iter().enumerate() {
-                for j in 0..p {
-                    a[(r, j)] = normal[(k, j)];
-                }
-                b[r] = offset[k];
-            }
-            for j in 0..p {
-                a[(known.len(), j)] = normal[(i, j)];
-            }
-            b[known.len()] = relaxed;
-            let c = -normal.row(i).transpose();
+            let count = known.len();
+            let known_rows = &known;
+            let c: Vec<f64> = (0..p).map(|j| -normal[(i, j)]).collect();
             *lps += 1;
-            let LpOutcome::Optimal { x, .. } = lp::minimize(&c, &a, &b, tol.lp_feasibility) else {
+            let outcome = lp::minimize_with(
+                &c,
+                count + 1,
+                |r, j| normal[(if r < count { known_rows[r] } else { i }, j)],
+                |r| {
+                    if r < count {
+                        offset[known_rows[r]]
+                    } else {
+                        relaxed
+                    }
+                },
+                tol.lp_feasibility,
+            );
+            let LpOutcome::Optimal { x, .. } = outcome else {
                 // Bounded by the relaxed row and feasible at the center:
                 // only round-off lands here; keep the row to stay safe.
                 is_known[i] = true;
