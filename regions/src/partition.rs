@@ -442,3 +442,68 @@ impl Partition {
         self.locate_linear(theta)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::explore::{explore, ExploreOptions};
+    use empc::{Mpqp, MpqpData};
+
+    /// min 1/2|z|^2 - theta'z s.t. z1 + z2 <= 1, theta in [-2, 2]^2.
+    fn partition() -> Partition {
+        let data = MpqpData {
+            h: DMatrix::identity(2, 2),
+            f: DVector::zeros(2),
+            f_theta: -DMatrix::identity(2, 2),
+            g: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+            w: DVector::from_vec(vec![1.0]),
+            s_theta: DMatrix::zeros(1, 2),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]),
+            theta_b: DVector::from_vec(vec![2.0; 4]),
+        };
+        let qp = Mpqp::new(data, &Tolerances::default()).unwrap();
+        explore(&qp, &ExploreOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn two_regions_and_their_neighbours() {
+        let part = partition();
+        assert_eq!(part.regions.len(), 2);
+        // Each region has the other across the facet z1 + z2 = 1.
+        for r in &part.regions {
+            assert!(r.neighbors.contains(&Some(1 - r.id)), "{:?}", r.neighbors);
+        }
+        let inside = DVector::from_vec(vec![0.2, 0.1]);
+        let id = part.locate(&inside).unwrap();
+        assert!(part.regions[id].active_set.is_empty());
+        assert_eq!(part.locate_linear(&inside), Some(id));
+        assert_eq!(part.locate(&DVector::from_vec(vec![5.0, 5.0])), None);
+    }
+
+    #[test]
+    fn json_round_trip_and_named_errors() {
+        let tol = Tolerances::default();
+        let part = partition();
+        let text = part.to_json();
+        let back = Partition::from_json(&text, &tol).unwrap();
+        assert_eq!(back.regions, part.regions);
+        let field_of = |text: &str| match Partition::from_json(text, &tol) {
+            Err(RegionsError::Format { field, .. }) => field,
+            other => panic!("expected a format error, got {other:?}"),
+        };
+        assert_eq!(
+            field_of(&text.replace(PARTITION_FORMAT, "empc-partition-v0")),
+            "format"
+        );
+        let mut value = part.to_value();
+        value["regions"][0]["neighbors"][0] = serde_json::json!(7);
+        assert_eq!(field_of(&value.to_string()), "regions[0].neighbors");
+        let mut value = part.to_value();
+        value["regions"][1]["primal"]["k"] = serde_json::json!([1.0]);
+        assert_eq!(field_of(&value.to_string()), "regions[1].primal.k");
+        let mut value = part.to_value();
+        value["regions"][0]["active_set"] = serde_json::json!([3]);
+        assert_eq!(field_of(&value.to_string()), "regions[0].active_set");
+    }
+}
