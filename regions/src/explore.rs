@@ -370,7 +370,10 @@ fn cross(
         let probe = probe_point(region, facet, tol, scale);
         scale *= PROBE_SHRINK;
         work.qps += 1;
-        let sol = match qp::solve(qp, hf, &probe, tol) {
+        // Warm start from this region's law: primal feasible at the probe
+        // beyond a dual facet (solve_from checks, and falls back otherwise).
+        let start = Some((region.primal(&probe), region.active_set.clone()));
+        let sol = match qp::solve_from(qp, hf, &probe, start, tol) {
             QpOutcome::Infeasible => return (Crossing::Boundary, work),
             QpOutcome::Failed => continue,
             QpOutcome::Optimal(sol) => sol,

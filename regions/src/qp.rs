@@ -44,19 +44,46 @@ pub enum QpOutcome {
 
 /// Solves QP(theta) from scratch.
 pub fn solve(qp: &Mpqp, hf: &HessianFactor, theta: &DVector<f64>, tol: &Tolerances) -> QpOutcome {
+    solve_from(qp, hf, theta, None, tol)
+}
+
+/// Solves QP(theta), starting from `start = (z, W)` when z satisfies every
+/// row at theta within tolerance and W (linearly independent, equalities
+/// included) is tight at z; otherwise from the LP start. The explorer warms
+/// up with the law of the region next door.
+pub fn solve_from(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    theta: &DVector<f64>,
+    start: Option<(DVector<f64>, ActiveSet)>,
+    tol: &Tolerances,
+) -> QpOutcome {
     let b = qp.rhs(theta);
     for i in qp.parameter_only_rows() {
         if tol.is_violated(b[i], Tolerances::row_scale(0.0, b[i])) {
             return QpOutcome::Infeasible;
         }
     }
-    let Some(mut z) = feasible_start(qp, &b, tol) else {
-        return QpOutcome::Infeasible;
+    let warm = start.filter(|(z, _)| {
+        let gz = qp.g() * z;
+        qp.qp_rows().all(|i| {
+            let scale = Tolerances::row_scale(qp.row_norm(i), b[i]);
+            match qp.row_kind(i) {
+                RowKind::Equality => tol.is_active(b[i] - gz[i], scale),
+                _ => !tol.is_violated(b[i] - gz[i], scale),
+            }
+        })
+    });
+    let (mut z, mut working) = match warm {
+        Some(start) => start,
+        None => match feasible_start(qp, &b, tol) {
+            Some(z) => (z, ActiveSet::from_rows(qp.equality_rows())),
+            None => return QpOutcome::Infeasible,
+        },
     };
     let q = qp.gradient(theta);
     let hinv_q = hf.solve_vec(&q);
     let g = qp.g();
-    let mut working = ActiveSet::from_rows(qp.equality_rows());
     let max_iterations = 10 * (qp.m() + qp.n()) + 50;
     for iteration in 0..max_iterations {
         // 1. Minimizer of the QP with W held as equalities.
@@ -95,12 +122,14 @@ pub fn solve(qp: &Mpqp, hf: &HessianFactor, theta: &DVector<f64>, tol: &Toleranc
         // 3. Ratio test along the step over rows outside W.
         let mut alpha = 1.0;
         let mut blocking = None;
+        let g_step = g * &step;
+        let g_z = g * &z;
         for i in qp.qp_rows() {
             if working.contains(i) {
                 continue;
             }
-            let gp = g.row(i).dot(&step.transpose());
-            let slack = (b[i] - g.row(i).dot(&z.transpose())).max(0.0);
+            let gp = g_step[i];
+            let slack = (b[i] - g_z[i]).max(0.0);
             if tol.is_blocking(slack, gp) {
                 let ratio = slack / gp;
                 if ratio < alpha {

@@ -110,6 +110,8 @@ impl CriticalRegion {
         let mut origins: Vec<RowOrigin> = Vec::new();
         let mut tight = active.rows().to_vec();
         let gain_scale = 1.0_f64.max(law.gain.amax());
+        let g_gain = qp.g() * &law.gain;
+        let g_offset = qp.g() * &law.offset;
         let dual_scale = 1.0_f64.max(law.dual_gain.amax());
         let mut push =
             |row: Vec<f64>, b: f64, scale: f64, origin: RowOrigin| -> Result<bool, Rejection> {
@@ -138,9 +140,9 @@ impl CriticalRegion {
                 _ => {
                     let gi = qp.g().row(i);
                     let row: Vec<f64> = (0..p)
-                        .map(|j| gi.dot(&law.gain.column(j).transpose()) - qp.s_theta()[(i, j)])
+                        .map(|j| g_gain[(i, j)] - qp.s_theta()[(i, j)])
                         .collect();
-                    let b = qp.w()[i] - gi.dot(&law.offset.transpose());
+                    let b = qp.w()[i] - g_offset[i];
                     let scale = gain_scale * gi.iter().map(|x| x.abs()).sum::<f64>()
                         + qp.s_theta().row(i).iter().map(|x| x.abs()).sum::<f64>();
                     if !push(row, b, 1.0_f64.max(scale), RowOrigin::Primal(i))? {
