@@ -33,10 +33,14 @@ enum Command {
     Bench(commands::bench::BenchArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
+    /// Verify homotopy traces and partitions: KKT, Clarabel, transitions.
+    Verify(commands::verify::VerifyArgs),
     /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
     Condense(commands::condense::CondenseArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
     Example(commands::example::ExampleArgs),
+    /// Online active set strategy: one homotopy path, or a parameter sequence.
+    Oass(commands::oass::OassArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,8 +52,10 @@ fn main() -> ExitCode {
         Command::Locate(args) => commands::locate::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Solve(args) => commands::solve::run(args),
+        Command::Verify(args) => commands::verify::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
+        Command::Oass(args) => commands::oass::run(args),
     };
     match result {
         Ok(code) => code,
