@@ -12,6 +12,7 @@
 //! | [`certified`] | LP-certified partition checks: re-derivation, facet coverage, boundary, overlap |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`partition`] | sampled partition checks and region transitions of traces |
+//! | [`paths`] | seeded random OASS paths as traces |
 //! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
 //! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
 //! | [`report`] | counts per check, failures with details, worst measures |
@@ -20,6 +21,7 @@ pub mod certified;
 pub mod error;
 pub mod homotopy;
 pub mod partition;
+pub mod paths;
 pub mod point;
 pub mod reference;
 pub mod report;

@@ -26,7 +26,9 @@
 //!   neighbour, outside Theta_f (`partition.boundary`).
 //!
 //! Transitions (`homotopy.region`, `homotopy.transition`): the middle of each
-//! step of positive length lies in a region with the step's active set; its
+//! step of positive length lies in a region with the step's active set (or,
+//! in a degenerate problem, in a region whose law gives the step's z there;
+//! its transitions are then not compared); its
 //! breakpoint lies on a facet of that region whose row origin names the
 //! event's row (`Primal(i)` for an added row, `Dual(i)` for a removed one),
 //! and the next step's region is the neighbour across that facet.
@@ -44,7 +46,7 @@ use rayon::prelude::*;
 
 use crate::error::VerifyError;
 use crate::point::{check_point, fmt_vector, Candidate};
-use crate::reference::ReferenceSolver;
+use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
 use crate::sampling::FeasibleSet;
 
@@ -189,16 +191,22 @@ pub fn check_partition_sampled(
         report.merge(r?);
     }
     if sound {
-        let facet_reports: Vec<Report> = (0..partition.regions.len())
+        let facet_reports: Vec<Result<Report, VerifyError>> = (0..partition.regions.len())
             .into_par_iter()
-            .map(|k| {
-                let mut r = Report::new();
-                check_region_facets(partition, &set, tol, options, k, &mut r);
-                r
-            })
+            .map_init(
+                || ReferenceSolver::new(qp, tol),
+                |solver, k| {
+                    let solver = solver.as_mut().map_err(|e| VerifyError::ReferenceSetup {
+                        reason: e.to_string(),
+                    })?;
+                    let mut r = Report::new();
+                    check_region_facets(partition, solver, tol, options, k, &mut r)?;
+                    Ok(r)
+                },
+            )
             .collect();
         for r in facet_reports {
-            report.merge(r);
+            report.merge(r?);
         }
     }
     Ok(())
@@ -215,6 +223,12 @@ fn check_sample(
 ) -> Result<(), VerifyError> {
     let location = format!("{label} at theta = {}", fmt_vector(theta));
     let held = holders(partition, theta, tol);
+    // Clarabel decides feasibility: the core LP that accepted the sample
+    // scales its tolerance by the largest right-hand side (see the README).
+    let reference = solver.solve(theta)?;
+    if held.is_empty() && matches!(reference, ReferenceOutcome::Infeasible { .. }) {
+        return Ok(());
+    }
     report.check(check::COVERAGE, !held.is_empty(), || {
         FailureDetail::new(
             &location,
@@ -264,7 +278,6 @@ fn check_sample(
         });
     let region = &partition.regions[best];
     let (z, lambda) = law_point(region, theta);
-    let reference = solver.solve(theta)?;
     let location = format!("{location}, region {best}");
     check_point(
         qp,
@@ -330,12 +343,12 @@ pub fn facet_point(
 
 fn check_region_facets(
     partition: &Partition,
-    set: &FeasibleSet<'_>,
+    solver: &mut ReferenceSolver<'_>,
     tol: &Tolerances,
     options: &SampleOptions,
     k: usize,
     report: &mut Report,
-) {
+) -> Result<(), VerifyError> {
     let region = &partition.regions[k];
     let poly = &region.polytope;
     for row in 0..poly.len() {
@@ -363,7 +376,15 @@ fn check_region_facets(
         }
         let normal = poly.a.row(row).transpose();
         let outward = &normal / normal.norm();
-        let probe = &point + &outward * (options.facet_probe * radius);
+        // In one dimension a facet is a point and its "radius" is the LP cap;
+        // the region's own inscribed radius bounds the probe too.
+        let reach = radius.min(region.chebyshev_radius);
+        let probe = &point + &outward * (options.facet_probe * reach);
+        let holder = partition
+            .regions
+            .iter()
+            .find(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
+            .map(|x| x.id);
         match region.neighbors[row] {
             Some(j) => {
                 let neighbor = &partition.regions[j];
@@ -396,38 +417,56 @@ fn check_region_facets(
                     facet_point(&a, &b, row, options.radius_cap, tol)
                         .is_some_and(|(_, r)| tol.is_full_dimensional(r))
                 };
-                let elsewhere = || {
-                    partition
-                        .regions
-                        .iter()
-                        .any(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
-                };
-                let linked = inside || (shares_piece() && elsewhere());
+                let linked = inside || (holder.is_some() && shares_piece());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", neighbor.polytope.interior_distance(&probe)), "> 0")
                 });
+                // Compare with the region actually across the facet here
+                // (the recorded one unless facet-to-facet fails).
+                let across = if inside { Some(j) } else { holder };
+                let Some(across) = across else { continue };
                 let z_here = region.law.primal(&point);
-                let z_there = neighbor.law.primal(&point);
+                let z_there = partition.regions[across].law.primal(&point);
                 let distance =
                     crate::point::inf_norm(&(&z_here - &z_there)) / z_here.amax().max(1.0);
                 report.observe("partition.law_jump", distance, || location.clone());
                 report.check(check::CONTINUITY, distance <= tol.agreement, || {
                     FailureDetail::new(
                         &location,
-                        format!("the laws of regions {k} and {j} differ on their shared facet"),
+                        format!(
+                            "the laws of regions {k} and {across} differ on their shared facet"
+                        ),
                         format!("relative jump {distance:.3e}"),
                         format!("<= {:.1e}", tol.agreement),
                     )
                 });
             }
             None => {
-                let outside = !set.contains(&probe);
+                let qp = &partition.problem.problem;
+                if !qp.in_parameter_set(&probe, tol) {
+                    report.pass(check::BOUNDARY);
+                    continue;
+                }
+                let outcome = solver.solve(&probe)?;
+                let outside = matches!(outcome, ReferenceOutcome::Infeasible { .. });
                 report.check(check::BOUNDARY, outside, || {
-                    FailureDetail::new(&location, "the facet has no neighbour but the parameters across it are feasible (a hole)", format!("feasible at {}", fmt_vector(&probe)), "infeasible across a boundary facet")
+                    FailureDetail::new(
+                        &location,
+                        match holder {
+                            Some(h) => format!("the facet has no neighbour but region {h} lies across it (a missing link)"),
+                            None => "the facet has no neighbour but the parameters across it are feasible and in no region (a hole)".to_string(),
+                        },
+                        match &outcome {
+                            ReferenceOutcome::Solved(_) => format!("Clarabel solves QP(theta) at {}", fmt_vector(&probe)),
+                            ReferenceOutcome::Infeasible { status } | ReferenceOutcome::Inconclusive { status } => format!("{status} at {}", fmt_vector(&probe)),
+                        },
+                        "QP(theta) infeasible across a boundary facet",
+                    )
                 });
             }
         }
     }
+    Ok(())
 }
 
 /// Region transitions of a trace (module docs).
@@ -472,7 +511,24 @@ pub fn check_trace_regions(
                 .find(|&j| partition.regions[j].polytope.contains(&theta_mid, tol))
         });
         step_region[k] = found;
-        report.check(check::REGION, found.is_some(), || {
+        // Degenerate problems have several optimal active sets on a step
+        // (rows tight with zero multiplier, or dependent rows); then a region
+        // with another set but the same optimizer on the step is a match,
+        // and its transitions are not compared.
+        let same_optimizer = || {
+            let z_from = if k == 0 {
+                &trace.initial.z
+            } else {
+                &trace.steps[k - 1].z
+            };
+            let z_mid = (z_from + &step.z) * 0.5;
+            partition.regions.iter().any(|x| {
+                x.polytope.contains(&theta_mid, tol)
+                    && crate::point::inf_norm(&(x.law.primal(&theta_mid) - &z_mid))
+                        <= tol.agreement * z_mid.amax().max(1.0)
+            })
+        };
+        report.check(check::REGION, found.is_some() || same_optimizer(), || {
             FailureDetail::new(
                 at(format!("step {k} middle")),
                 format!(

@@ -1,17 +1,27 @@
-//! `empc verify FILE --trace T [--trace T2 ..] [--json]`: checks saved
-//! homotopy traces (format empc-trace-v1, written by empc or by another
-//! solver) against the problem: KKT and Clarabel at every breakpoint and
-//! step middle, event rows, termination (see `empc_verify::homotopy`).
-//! Exit 0 when every check holds, 1 when one fails, 2 for bad input. With
-//! `--json`, stdout is the report.
+//! `empc verify FILE [--partition P] [--paths K] [--samples N] [--certify]
+//! [--seed S] [--trace T ..] [--json]`: the verifier as a CI step.
+//!
+//! Builds what it is not given: without `--partition` the partition is
+//! enumerated (`empc_regions::explore_file`), without `--trace` K random OASS
+//! paths between seeded feasible parameters are traced. Then it checks the
+//! traces (KKT and Clarabel at every breakpoint and step middle, events,
+//! region transitions), the partition by sampling, and with `--certify` by
+//! LPs (see `empc_verify::{homotopy, partition, certified}`). Given only
+//! `--trace`, it checks just those traces. Exit 0 when every check holds, 1
+//! when one fails, 2 for bad input. With `--json`, stdout is the report.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
 use anyhow::anyhow;
 use clap::Args;
 use empc::trace::Trace;
 use empc::{MpqpFile, Tolerances};
+use empc_regions::{explore_file, ExploreOptions, Partition};
+use empc_verify::certified::check_partition_certified;
+use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
+use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
 use rayon::prelude::*;
 
@@ -21,23 +31,43 @@ use crate::output::{bad_input, failed, print_json, CliError, EXIT_CHECK_FAILED};
 pub struct VerifyArgs {
     /// An mpqp-v1 file (problem or sequence).
     pub file: PathBuf,
+    /// A partition (empc-partition-v1) of FILE to check instead of a fresh one.
+    #[arg(long)]
+    pub partition: Option<PathBuf>,
     /// A homotopy trace (empc-trace-v1) to check; repeat for several.
     #[arg(long = "trace", value_name = "TRACE")]
     pub traces: Vec<PathBuf>,
+    /// Random OASS paths to trace and check (default 8 when no --trace).
+    #[arg(long)]
+    pub paths: Option<usize>,
+    /// Uniform samples of the feasible parameter set for the partition
+    /// (a quarter as many again near its boundary).
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
+    /// Also run the LP-certified partition checks.
+    #[arg(long)]
+    pub certify: bool,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Print the report as JSON on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Paths traced when neither --trace nor --paths is given.
+const DEFAULT_PATHS: usize = 8;
+/// Radius cap for sampling unbounded feasible parameter sets.
+const RADIUS_CAP: f64 = 1e3;
+
 pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
     let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
     let qp = &file.problem;
-    if args.traces.is_empty() {
-        return Err(bad_input(anyhow!(
-            "nothing to verify: give at least one --trace FILE"
-        )));
-    }
+    let started = Instant::now();
+    let mut report = Report::new();
+
+    // 1. Inputs: saved traces, a saved partition.
     let mut traces = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
         let trace = Trace::read(path).map_err(bad_input)?;
@@ -45,8 +75,63 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| bad_input(anyhow!("{}: {e}", path.display())))?;
         traces.push((path.display().to_string(), trace));
     }
-    // Independent traces in parallel, one Clarabel workspace per thread.
-    let reports: Vec<Result<Report, VerifyError>> = traces
+    let only_traces = !args.traces.is_empty() && args.partition.is_none() && args.paths.is_none();
+    let partition = match &args.partition {
+        Some(path) => {
+            let p = Partition::read(path).map_err(bad_input)?;
+            if p.problem.problem.data() != qp.data() {
+                return Err(bad_input(anyhow!(
+                    "{}: the partition belongs to another problem than {}",
+                    path.display(),
+                    args.file.display()
+                )));
+            }
+            Some(p)
+        }
+        None if only_traces => None,
+        None => {
+            let options = ExploreOptions {
+                threads: 0,
+                tolerances: tol,
+                ..ExploreOptions::default()
+            };
+            match explore_file(&file, &options, &mut |_| {}) {
+                Ok(p) => {
+                    report.pass("partition.explore");
+                    Some(p)
+                }
+                Err(e) => {
+                    report.fail(
+                        "partition.explore",
+                        "problem",
+                        "the region explorer failed",
+                        e.to_string(),
+                        "a partition",
+                    );
+                    None
+                }
+            }
+        }
+    };
+
+    // 2. Paths of the online solver.
+    let paths = match args.paths {
+        Some(k) => k,
+        None if args.traces.is_empty() => DEFAULT_PATHS,
+        None => 0,
+    };
+    traces.extend(random_oass_traces(
+        qp,
+        &file.name,
+        &tol,
+        paths,
+        args.seed,
+        RADIUS_CAP,
+        &mut report,
+    ));
+
+    // 3. Trace checks, one Clarabel workspace per thread.
+    let trace_reports: Vec<Result<Report, VerifyError>> = traces
         .par_iter()
         .map_init(
             || ReferenceSolver::new(qp, &tol),
@@ -54,20 +139,46 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
                 let solver = solver.as_mut().map_err(|e| VerifyError::ReferenceSetup {
                     reason: e.to_string(),
                 })?;
-                let mut report = Report::new();
-                check_trace(qp, trace, &tol, solver, label, &mut report)?;
-                Ok(report)
+                let mut r = Report::new();
+                check_trace(qp, trace, &tol, solver, label, &mut r)?;
+                if let Some(p) = &partition {
+                    check_trace_regions(p, trace, &tol, label, &mut r);
+                }
+                Ok(r)
             },
         )
         .collect();
-    let mut report = Report::new();
-    for r in reports {
+    for r in trace_reports {
         report.merge(r.map_err(failed)?);
     }
+
+    // 4. Partition checks.
+    if let Some(p) = &partition {
+        let options = SampleOptions {
+            samples: args.samples,
+            boundary_samples: args.samples / 4,
+            seed: args.seed,
+            radius_cap: RADIUS_CAP,
+            ..SampleOptions::default()
+        };
+        check_partition_sampled(p, &tol, &options, &mut report).map_err(failed)?;
+        if args.certify {
+            check_partition_certified(p, &tol, &mut report).map_err(failed)?;
+        }
+    }
+
+    let seconds = started.elapsed().as_secs_f64();
+    let total: usize = report.checks().values().map(|c| c.checked).sum();
     if args.json {
         print_json(&report.to_json())?;
     } else {
         println!("{report}");
+        println!(
+            "{} traces, {} regions, {seconds:.2} s ({:.0} checks per second)",
+            traces.len(),
+            partition.as_ref().map_or(0, |p| p.regions.len()),
+            total as f64 / seconds.max(f64::MIN_POSITIVE)
+        );
     }
     Ok(if report.ok() {
         ExitCode::SUCCESS
