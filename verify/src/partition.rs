@@ -38,7 +38,7 @@ use std::collections::HashMap;
 use empc::lp::{minimize, LpOutcome};
 use empc::trace::{Trace, TraceEvent};
 use empc::{ActiveSet, Mpqp, Tolerances};
-use empc_regions::{CriticalRegion, Partition, Polytope, RowOrigin};
+use empc_regions::{CriticalRegion, Partition, RowOrigin};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -555,7 +555,7 @@ pub fn check_trace_regions(
         let region = &partition.regions[r];
         let theta = trace.theta_at(step.tau_to);
         let location = at(format!("step {k} end (tau = {}), region {r}", step.tau_to));
-        let facet = facet_row_at(&region.polytope, &theta, want, tol);
+        let facet = facet_row_at(region, &partition.problem.problem, &theta, want, tol);
         report.check(check::TRANSITION, facet.is_some(), || {
             FailureDetail::new(
                 &location,
@@ -585,16 +585,53 @@ pub fn check_trace_regions(
     }
 }
 
-/// A row of the polytope with the given origin that is tight at theta.
+/// A row of the polytope tight at theta that stands for the event's row:
+/// its origin names that row, or (when the explorer kept another row of the
+/// same hyperplane, as at a degenerate breakpoint) its hyperplane is the one
+/// the event's row defines under the region's law.
 fn facet_row_at(
-    poly: &Polytope,
+    region: &CriticalRegion,
+    qp: &Mpqp,
     theta: &DVector<f64>,
     origin: RowOrigin,
     tol: &Tolerances,
 ) -> Option<usize> {
+    let poly = &region.polytope;
     let v = &poly.a * theta;
-    (0..poly.len()).find(|&i| {
+    let tight = |i: usize| {
         let scale = Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]);
-        poly.origins[i] == origin && (poly.b[i] - v[i]).abs() <= tol.kkt * scale
+        (poly.b[i] - v[i]).abs() <= tol.kkt * scale
+    };
+    if let Some(i) = (0..poly.len()).find(|&i| poly.origins[i] == origin && tight(i)) {
+        return Some(i);
+    }
+    let law = &region.law;
+    let (a, b) = match origin {
+        RowOrigin::Primal(row) => {
+            let gi = qp.g().row(row);
+            (
+                (gi * &law.gain).transpose() - qp.s_theta().row(row).transpose(),
+                qp.w()[row] - (gi * &law.offset)[0],
+            )
+        }
+        RowOrigin::Dual(row) => {
+            let k = region.active_set.position(row)?;
+            if k >= law.dual_offset.len() {
+                return None;
+            }
+            (-law.dual_gain.row(k).transpose(), law.dual_offset[k])
+        }
+        RowOrigin::ParamSet(_) => return None,
+    };
+    let norm = a.norm();
+    if norm <= tol.linear_independence {
+        return None;
+    }
+    let (a, b) = (a / norm, b / norm);
+    (0..poly.len()).find(|&i| {
+        let n = poly.a.row(i).norm();
+        tight(i)
+            && (poly.a.row(i).transpose() / n - &a).amax() <= tol.agreement
+            && (poly.b[i] / n - b).abs() <= tol.agreement * b.abs().max(1.0)
     })
 }

@@ -49,6 +49,14 @@
 //! `active_set ∪ weakly_active` the rows on their bound. Comparing active
 //! sets across solvers is only meaningful when `weakly_active` is empty.
 //!
+//! ## Status mapping
+//!
+//! `Solved` is a success. `AlmostSolved` is one only when polishing (below)
+//! yields a point within `Tolerances::kkt` of every KKT condition, which
+//! certifies the unique optimum of the strictly convex QP; otherwise it is
+//! inconclusive. `PrimalInfeasible` and `AlmostPrimalInfeasible` are
+//! infeasible verdicts; every other status is inconclusive.
+//!
 //! Repeated solves of one mpQP at many theta reuse one Clarabel solver
 //! ([`ReferenceSolver`]): only q and b change, through `update_q` and
 //! `update_b`, which Clarabel allows when its presolve is off (it is, here)
@@ -152,6 +160,9 @@ pub struct ReferenceSolution {
     /// True when z and lambda are the polished KKT point of the identified
     /// active set (module docs), false when they are Clarabel's raw iterate.
     pub polished: bool,
+    /// Clarabel's status: `Solved`, or `AlmostSolved` when polishing
+    /// certified the optimum by its KKT residuals.
+    pub status: ReferenceStatus,
 }
 
 impl ReferenceSolution {
@@ -165,11 +176,13 @@ impl ReferenceSolution {
     }
 }
 
-/// The verdict of one reference solve. Only `Solved` is a success.
+/// The verdict of one reference solve. Only `Solved` is a success: Clarabel
+/// status `Solved`, or `AlmostSolved` turned into a KKT-certified optimum
+/// by polishing (module docs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "verdict", rename_all = "snake_case")]
 pub enum ReferenceOutcome {
-    /// Clarabel status `Solved`.
+    /// Clarabel status `Solved` (or a polished `AlmostSolved`).
     Solved(ReferenceSolution),
     /// `PrimalInfeasible`, `AlmostPrimalInfeasible`, or a violated
     /// parameter-only row.
@@ -287,13 +300,16 @@ impl<'a> ReferenceSolver<'a> {
         self.solves += 1;
         let sol = &self.solver.solution;
         let status = ReferenceStatus::from_clarabel(sol.status);
-        match status {
-            ReferenceStatus::Solved => {}
+        // A reduced-accuracy ending may still be polished into a point that
+        // satisfies every KKT condition, which certifies the unique optimum
+        // of the strictly convex QP; only then does it count as solved.
+        let needs_certificate = match status {
+            ReferenceStatus::Solved => false,
+            ReferenceStatus::AlmostSolved => true,
             ReferenceStatus::PrimalInfeasible | ReferenceStatus::AlmostPrimalInfeasible => {
                 return Ok(ReferenceOutcome::Infeasible { status })
             }
-            ReferenceStatus::AlmostSolved
-            | ReferenceStatus::DualInfeasible
+            ReferenceStatus::DualInfeasible
             | ReferenceStatus::AlmostDualInfeasible
             | ReferenceStatus::MaxIterations
             | ReferenceStatus::MaxTime
@@ -304,7 +320,7 @@ impl<'a> ReferenceSolver<'a> {
             | ReferenceStatus::ParameterRowViolated { .. } => {
                 return Ok(ReferenceOutcome::Inconclusive { status })
             }
-        }
+        };
         // 4. Multipliers back in user row order, and the active-set rule.
         let mut z = DVector::from_column_slice(&sol.x);
         let mut lambda_full = DVector::zeros(qp.m());
@@ -342,6 +358,9 @@ impl<'a> ReferenceSolver<'a> {
             &self.tol,
         );
         let is_polished = polished.is_some();
+        if needs_certificate && !is_polished {
+            return Ok(ReferenceOutcome::Inconclusive { status });
+        }
         if let Some(p) = polished {
             z = p.z;
             lambda_full = p.lambda_full;
@@ -357,6 +376,7 @@ impl<'a> ReferenceSolver<'a> {
             objective,
             iterations,
             polished: is_polished,
+            status,
         }))
     }
 }
