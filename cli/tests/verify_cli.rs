@@ -142,3 +142,83 @@ fn malformed_trace_is_bad_input() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("theta_to"), "{stderr}");
 }
+
+fn shared(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/problems")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn default_run_builds_partition_and_paths_and_passes() {
+    let p = shared("traffic2d-N2.json");
+    let (code, stdout, stderr) = empc(&["verify", &p, "--certify", "--seed", "5", "--json"]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let report: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["ok"], true);
+    for check in [
+        "oass.run",
+        "homotopy.kkt",
+        "homotopy.reference_z",
+        "homotopy.region",
+        "partition.coverage",
+        "partition.continuity",
+        "certified.facets",
+        "certified.overlap",
+    ] {
+        assert!(
+            report["checks"][check]["checked"].as_u64().unwrap_or(0) > 0,
+            "{check} did not run: {stdout}"
+        );
+    }
+    assert_eq!(report["checks"]["oass.run"]["checked"], 8);
+}
+
+#[test]
+fn corrupted_partition_file_fails_and_foreign_one_is_bad_input() {
+    let p = shared("traffic2d-N2.json");
+    let part = dir().join("n2-partition.json");
+    let (code, _, stderr) = empc(&["regions", &p, "-o", part.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stderr}");
+    let text = std::fs::read_to_string(&part).unwrap();
+    let (code, _, stderr) = empc(&[
+        "verify",
+        &p,
+        "--partition",
+        part.to_str().unwrap(),
+        "--paths",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    // Perturb one law offset by 1e-3.
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    let k0 = v["regions"][0]["primal"]["k"][0].as_f64().unwrap();
+    v["regions"][0]["primal"]["k"][0] = json!(k0 + 1e-3);
+    let bad = write("n2-bad-law.json", &v.to_string());
+    let (code, stdout, _) = empc(&[
+        "verify",
+        &p,
+        "--partition",
+        &bad,
+        "--paths",
+        "0",
+        "--certify",
+        "--json",
+    ]);
+    assert_eq!(code, 1);
+    let report: Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        report["checks"]["certified.law"]["failed"]
+            .as_u64()
+            .unwrap()
+            >= 1,
+        "{stdout}"
+    );
+    // A partition of another problem is bad input.
+    let other = shared("traffic2d-N3.json");
+    let (code, _, stderr) = empc(&["verify", &other, "--partition", part.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("another problem"), "{stderr}");
+}
