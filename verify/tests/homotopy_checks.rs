@@ -217,3 +217,65 @@ fn naive_tracers_false_infeasibility_is_caught() {
     let report = verify(&file, &trace);
     assert!(report.count(check::INFEASIBILITY).failed > 0, "{report}");
 }
+
+/// Seeded OASS traces of the online solver itself (empc::oass).
+mod oass_traces {
+    use super::*;
+    use empc_verify::paths::random_oass_traces;
+
+    fn oass_trace(name: &str, min_steps: usize) -> (empc::MpqpFile, Trace) {
+        let file = load(name);
+        let tol = Tolerances::default();
+        let mut runs = Report::new();
+        for seed in 0..20 {
+            let traces = random_oass_traces(&file.problem, name, &tol, 4, seed, 1e3, &mut runs);
+            if let Some((_, t)) = traces.into_iter().find(|(_, t)| {
+                t.steps.len() >= min_steps
+                    && t.steps.iter().any(|s| {
+                        matches!(s.event, TraceEvent::Added { .. }) && s.tau_to > s.tau_from
+                    })
+            }) {
+                assert!(runs.ok(), "{runs}");
+                return (file, t);
+            }
+        }
+        panic!("no OASS trace with {min_steps} steps on {name}");
+    }
+
+    #[test]
+    fn oass_traces_verify_clean_and_corruptions_are_caught() {
+        let (file, trace) = oass_trace("traffic2d-N2.json", 3);
+        let report = verify(&file, &trace);
+        assert!(report.ok(), "{report}");
+        // Wrong breakpoint tau.
+        let k = first_added_step(&trace);
+        let mut bad = trace.clone();
+        let shift = 0.25 * (bad.steps[k + 1].tau_to - bad.steps[k].tau_to);
+        bad.steps[k].tau_to += shift;
+        bad.steps[k + 1].tau_from += shift;
+        let r = verify(&file, &bad);
+        assert!(
+            r.count(check::KKT).failed > 0 && r.count(check::REFERENCE_Z).failed > 0,
+            "{r}"
+        );
+        // Wrong event row.
+        let mut bad = trace.clone();
+        let other = file
+            .problem
+            .qp_rows()
+            .find(|&r| {
+                !bad.steps[k].active_set.contains(r) && !bad.steps[k + 1].active_set.contains(r)
+            })
+            .unwrap();
+        bad.steps[k].event = TraceEvent::Added { row: other };
+        assert!(verify(&file, &bad).count(check::EVENT).failed > 0);
+        // Skipped step.
+        let mut bad = trace;
+        bad.steps.remove(k);
+        let r = verify(&file, &bad);
+        assert!(
+            r.count(check::CONTINUITY).failed + r.count(check::EVENT).failed > 0,
+            "{r}"
+        );
+    }
+}
