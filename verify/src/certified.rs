@@ -429,7 +429,15 @@ pub fn check_partition_certified(
     report: &mut Report,
 ) -> Result<(), VerifyError> {
     let qp = &partition.problem.problem;
-    if !check_structure(partition, report) {
+    // Reported by the sampled checks; here it only gates what can be followed.
+    if !check_structure(partition, &mut Report::new()) {
+        report.fail(
+            crate::partition::check::STRUCTURE,
+            "partition",
+            "ids or neighbour lists do not fit the polytopes; certified checks skipped",
+            "inconsistent lists",
+            "one id per position, one neighbour entry per polytope row",
+        );
         return Ok(());
     }
     let hf = HessianFactor::new(qp);
@@ -467,6 +475,7 @@ pub fn check_partition_certified(
             for row in 0..poly.len() {
                 let location = format!("region {}, facet row {row} ({:?})", region.id, poly.origins[row]);
                 match region.neighbors[row] {
+                    Some(j) if !crate::partition::usable_link(partition, region.id, j) => {}
                     Some(j) => {
                         let (fa, fb) = (&poly.a, &poly.b);
                         let mut eq = DMatrix::zeros(1, p);

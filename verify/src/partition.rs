@@ -96,18 +96,22 @@ impl Default for SampleOptions {
     }
 }
 
-/// `partition.structure`. Returns false when links cannot be followed.
+/// `partition.structure`. Returns false when ids or list lengths are
+/// inconsistent (nothing can be followed); a single bad link (out of range,
+/// or to the region itself) is reported and then skipped by the facet
+/// checks ([`usable_link`]).
 pub fn check_structure(partition: &Partition, report: &mut Report) -> bool {
     let count = partition.regions.len();
     let mut sound = true;
     for (k, r) in partition.regions.iter().enumerate() {
-        let ok = r.id == k
+        let shapes = r.id == k
             && r.neighbors.len() == r.polytope.len()
-            && r.polytope.origins.len() == r.polytope.len()
+            && r.polytope.origins.len() == r.polytope.len();
+        let ok = shapes
             && r.neighbors
                 .iter()
                 .all(|n| n.is_none_or(|j| j < count && j != k));
-        sound &= ok;
+        sound &= shapes;
         report.check(check::STRUCTURE, ok, || {
             FailureDetail::new(
                 format!("region {k}"),
@@ -124,6 +128,12 @@ pub fn check_structure(partition: &Partition, report: &mut Report) -> bool {
         });
     }
     sound
+}
+
+/// True when a recorded link can be followed (checked by
+/// [`check_structure`]).
+pub fn usable_link(partition: &Partition, from: usize, to: usize) -> bool {
+    to < partition.regions.len() && to != from
 }
 
 /// Regions holding theta within tolerance, with their interior distance.
@@ -386,6 +396,7 @@ fn check_region_facets(
             .find(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
             .map(|x| x.id);
         match region.neighbors[row] {
+            Some(j) if !usable_link(partition, k, j) => {}
             Some(j) => {
                 let neighbor = &partition.regions[j];
                 let inside = neighbor.polytope.contains(&probe, tol)
@@ -572,7 +583,7 @@ pub fn check_trace_regions(
             .filter(|s| s.tau_to - s.tau_from > tol.step)
             .and(step_region.get(k + 1).copied().flatten());
         if let Some(next_region) = next {
-            let recorded = region.neighbors[facet];
+            let recorded = region.neighbors[facet].filter(|&j| usable_link(partition, r, j));
             report.check(check::TRANSITION, recorded == Some(next_region), || {
                 FailureDetail::new(
                     &location,
