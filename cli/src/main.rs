@@ -33,6 +33,8 @@ enum Command {
     Condense(commands::condense::CondenseArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
     Example(commands::example::ExampleArgs),
+    /// The traffic study: strategies in closed loop with the queue-level plant.
+    Traffic(commands::traffic::TrafficArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => commands::solve::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
+        Command::Traffic(args) => commands::traffic::run(args),
     };
     match result {
         Ok(code) => code,

@@ -9,5 +9,7 @@ pub mod network;
 pub mod plant;
 pub mod report;
 pub mod scenario;
+pub mod strategies;
+pub mod study;
 
 pub use network::Network;

@@ -6,3 +6,4 @@ pub mod example;
 pub mod info;
 pub mod regions;
 pub mod solve;
+pub mod traffic;

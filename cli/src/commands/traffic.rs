@@ -1,0 +1,189 @@
+//! `empc traffic`: the traffic study of Zou, Lu and Li, Section 4, on a
+//! network file (the toy network by default): the strategies in closed loop
+//! with the queue-level plant, tables (markdown) and JSON; optionally the
+//! n_s sweep of the paper's Figure 2.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use empc::traffic::closed_loop::TrafficError;
+use empc::traffic::report::{rho_histogram, rho_table, strategy_tables, sweep_table};
+use empc::traffic::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
+use empc::traffic::strategies::{IntervalSettings, Strategy};
+use empc::traffic::study::{paper_samples, run_all, sweep};
+use empc::traffic::Network;
+use empc::Tolerances;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::output::{bad_input, failed, print_json, CliError};
+
+#[derive(Args)]
+pub struct TrafficArgs {
+    /// Network file (network-v1 TOML); the bundled toy network when absent.
+    #[arg(long)]
+    pub network: Option<PathBuf>,
+    /// constant (1200 veh/h) or random (200-2400 veh/h per cycle).
+    #[arg(long, default_value = "constant")]
+    pub scenario: String,
+    /// mpc, oass, ours, ours-predicted or all.
+    #[arg(long, default_value = "all")]
+    pub strategy: String,
+    /// Sample intervals per cycle for ours; `paper` picks n_a + 1 from an oass run.
+    #[arg(long, default_value = "30")]
+    pub ns: String,
+    /// Active-set changes allowed per intermediate interval (ours).
+    #[arg(long, default_value_t = 2)]
+    pub budget: usize,
+    #[arg(long, default_value_t = PAPER_CYCLES)]
+    pub cycles: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Hard state constraints (infeasible cycles are then reported as errors).
+    #[arg(long)]
+    pub hard: bool,
+    /// Also sweep n_s = 1..=MAX for ours (the paper's Figure 2 uses 60).
+    #[arg(long)]
+    pub sweep: Option<usize>,
+    /// Write traffic-SCENARIO.md and traffic-SCENARIO.json here.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Print the study as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn traffic_err(e: TrafficError) -> CliError {
+    match e {
+        TrafficError::Problem(p) => bad_input(p),
+        other => failed(other),
+    }
+}
+
+pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
+    let mut net = match &args.network {
+        Some(path) => Network::read(path).map_err(bad_input)?,
+        None => Network::toy(),
+    };
+    if args.hard {
+        net.spec.state_constraints = empc::traffic::network::StateMode::Hard;
+    }
+    let kind: ScenarioKind = args
+        .scenario
+        .parse()
+        .map_err(|e: String| bad_input(anyhow::anyhow!("--scenario: {e}")))?;
+    let strategies: Vec<Strategy> = if args.strategy == "all" {
+        Strategy::ALL.to_vec()
+    } else {
+        vec![args
+            .strategy
+            .parse()
+            .map_err(|e: String| bad_input(anyhow::anyhow!("--strategy: {e}")))?]
+    };
+    if args.cycles == 0 {
+        return Err(bad_input(anyhow::anyhow!("--cycles: must be at least 1")));
+    }
+    let tol = Tolerances::default();
+    let scenario = Scenario::new(kind, args.cycles, args.seed);
+    let bar = ProgressBar::new((strategies.len() * args.cycles) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>16} [{bar:30}] {pos}/{len}").map_err(failed)?,
+    );
+    let mut notes = Vec::new();
+    let samples = if args.ns == "paper" {
+        bar.set_message("n_a estimate");
+        let est = run_all(
+            &net,
+            &scenario,
+            &[Strategy::Oass],
+            IntervalSettings {
+                samples: 1,
+                budget: args.budget,
+            },
+            &tol,
+            &mut |_| {},
+        )
+        .map_err(traffic_err)?;
+        let (n_a, ns) = paper_samples(&est.strategies["oass"]);
+        notes.push(format!("n_s = {ns} by the paper's rule T_s = T_c / (n_a + 1), n_a = {n_a:.2} from the oass run"));
+        ns
+    } else {
+        args.ns
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| n >= 1)
+            .ok_or_else(|| {
+                bad_input(anyhow::anyhow!(
+                    "--ns: expected a positive integer or `paper`, got `{}`",
+                    args.ns
+                ))
+            })?
+    };
+    let settings = IntervalSettings {
+        samples,
+        budget: args.budget,
+    };
+    let study = run_all(&net, &scenario, &strategies, settings, &tol, &mut |s| {
+        bar.set_message(s.key());
+        bar.inc(args.cycles as u64);
+    })
+    .map_err(traffic_err)?;
+    bar.finish_and_clear();
+
+    let mut md = format!(
+        "# Traffic study: {} scenario, {} cycles, seed {}, network `{}`\n\n",
+        study.scenario, study.cycles, study.seed, net.spec.name
+    );
+    md.push_str(&format!(
+        "n_s = {samples}, budget {} changes per intermediate interval, {} state constraints; CPU times from this build ({}).\n\n",
+        args.budget,
+        if args.hard { "hard" } else { "soft" },
+        if cfg!(debug_assertions) { "debug: not for timing" } else { "release" }
+    ));
+    for n in &notes {
+        md.push_str(&format!("{n}\n\n"));
+    }
+    let records: Vec<_> = study.strategies.values().collect();
+    md.push_str(&strategy_tables(&records));
+    if let (Some(ours), Some(oass)) = (study.strategies.get("ours"), study.strategies.get("oass")) {
+        let paper = match kind {
+            ScenarioKind::Constant => [27.0, 59.0, 12.0, 2.0],
+            ScenarioKind::Random => [56.0, 25.0, 5.0, 4.0],
+        };
+        md.push_str(
+            "\nrho = CPU(ours, last interval) / CPU(oass) per cycle (the paper's Table 3):\n\n",
+        );
+        md.push_str(&rho_table(&rho_histogram(ours, oass), Some(&paper)));
+    }
+    if let Some(max) = args.sweep {
+        let bar = ProgressBar::new(max as u64);
+        let rows = sweep(
+            &net,
+            &scenario,
+            Strategy::Ours,
+            1..=max,
+            args.budget,
+            &tol,
+            &mut |_| bar.inc(1),
+        )
+        .map_err(traffic_err)?;
+        bar.finish_and_clear();
+        md.push_str("\nn_s sweep (ours; the paper's Figure 2):\n\n");
+        md.push_str(&sweep_table(&rows));
+    }
+    if let Some(dir) = &args.output {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| failed(anyhow::anyhow!("{}: {e}", dir.display())))?;
+        let base = dir.join(format!("traffic-{}", study.scenario));
+        std::fs::write(base.with_extension("md"), &md).map_err(failed)?;
+        let json = serde_json::to_string_pretty(&study).map_err(failed)?;
+        std::fs::write(base.with_extension("json"), json).map_err(failed)?;
+        eprintln!("wrote {}.md and .json", base.display());
+    }
+    if args.json {
+        print_json(&study)?;
+    } else {
+        print!("{md}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
