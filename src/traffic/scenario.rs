@@ -59,8 +59,18 @@ impl Scenario {
     /// `cycles` cycles of the scenario; the random inflows come from their
     /// own stream of `seed`, independent of the plant's.
     pub fn new(kind: ScenarioKind, cycles: usize, seed: u64) -> Self {
+        Self::with_constant_demand(kind, cycles, seed, CONSTANT_DEMAND)
+    }
+
+    /// As [`Scenario::new`], with `constant` veh/h in the constant scenario.
+    pub fn with_constant_demand(
+        kind: ScenarioKind,
+        cycles: usize,
+        seed: u64,
+        constant: f64,
+    ) -> Self {
         let demand = match kind {
-            ScenarioKind::Constant => vec![CONSTANT_DEMAND; cycles],
+            ScenarioKind::Constant => vec![constant; cycles],
             ScenarioKind::Random => {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 rng.set_stream(1);

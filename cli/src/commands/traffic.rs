@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
 use empc::traffic::report::{rho_histogram, rho_table, strategy_tables, sweep_table};
-use empc::traffic::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
+use empc::traffic::scenario::{Scenario, ScenarioKind, CONSTANT_DEMAND, PAPER_CYCLES};
 use empc::traffic::strategies::{IntervalSettings, Strategy};
 use empc::traffic::study::{paper_samples, run_all, sweep};
 use empc::traffic::Network;
@@ -35,10 +35,16 @@ pub struct TrafficArgs {
     /// Active-set changes allowed per intermediate interval (ours).
     #[arg(long, default_value_t = 2)]
     pub budget: usize,
+    /// Source inflow of the constant scenario (veh/h).
+    #[arg(long, default_value_t = CONSTANT_DEMAND)]
+    pub demand: f64,
     #[arg(long, default_value_t = PAPER_CYCLES)]
     pub cycles: usize,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Prediction horizon (cycles); the network file's when absent.
+    #[arg(long)]
+    pub horizon: Option<usize>,
     /// Hard state constraints (infeasible cycles are then reported as errors).
     #[arg(long)]
     pub hard: bool,
@@ -65,6 +71,12 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         Some(path) => Network::read(path).map_err(bad_input)?,
         None => Network::toy(),
     };
+    if let Some(n) = args.horizon {
+        if n == 0 {
+            return Err(bad_input(anyhow::anyhow!("--horizon: must be at least 1")));
+        }
+        net.spec.horizon = n;
+    }
     if args.hard {
         net.spec.state_constraints = empc::traffic::network::StateMode::Hard;
     }
@@ -84,7 +96,12 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         return Err(bad_input(anyhow::anyhow!("--cycles: must be at least 1")));
     }
     let tol = Tolerances::default();
-    let scenario = Scenario::new(kind, args.cycles, args.seed);
+    if !(args.demand.is_finite() && args.demand >= 0.0) {
+        return Err(bad_input(anyhow::anyhow!(
+            "--demand: must be a nonnegative number of veh/h"
+        )));
+    }
+    let scenario = Scenario::with_constant_demand(kind, args.cycles, args.seed, args.demand);
     let bar = ProgressBar::new((strategies.len() * args.cycles) as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg:>16} [{bar:30}] {pos}/{len}").map_err(failed)?,
@@ -135,7 +152,8 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         study.scenario, study.cycles, study.seed, net.spec.name
     );
     md.push_str(&format!(
-        "n_s = {samples}, budget {} changes per intermediate interval, {} state constraints; CPU times from this build ({}).\n\n",
+        "horizon {} cycles, n_s = {samples}, budget {} changes per intermediate interval, {} state constraints; CPU times from this build ({}).\n\n",
+        net.spec.horizon,
         args.budget,
         if args.hard { "hard" } else { "soft" },
         if cfg!(debug_assertions) { "debug: not for timing" } else { "release" }
@@ -156,20 +174,24 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         md.push_str(&rho_table(&rho_histogram(ours, oass), Some(&paper)));
     }
     if let Some(max) = args.sweep {
-        let bar = ProgressBar::new(max as u64);
-        let rows = sweep(
-            &net,
-            &scenario,
-            Strategy::Ours,
-            1..=max,
-            args.budget,
-            &tol,
-            &mut |_| bar.inc(1),
-        )
-        .map_err(traffic_err)?;
-        bar.finish_and_clear();
-        md.push_str("\nn_s sweep (ours; the paper's Figure 2):\n\n");
-        md.push_str(&sweep_table(&rows));
+        for strategy in [Strategy::Ours, Strategy::OursPredicted] {
+            let bar = ProgressBar::new(max as u64);
+            let rows = sweep(
+                &net,
+                &scenario,
+                strategy,
+                1..=max,
+                args.budget,
+                &tol,
+                &mut |_| bar.inc(1),
+            )
+            .map_err(traffic_err)?;
+            bar.finish_and_clear();
+            md.push_str(&format!(
+                "\nn_s sweep ({strategy}; the paper's Figure 2):\n\n"
+            ));
+            md.push_str(&sweep_table(&rows));
+        }
     }
     if let Some(dir) = &args.output {
         std::fs::create_dir_all(dir)
