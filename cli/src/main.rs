@@ -35,6 +35,8 @@ enum Command {
     Example(commands::example::ExampleArgs),
     /// The traffic study: strategies in closed loop with the queue-level plant.
     Traffic(commands::traffic::TrafficArgs),
+    /// The whole reproduction of the paper's Sections 2.3 and 4: DIR/REPORT.md.
+    Paper(commands::paper::PaperArgs),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
         Command::Traffic(args) => commands::traffic::run(args),
+        Command::Paper(args) => commands::paper::run(args),
     };
     match result {
         Ok(code) => code,

@@ -6,6 +6,7 @@
 
 pub mod closed_loop;
 pub mod network;
+pub mod paper;
 pub mod plant;
 pub mod report;
 pub mod scenario;

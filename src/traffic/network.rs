@@ -632,6 +632,9 @@ impl Network {
 /// The bundled toy network.
 pub const TOY_NETWORK: &str = include_str!("../../data/toy-network.toml");
 
+/// The paper's 2D example as a network (`data/traffic2d-network.toml`).
+pub const TRAFFIC2D_NETWORK: &str = include_str!("../../data/traffic2d-network.toml");
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,6 +4,7 @@ pub mod condense;
 pub mod demo;
 pub mod example;
 pub mod info;
+pub mod paper;
 pub mod regions;
 pub mod solve;
 pub mod traffic;

@@ -1,0 +1,34 @@
+//! `empc paper` on a short run writes a report with every section and the
+//! paper's numbers beside ours.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn paper_writes_every_section() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("paper-short");
+    let run = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args(["paper", "--cycles", "4", "--sweep", "2", "-o"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    for needle in [
+        "## 1. The 2D example",
+        "| 6 | empty | 0 % |",
+        "[62, 64, 61, 65]",
+        "## 3.1 Toy network, constant scenario",
+        "## 3.2 Toy network, random scenario",
+        "MPC 1024 / 835",
+        "## 4. Choosing n_s",
+        "n_s sweep, ours_predicted",
+    ] {
+        assert!(report.contains(needle), "missing `{needle}`");
+    }
+    assert!(dir.join("traffic-random.json").exists());
+}
