@@ -27,8 +27,14 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Enumerate the critical regions of an mpQP and write the partition.
     Regions(commands::regions::RegionsArgs),
+    /// Locate a parameter in a partition: region, active set, z and lambda.
+    Locate(commands::locate::LocateArgs),
+    /// Benchmarks (`empc bench regions DIR`).
+    Bench(commands::bench::BenchArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
+    /// Verify homotopy traces and partitions: KKT, Clarabel, transitions.
+    Verify(commands::verify::VerifyArgs),
     /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
     Condense(commands::condense::CondenseArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
@@ -37,6 +43,8 @@ enum Command {
     Traffic(commands::traffic::TrafficArgs),
     /// The whole reproduction of the paper's Sections 2.3 and 4: DIR/REPORT.md.
     Paper(commands::paper::PaperArgs),
+    /// Online active set strategy: one homotopy path, or a parameter sequence.
+    Oass(commands::oass::OassArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,11 +53,15 @@ fn main() -> ExitCode {
         Command::Info(args) => commands::info::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Regions(args) => commands::regions::run(args),
+        Command::Locate(args) => commands::locate::run(args),
+        Command::Bench(args) => commands::bench::run(args),
         Command::Solve(args) => commands::solve::run(args),
+        Command::Verify(args) => commands::verify::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
         Command::Traffic(args) => commands::traffic::run(args),
         Command::Paper(args) => commands::paper::run(args),
+        Command::Oass(args) => commands::oass::run(args),
     };
     match result {
         Ok(code) => code,
