@@ -69,19 +69,13 @@ impl FromStr for Strategy {
     }
 }
 
-/// Solver options of the study: the online solver's anti-cycling guard is
-/// off. On the traffic QPs (many degenerate rows: soft slacks at zero, queues
-/// at zero) the guard of `oass` as of commit 9387b50 skips ratio-test
-/// candidates and returns points with negative multipliers (in a seeded
-/// sample, 9 of 200 cold starts on the toy network, 19 of 200 on the soft
-/// traffic2d N = 3); without it every sampled cold start passed the KKT
-/// check, and the solver's step cap still ends any cycle with an error. The
-/// closed loop checks the KKT conditions of every applied optimum either way.
+/// Solver options of the study: the online solver's defaults. (With the
+/// anti-cycling guard of `oass` at commit 9387b50, 9 of 200 sampled cold
+/// starts on the toy QP and 19 of 200 on soft traffic2d N = 3 ended at points
+/// with negative multipliers; fixed in ed3b958. The closed loop checks the
+/// KKT conditions of every applied optimum, so such a point stops the run.)
 pub fn study_options() -> SolverOptions {
-    SolverOptions {
-        anti_cycling: false,
-        ..SolverOptions::default()
-    }
+    SolverOptions::default()
 }
 
 /// Settings of the sample-interval strategies.
