@@ -31,4 +31,13 @@ fn paper_writes_every_section() {
         assert!(report.contains(needle), "missing `{needle}`");
     }
     assert!(dir.join("traffic-random.json").exists());
+    for figure in [
+        "changes-constant.svg",
+        "changes-random.svg",
+        "sweep-constant.svg",
+    ] {
+        let svg = std::fs::read_to_string(dir.join(figure)).unwrap();
+        assert!(svg.contains("<svg"), "{figure}");
+        assert!(report.contains(figure), "{figure} not linked");
+    }
 }

@@ -8,7 +8,9 @@ use std::fmt::Write;
 
 use super::closed_loop::TrafficError;
 use super::network::Network;
-use super::report::{rho_histogram, rho_table, strategy_tables, sweep_table, StudyJson, Summary};
+use super::report::{
+    rho_histogram, rho_table, strategy_tables, sweep_table, NamedSweep, StudyJson, Summary,
+};
 use super::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
 use super::strategies::{IntervalSettings, Strategy};
 use super::study::{paper_samples, run_all, sweep};
@@ -65,6 +67,9 @@ impl Default for PaperSettings {
 pub struct PaperOutput {
     pub markdown: String,
     pub studies: Vec<StudyJson>,
+    /// The n_s sweeps on the constant scenario: (strategy, rows (n_s, mean
+    /// last-interval changes, mean total changes)).
+    pub sweeps: Vec<NamedSweep>,
 }
 
 /// Builds the report; `progress` is told each stage.
@@ -188,6 +193,7 @@ pub fn paper_report(
     let constant = Scenario::new(ScenarioKind::Constant, settings.cycles, settings.seed);
     let (n_a, ns) = paper_samples(&studies[0].strategies["oass"]);
     let _ = writeln!(md, "## 4. Choosing n_s\n\nThe paper's rule T_s = T_c / (n_a + 1) with n_a = {n_a:.2} (mean changes per cycle of oass, constant scenario) gives n_s = {ns}; the paper settled on n_s = 30 from its sweep.\n");
+    let mut sweeps = Vec::new();
     for strategy in [Strategy::Ours, Strategy::OursPredicted] {
         let rows = sweep(
             toy,
@@ -201,10 +207,12 @@ pub fn paper_report(
         let _ = writeln!(md, "n_s sweep, {strategy} (the paper's Figure 2):\n");
         md.push_str(&sweep_table(&rows));
         md.push('\n');
+        sweeps.push((strategy.key().to_string(), rows));
     }
     let _ = writeln!(md, "The predicted-state variant (our proposal) aims each intermediate homotopy at the model's prediction of the cycle-end queues; compare the two sweeps: it helps most where few samples are taken.");
     Ok(PaperOutput {
         markdown: md,
         studies,
+        sweeps,
     })
 }

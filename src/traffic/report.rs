@@ -150,8 +150,14 @@ pub fn rho_table(shares: &[f64; 4], paper: Option<&[f64; 4]>) -> String {
     out
 }
 
+/// One n_s of a sweep: (n_s, mean last-interval changes, mean changes per cycle in total).
+pub type SweepRow = (usize, f64, f64);
+
+/// A sweep of one strategy: (strategy key, rows).
+pub type NamedSweep = (String, Vec<SweepRow>);
+
 /// Markdown: average last-interval changes per n_s.
-pub fn sweep_table(sweep: &[(usize, f64, f64)]) -> String {
+pub fn sweep_table(sweep: &[SweepRow]) -> String {
     let mut out = String::from("| n_s | changes, last interval (mean) | changes per cycle in total (mean) |\n|---|---|---|\n");
     for (ns, last, total) in sweep {
         let _ = writeln!(out, "| {ns} | {last:.3} | {total:.2} |");

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use super::closed_loop::{run, RunRecord, TrafficError};
 use super::network::Network;
-use super::report::{StudyJson, Summary};
+use super::report::{StudyJson, Summary, SweepRow};
 use super::scenario::Scenario;
 use super::strategies::{IntervalSettings, MpcController, Strategy};
 use crate::mpc::condense_with;
@@ -73,7 +73,7 @@ pub fn sweep(
     budget: usize,
     tol: &Tolerances,
     progress: &mut dyn FnMut(usize),
-) -> Result<Vec<(usize, f64, f64)>, TrafficError> {
+) -> Result<Vec<SweepRow>, TrafficError> {
     let qp = traffic_qp(net, tol)?;
     let mut out = Vec::new();
     for ns in range {

@@ -12,6 +12,7 @@ use empc::traffic::paper::{paper_report, PaperSettings};
 use empc::traffic::Network;
 use indicatif::ProgressBar;
 
+use crate::commands::traffic::write_figures;
 use crate::output::{bad_input, failed, CliError};
 
 #[derive(Args)]
@@ -62,15 +63,21 @@ pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
     bar.finish_and_clear();
     std::fs::create_dir_all(&args.output)
         .map_err(|e| failed(anyhow::anyhow!("{}: {e}", args.output.display())))?;
-    std::fs::write(args.output.join("REPORT.md"), &out.markdown).map_err(failed)?;
-    for study in &out.studies {
+    let mut figures = Vec::new();
+    for (i, study) in out.studies.iter().enumerate() {
         let text = serde_json::to_string_pretty(study).map_err(failed)?;
-        std::fs::write(
-            args.output.join(format!("traffic-{}.json", study.scenario)),
-            text,
-        )
-        .map_err(failed)?;
+        let path = args.output.join(format!("traffic-{}.json", study.scenario));
+        std::fs::write(path, text).map_err(failed)?;
+        // The sweeps ran on the constant scenario (the first study).
+        let sweeps = if i == 0 { &out.sweeps[..] } else { &[] };
+        figures.extend(write_figures(&args.output, study, sweeps)?);
     }
+    let mut markdown = out.markdown;
+    markdown.push_str("\n## Figures\n\n");
+    for f in &figures {
+        markdown.push_str(&format!("![{f}]({f})\n\n"));
+    }
+    std::fs::write(args.output.join("REPORT.md"), &markdown).map_err(failed)?;
     eprintln!("wrote {}", args.output.join("REPORT.md").display());
     Ok(ExitCode::SUCCESS)
 }

@@ -173,6 +173,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         );
         md.push_str(&rho_table(&rho_histogram(ours, oass), Some(&paper)));
     }
+    let mut sweeps = Vec::new();
     if let Some(max) = args.sweep {
         for strategy in [Strategy::Ours, Strategy::OursPredicted] {
             let bar = ProgressBar::new(max as u64);
@@ -191,6 +192,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
                 "\nn_s sweep ({strategy}; the paper's Figure 2):\n\n"
             ));
             md.push_str(&sweep_table(&rows));
+            sweeps.push((strategy.key().to_string(), rows));
         }
     }
     if let Some(dir) = &args.output {
@@ -200,7 +202,12 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         std::fs::write(base.with_extension("md"), &md).map_err(failed)?;
         let json = serde_json::to_string_pretty(&study).map_err(failed)?;
         std::fs::write(base.with_extension("json"), json).map_err(failed)?;
-        eprintln!("wrote {}.md and .json", base.display());
+        let figures = write_figures(dir, &study, &sweeps)?;
+        eprintln!(
+            "wrote {}.md and .json, {}",
+            base.display(),
+            figures.join(", ")
+        );
     }
     if args.json {
         print_json(&study)?;
@@ -208,4 +215,63 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         print!("{md}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes the study's figures as SVG into `dir` (through the plots module of
+/// empc-regions): changes and CPU time per cycle per strategy (the paper's
+/// Figures 4-5) and, when given, the n_s sweep (its Figure 2). Returns the
+/// file names.
+pub fn write_figures(
+    dir: &std::path::Path,
+    study: &empc::traffic::report::StudyJson,
+    sweeps: &[empc::traffic::report::NamedSweep],
+) -> Result<Vec<String>, CliError> {
+    use empc_regions::plot::{render_chart_svg, Chart, ChartKind, Series};
+    let mut names = Vec::new();
+    let mut changes = Chart::new(
+        ChartKind::Line,
+        format!(
+            "{} scenario: active-set changes per cycle (ours: last interval)",
+            study.scenario
+        ),
+        "control cycle",
+        "active-set changes",
+    );
+    let mut cpu = Chart::new(
+        ChartKind::Line,
+        "CPU time per cycle (ours: last interval)",
+        "control cycle",
+        "ms",
+    );
+    for (key, rec) in &study.strategies {
+        changes = changes.with_series(Series::new(
+            key.clone(),
+            rec.changes.iter().map(|&c| c as f64).collect(),
+        ));
+        cpu = cpu.with_series(Series::new(key.clone(), rec.cpu_ms.clone()));
+    }
+    let svg = render_chart_svg(&[changes, cpu], 900, 700).map_err(failed)?;
+    let name = format!("changes-{}.svg", study.scenario);
+    std::fs::write(dir.join(&name), svg).map_err(failed)?;
+    names.push(name);
+    if !sweeps.is_empty() {
+        let mut chart = Chart::new(
+            ChartKind::Line,
+            format!(
+                "{} scenario: mean changes in the last interval against n_s",
+                study.scenario
+            ),
+            "sample intervals per cycle n_s",
+            "active-set changes",
+        )
+        .with_x(sweeps[0].1.iter().map(|r| r.0 as f64).collect());
+        for (key, rows) in sweeps {
+            chart = chart.with_series(Series::new(key.clone(), rows.iter().map(|r| r.1).collect()));
+        }
+        let svg = render_chart_svg(&[chart], 900, 400).map_err(failed)?;
+        let name = format!("sweep-{}.svg", study.scenario);
+        std::fs::write(dir.join(&name), svg).map_err(failed)?;
+        names.push(name);
+    }
+    Ok(names)
 }
