@@ -39,6 +39,12 @@ use crate::error::ProblemError;
 use crate::mpqp::{Mpqp, MpqpData};
 use crate::tolerances::Tolerances;
 
+mod feasible;
+mod fields;
+
+pub use feasible::{feasible_set_report, FeasibleSetReport, MAX_GRID_POINTS};
+use fields::{check_constraints, dense, vector};
+
 /// A linear MPC problem as read from TOML or JSON. Matrices are arrays of rows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -628,167 +634,6 @@ pub fn condense_with(spec: &MpcSpec, tol: &Tolerances) -> Result<Mpqp, ProblemEr
         },
         tol,
     )
-}
-
-/// How large the feasible parameter set `{ theta in Theta : QP(theta) feasible }`
-/// of a condensed problem is: its Chebyshev ball in the lifted (theta, z)
-/// space (a lower bound on the parameter-space radius) and the share of a
-/// regular grid over the parameter box whose QP is feasible.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FeasibleSetReport {
-    /// False when no theta of the box gives a feasible QP.
-    pub nonempty: bool,
-    pub chebyshev_center: Option<Vec<f64>>,
-    pub chebyshev_radius: Option<f64>,
-    /// Grid points tested (`per_axis^p`; 0 when p is too large to grid).
-    pub grid_points: usize,
-    /// Grid points with a feasible QP.
-    pub grid_feasible: usize,
-}
-
-/// Largest number of grid points [`feasible_set_report`] evaluates.
-pub const MAX_GRID_POINTS: usize = 1 << 16;
-
-impl FeasibleSetReport {
-    /// Share of the grid with a feasible QP, None without a grid.
-    pub fn grid_fraction(&self) -> Option<f64> {
-        (self.grid_points > 0).then(|| self.grid_feasible as f64 / self.grid_points as f64)
-    }
-}
-
-/// Measures the feasible parameter set of `qp` over the box of `spec`
-/// (`per_axis` grid points per parameter, skipped above [`MAX_GRID_POINTS`]).
-pub fn feasible_set_report(
-    qp: &Mpqp,
-    spec: &MpcSpec,
-    per_axis: usize,
-    radius_cap: f64,
-    tol: &Tolerances,
-) -> FeasibleSetReport {
-    let ball = qp.feasible_parameter_summary(radius_cap, tol);
-    let p = qp.p();
-    let total = (per_axis.max(2) as u128)
-        .checked_pow(p as u32)
-        .unwrap_or(u128::MAX);
-    let (mut points, mut feasible) = (0, 0);
-    if ball.is_some() && total <= MAX_GRID_POINTS as u128 {
-        let per_axis = per_axis.max(2);
-        let mut index = vec![0usize; p];
-        loop {
-            let theta = DVector::from_fn(p, |i, _| {
-                let (lo, hi) = (spec.parameters.lower[i], spec.parameters.upper[i]);
-                lo + (hi - lo) * index[i] as f64 / (per_axis - 1) as f64
-            });
-            points += 1;
-            if qp.is_qp_feasible(&theta, tol) {
-                feasible += 1;
-            }
-            let Some(axis) = (0..p).find(|&i| index[i] + 1 < per_axis) else {
-                break;
-            };
-            index[axis] += 1;
-            for i in 0..axis {
-                index[i] = 0;
-            }
-        }
-    }
-    FeasibleSetReport {
-        nonempty: ball.is_some(),
-        chebyshev_center: ball.as_ref().map(|b| b.center.clone()),
-        chebyshev_radius: ball.map(|b| b.radius),
-        grid_points: points,
-        grid_feasible: feasible,
-    }
-}
-
-fn dense(
-    field: &str,
-    rows: &[Vec<f64>],
-    nrows: usize,
-    ncols: usize,
-) -> Result<DMatrix<f64>, ProblemError> {
-    if rows.len() != nrows {
-        return Err(ProblemError::DimensionMismatch {
-            field: field.into(),
-            expected: format!("{nrows} rows"),
-            got: format!("{} rows", rows.len()),
-        });
-    }
-    for (i, r) in rows.iter().enumerate() {
-        if r.len() != ncols {
-            return Err(ProblemError::DimensionMismatch {
-                field: format!("{field}[{i}]"),
-                expected: format!("{ncols} entries"),
-                got: format!("{} entries", r.len()),
-            });
-        }
-        if let Some(j) = r.iter().position(|v| !v.is_finite()) {
-            return Err(ProblemError::NonFinite {
-                field: field.into(),
-                index: format!("({i}, {j})"),
-                value: r[j],
-            });
-        }
-    }
-    Ok(DMatrix::from_fn(nrows, ncols, |i, j| rows[i][j]))
-}
-
-fn vector(field: &str, v: &[f64], len: usize) -> Result<DVector<f64>, ProblemError> {
-    if v.len() != len {
-        return Err(ProblemError::DimensionMismatch {
-            field: field.into(),
-            expected: format!("{len} entries"),
-            got: format!("{} entries", v.len()),
-        });
-    }
-    if let Some(j) = v.iter().position(|x| !x.is_finite()) {
-        return Err(ProblemError::NonFinite {
-            field: field.into(),
-            index: j.to_string(),
-            value: v[j],
-        });
-    }
-    Ok(DVector::from_column_slice(v))
-}
-
-fn check_constraints(
-    prefix: &str,
-    lower: &Option<Vec<f64>>,
-    upper: &Option<Vec<f64>>,
-    rows: &[LinearRow],
-    dim: usize,
-) -> Result<(), ProblemError> {
-    let lo = lower
-        .as_ref()
-        .map(|v| vector(&format!("{prefix}.lower"), v, dim))
-        .transpose()?;
-    let hi = upper
-        .as_ref()
-        .map(|v| vector(&format!("{prefix}.upper"), v, dim))
-        .transpose()?;
-    if let (Some(lo), Some(hi)) = (&lo, &hi) {
-        if let Some(i) = (0..dim).find(|&i| lo[i] > hi[i]) {
-            return Err(ProblemError::invalid(
-                format!("{prefix}.lower[{i}]"),
-                format!("{} exceeds {prefix}.upper[{i}] = {}", lo[i], hi[i]),
-            ));
-        }
-    }
-    for (j, r) in rows.iter().enumerate() {
-        vector(
-            &format!("{prefix}.rows[{j}].coefficients"),
-            &r.coefficients,
-            dim,
-        )?;
-        if !r.bound.is_finite() {
-            return Err(ProblemError::NonFinite {
-                field: format!("{prefix}.rows[{j}].bound"),
-                index: "0".into(),
-                value: r.bound,
-            });
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
