@@ -163,6 +163,18 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     }
     let records: Vec<_> = study.strategies.values().collect();
     md.push_str(&strategy_tables(&records));
+    // Fixed-time control (even splits) on the same plant and seed: a
+    // baseline for the traffic figures, not part of the JSON.
+    let fixed = empc::traffic::closed_loop::run(
+        &net,
+        &scenario,
+        &mut empc::traffic::closed_loop::FixedTime::new(&net),
+    )
+    .map_err(traffic_err)?;
+    md.push_str(&format!(
+        "\nBaseline, fixed-time control (even splits): TTS {:.2} veh h, mean queue {:.2} veh/link, max queue {:.0} veh, served {}.\n",
+        fixed.tts_veh_h, fixed.mean_queue, fixed.max_queue, fixed.served
+    ));
     if let (Some(ours), Some(oass)) = (study.strategies.get("ours"), study.strategies.get("oass")) {
         let paper = match kind {
             ScenarioKind::Constant => [27.0, 59.0, 12.0, 2.0],
