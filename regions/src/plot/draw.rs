@@ -16,6 +16,9 @@ use super::labels::{self, Rect};
 use super::svg_tags::SvgTags;
 use super::{ColorMode, PartitionScene, PlotError, PlotOptions, FONT_FAMILY};
 
+/// Widest callout label (pixels at the default size).
+const CALLOUT_MAX_WIDTH: f64 = 130.0;
+
 /// Grey for regions without a value in scalar colouring.
 pub(super) const NO_VALUE: RGBColor = RGBColor(200, 200, 200);
 pub(super) const BOUNDARY: RGBColor = RGBColor(70, 70, 70);
@@ -102,6 +105,18 @@ pub(crate) fn measure(text: &str, size: f64) -> (f64, f64) {
     measure_styled(text, size, FontStyle::Normal)
 }
 
+/// The largest size up to `size` at which `text` fits in `width` pixels
+/// (a long title shrinks instead of being cut at the image's edge), but
+/// not below 12 px.
+pub(crate) fn fit_size(text: &str, size: f64, style: FontStyle, width: f64) -> f64 {
+    let w = measure_styled(text, size, style).0;
+    if w <= width || w <= 0.0 {
+        size
+    } else {
+        (size * width / w).max(12.0)
+    }
+}
+
 /// Width and height of text in a given style (bold text is wider).
 pub(crate) fn measure_styled(text: &str, size: f64, style: FontStyle) -> (f64, f64) {
     match (FONT_FAMILY, size, style).into_font().box_size(text) {
@@ -136,6 +151,15 @@ impl Frame {
         [
             self.px[0] + (p[0] - x0) / (x1 - x0) * (self.px[2] - self.px[0]),
             self.px[3] - (p[1] - y0) / (y1 - y0) * (self.px[3] - self.px[1]),
+        ]
+    }
+
+    /// Parameter coordinates of a pixel.
+    pub(super) fn unmap(&self, q: Point) -> Point {
+        let [x0, y0, x1, y1] = self.bounds;
+        [
+            x0 + (q[0] - self.px[0]) / (self.px[2] - self.px[0]) * (x1 - x0),
+            y0 + (self.px[3] - q[1]) / (self.px[3] - self.px[1]) * (y1 - y0),
         ]
     }
 
@@ -180,10 +204,16 @@ fn draw_scene<DB: DrawingBackend>(
     // 1. Axes and title through a plotters chart; its plotting area fixes
     //    the pixel frame of everything else.
     let [x0, y0, x1, y1] = scene.bounds;
+    let title_size = fit_size(
+        &scene.title,
+        m.title,
+        FontStyle::Bold,
+        (width - legend_width) as f64 - m.px(20.0),
+    );
     let mut chart = ChartBuilder::on(&plot_area)
         .caption(
             &scene.title,
-            (FONT_FAMILY, m.title, FontStyle::Bold).into_font(),
+            (FONT_FAMILY, title_size, FontStyle::Bold).into_font(),
         )
         .margin(m.px(18.0))
         .x_label_area_size(m.px(78.0))
@@ -248,6 +278,14 @@ fn draw_scene<DB: DrawingBackend>(
         }
     }
 
+    if let (ColorMode::Value { .. }, Some(range)) = (&options.color, value_range(scene)) {
+        for (cell, poly) in scene.cells.iter().zip(&cells_px) {
+            if let (Some(field), true) = (&cell.shading, poly.len() >= 3) {
+                shade(root, &frame, poly, field, range, tags)?;
+            }
+        }
+    }
+
     // 3. Lines: region boundaries, hatching of the infeasible part, the
     //    parameter set's outline.
     let thin = m.px(1.3).max(1.0) as u32;
@@ -288,14 +326,19 @@ fn draw_scene<DB: DrawingBackend>(
     for (k, ((cell, label), &color)) in scene.cells.iter().zip(&placed).zip(&fills).enumerate() {
         match label {
             Some(l) => {
-                let style = text_style(
-                    l.size,
-                    colors::text_color_on(color),
-                    HPos::Center,
-                    VPos::Center,
-                );
-                root.draw(&Text::new(cell.label.clone(), ipt(l.center), style))
-                    .map_err(err)?;
+                let line_h = measure("0", l.size).1 * labels::LINE_SPACING;
+                let n = l.lines.len() as f64;
+                for (i, line) in l.lines.iter().enumerate() {
+                    let style = text_style(
+                        l.size,
+                        colors::text_color_on(color),
+                        HPos::Center,
+                        VPos::Center,
+                    );
+                    let y = l.center[1] + (i as f64 - (n - 1.0) / 2.0) * line_h;
+                    root.draw(&Text::new(line.clone(), ipt([l.center[0], y]), style))
+                        .map_err(err)?;
+                }
                 obstacles.push(l.rect);
             }
             None if !cell.label.is_empty() && cells_px[k].len() >= 3 => small.push(k),
@@ -325,7 +368,7 @@ fn draw_scene<DB: DrawingBackend>(
 /// Callouts for the regions in `small` (indices into the scene's cells):
 /// the label in a white box next to the region, joined to its pole by a
 /// thin line. Returns the ids of regions whose callout would leave the plot
-/// (they are listed in the legend instead).
+/// or cover other text (they are listed in the legend instead).
 fn draw_callouts<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     scene: &PartitionScene,
@@ -350,7 +393,16 @@ fn draw_callouts<DB: DrawingBackend>(
             obstacles,
             frame.px,
         );
-        if rect[0] < frame.px[0]
+        // A callout only goes where it covers no other text: crowded
+        // callouts are worse than none (the legend lists those regions).
+        // Long labels (big active sets) would hide whole regions: no
+        // callout beyond a short width.
+        let covers_text = obstacles
+            .iter()
+            .any(|o| labels::overlap_area(rect, *o) > 0.0);
+        if covers_text
+            || w > m.px(CALLOUT_MAX_WIDTH)
+            || rect[0] < frame.px[0]
             || rect[2] > frame.px[2]
             || rect[1] < frame.px[1]
             || rect[3] > frame.px[3]
@@ -390,7 +442,7 @@ fn draw_callouts<DB: DrawingBackend>(
 }
 
 /// A tick label without trailing zeros (`100`, `2.5`).
-fn tick_label(v: f64) -> String {
+pub(crate) fn tick_label(v: f64) -> String {
     let text = format!("{v:.6}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" {
@@ -434,8 +486,64 @@ fn region_colors(scene: &PartitionScene, mode: &ColorMode) -> Vec<RGBColor> {
     }
 }
 
+/// The range of the cells' values and of their fields at the vertices.
 fn value_range(scene: &PartitionScene) -> Option<ValueRange> {
-    ValueRange::of(scene.cells.iter().filter_map(|c| c.value))
+    let fields = scene
+        .cells
+        .iter()
+        .filter_map(|c| c.shading.as_ref().map(|s| (s, &c.vertices)))
+        .flat_map(|(s, vs)| vs.iter().map(move |&v| s.value(v)));
+    ValueRange::of(scene.cells.iter().filter_map(|c| c.value).chain(fields))
+}
+
+/// Largest side, in pixels, of the small triangles that shade a field.
+const SHADE_PIXELS: f64 = 30.0;
+/// Most subdivisions per edge of one fan triangle.
+const SHADE_MAX_STEPS: usize = 10;
+
+/// Fills a cell (pixels) with its field: a fan of triangles from the
+/// centroid, each cut into small triangles of at most about
+/// `SHADE_PIXELS` a side, coloured by the field at their centroids. Drawn
+/// over the region's own fill.
+fn shade<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    poly: &[Point],
+    field: &super::Shading,
+    range: ValueRange,
+    tags: &mut SvgTags,
+) -> DrawResult {
+    let center = geometry::centroid(poly);
+    let side = |p: Point, q: Point| (p[0] - q[0]).hypot(p[1] - q[1]);
+    for k in 0..poly.len() {
+        let (a, b, c) = (center, poly[k], poly[(k + 1) % poly.len()]);
+        let longest = side(a, b).max(side(b, c)).max(side(a, c));
+        let n = ((longest / SHADE_PIXELS).ceil() as usize).clamp(1, SHADE_MAX_STEPS);
+        let at = |i: usize, j: usize| {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            [
+                a[0] + s * (b[0] - a[0]) + t * (c[0] - a[0]),
+                a[1] + s * (b[1] - a[1]) + t * (c[1] - a[1]),
+            ]
+        };
+        for i in 0..n {
+            for j in 0..n - i {
+                let mut triangles = vec![[at(i, j), at(i + 1, j), at(i, j + 1)]];
+                if i + j + 1 < n {
+                    triangles.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+                for t in triangles {
+                    let mid = [
+                        (t[0][0] + t[1][0] + t[2][0]) / 3.0,
+                        (t[0][1] + t[1][1] + t[2][1]) / 3.0,
+                    ];
+                    let color = colors::viridis(range.unit(field.value(frame.unmap(mid))));
+                    fill(root, &t, color, tags, None)?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Distinct path names in order of first appearance.
@@ -574,6 +682,15 @@ pub(super) fn circle<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_titles_shrink_to_fit() {
+        super::super::ensure_fonts().unwrap();
+        let title = "MPC-ours: a homotopy per sample interval (54 regions)";
+        let size = fit_size(title, 36.0, FontStyle::Bold, 600.0);
+        assert!(size < 36.0 && measure_styled(title, size, FontStyle::Bold).0 <= 601.0);
+        assert_eq!(fit_size("short", 36.0, FontStyle::Bold, 600.0), 36.0);
+    }
 
     #[test]
     fn tick_labels_drop_trailing_zeros() {

@@ -119,8 +119,13 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         y += row;
     }
     if scene.outline.len() >= 3 {
-        area.draw(&PathElement::new(
-            vec![ipt([x, y]), ipt([x + swatch, y])],
+        // An outlined square, not a line: lines in the legend are paths.
+        let half = swatch * 0.4;
+        area.draw(&Rectangle::new(
+            [
+                ipt([x + swatch / 2.0 - half, y - half]),
+                ipt([x + swatch / 2.0 + half, y + half]),
+            ],
             BLACK.stroke_width(m.px(3.0).max(1.0) as u32),
         ))
         .map_err(err)?;
@@ -217,8 +222,13 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
     }
     if !input.unlabeled.is_empty() {
         y += m.legend * 0.3;
-        let ids: Vec<String> = input.unlabeled.iter().map(|id| id.to_string()).collect();
-        let note = format!("not labelled (no room): {}", ids.join(", "));
+        // A short list names the regions; a long one would fill the panel.
+        let note = if input.unlabeled.len() <= 12 {
+            let ids: Vec<String> = input.unlabeled.iter().map(|id| id.to_string()).collect();
+            format!("not labelled (no room): {}", ids.join(", "))
+        } else {
+            format!("{} regions not labelled (no room)", input.unlabeled.len())
+        };
         for t in wrap(&note, right - x, m.legend * 0.85) {
             if y > height as f64 - m.legend {
                 break;
