@@ -40,6 +40,10 @@ enum Command {
     Condense(commands::condense::CondenseArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
     Example(commands::example::ExampleArgs),
+    /// The traffic study: strategies in closed loop with the queue-level plant.
+    Traffic(commands::traffic::TrafficArgs),
+    /// The whole reproduction of the paper's Sections 2.3 and 4: DIR/REPORT.md.
+    Paper(commands::paper::PaperArgs),
     /// Draw a partition (SVG or PNG) with OASS traces over it.
     Plot(commands::plot::PlotArgs),
     /// Write the interactive teaching page of a partition and OASS traces.
@@ -60,6 +64,8 @@ fn main() -> ExitCode {
         Command::Verify(args) => commands::verify::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
+        Command::Traffic(args) => commands::traffic::run(args),
+        Command::Paper(args) => commands::paper::run(args),
         Command::Plot(args) => commands::plot::run(args),
         Command::Html(args) => commands::html::run(args),
         Command::Oass(args) => commands::oass::run(args),

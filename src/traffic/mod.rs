@@ -6,8 +6,11 @@
 
 pub mod closed_loop;
 pub mod network;
+pub mod paper;
 pub mod plant;
 pub mod report;
 pub mod scenario;
+pub mod strategies;
+pub mod study;
 
 pub use network::Network;
