@@ -154,9 +154,23 @@ fn traffic2d_n2_with_homotopy_and_real_time_paths() {
     let mut bf = BruteForce::new(&file.problem);
     bf.sample(140, 110);
     let mut scene = bf.scene("traffic2d-N2: critical regions and OASS paths");
-    // The file's `truth` says 8 regions; a grid finds the larger ones.
+    // The file's `truth` says 8 regions; a grid finds the larger ones (how
+    // many of the slivers it catches depends on the last bits of the KKT
+    // residuals, which differ between builds). Every region it finds must be
+    // one the enumerator finds.
     let k = scene.cells.len();
-    assert!((6..=8).contains(&k), "{k} regions found");
+    let partition = empc_regions::explore(&file.problem, &Default::default()).unwrap();
+    assert!(k >= 5 && k <= partition.regions.len(), "{k} regions found");
+    for (i, r) in bf.regions.iter().enumerate() {
+        assert!(
+            partition
+                .regions
+                .iter()
+                .any(|p| p.active_set == r.active_set),
+            "brute-force region {i} with active set {} is not in the partition",
+            r.active_set
+        );
+    }
     let plain = bf_relabel(scene.clone(), &bf);
     render_png(
         &plain,
