@@ -36,6 +36,10 @@ use crate::region::CriticalRegion;
 /// segment's parameter runs from 0 at the start center to 1 at theta).
 const WALK_OVERSHOOT: f64 = 1e-9;
 
+/// How far (in adjacency steps) the walk searches past a facet whose
+/// recorded neighbour does not hold the next stretch of the segment.
+const WALK_SEARCH_DEPTH: usize = 2;
+
 /// The format tag of partition files.
 pub const PARTITION_FORMAT: &str = "empc-partition-v1";
 
@@ -388,6 +392,35 @@ impl Partition {
         best.map(|(id, _)| id)
     }
 
+    /// A region holding `point` among the given regions and their neighbours
+    /// up to `WALK_SEARCH_DEPTH` steps away, breadth first.
+    fn search_near(&self, from: &[usize], point: &DVector<f64>, tol: &Tolerances) -> Option<usize> {
+        let mut seen: Vec<usize> = from.to_vec();
+        let mut layer: Vec<usize> = from.to_vec();
+        for depth in 0..=WALK_SEARCH_DEPTH {
+            if let Some(&id) = layer
+                .iter()
+                .find(|&&id| self.regions[id].polytope.contains(point, tol))
+            {
+                return Some(id);
+            }
+            if depth == WALK_SEARCH_DEPTH {
+                break;
+            }
+            let mut next = Vec::new();
+            for &id in &layer {
+                for &n in self.regions[id].neighbors.iter().flatten() {
+                    if !seen.contains(&n) {
+                        seen.push(n);
+                        next.push(n);
+                    }
+                }
+            }
+            layer = next;
+        }
+        None
+    }
+
     /// The region holding theta by a straight-line walk over the adjacency
     /// graph from region 0's Chebyshev center (region 0 is the explorer's
     /// first region, near the center of the feasible parameter set): in each
@@ -427,10 +460,7 @@ impl Partition {
             // (where a facet touches several regions) one of its neighbours.
             let past = origin + &direction * (t_exit + WALK_OVERSHOOT);
             let Some(first) = r.neighbors[row] else { break };
-            let next = std::iter::once(first)
-                .chain(self.regions[first].neighbors.iter().flatten().copied())
-                .chain(r.neighbors.iter().flatten().copied())
-                .find(|&id| self.regions[id].polytope.contains(&past, &tol));
+            let next = self.search_near(&[first, current], &past, &tol);
             match next {
                 Some(id) if id != current => {
                     current = id;
