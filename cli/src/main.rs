@@ -2,6 +2,7 @@
 //! context; exit code 2 for bad input, 1 for failed checks, 0 otherwise.
 
 mod commands;
+mod html;
 mod output;
 
 use std::process::ExitCode;
@@ -43,6 +44,10 @@ enum Command {
     Traffic(commands::traffic::TrafficArgs),
     /// The whole reproduction of the paper's Sections 2.3 and 4: DIR/REPORT.md.
     Paper(commands::paper::PaperArgs),
+    /// Draw a partition (SVG or PNG) with OASS traces over it.
+    Plot(commands::plot::PlotArgs),
+    /// Write the interactive teaching page of a partition and OASS traces.
+    Html(commands::html::HtmlArgs),
     /// Online active set strategy: one homotopy path, or a parameter sequence.
     Oass(commands::oass::OassArgs),
 }
@@ -61,6 +66,8 @@ fn main() -> ExitCode {
         Command::Example(args) => commands::example::run(args),
         Command::Traffic(args) => commands::traffic::run(args),
         Command::Paper(args) => commands::paper::run(args),
+        Command::Plot(args) => commands::plot::run(args),
+        Command::Html(args) => commands::html::run(args),
         Command::Oass(args) => commands::oass::run(args),
     };
     match result {
