@@ -26,7 +26,9 @@
 //!   neighbour, outside Theta_f (`partition.boundary`).
 //!
 //! Transitions (`homotopy.region`, `homotopy.transition`): the middle of each
-//! step of positive length lies in a region with the step's active set; its
+//! step of positive length lies in a region with the step's active set (or,
+//! in a degenerate problem, in a region whose law gives the step's z there;
+//! its transitions are then not compared); its
 //! breakpoint lies on a facet of that region whose row origin names the
 //! event's row (`Primal(i)` for an added row, `Dual(i)` for a removed one),
 //! and the next step's region is the neighbour across that facet.
@@ -36,7 +38,7 @@ use std::collections::HashMap;
 use empc::lp::{minimize, LpOutcome};
 use empc::trace::{Trace, TraceEvent};
 use empc::{ActiveSet, Mpqp, Tolerances};
-use empc_regions::{CriticalRegion, Partition, Polytope, RowOrigin};
+use empc_regions::{CriticalRegion, Partition, RowOrigin};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -44,7 +46,7 @@ use rayon::prelude::*;
 
 use crate::error::VerifyError;
 use crate::point::{check_point, fmt_vector, Candidate};
-use crate::reference::ReferenceSolver;
+use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
 use crate::sampling::FeasibleSet;
 
@@ -94,18 +96,22 @@ impl Default for SampleOptions {
     }
 }
 
-/// `partition.structure`. Returns false when links cannot be followed.
+/// `partition.structure`. Returns false when ids or list lengths are
+/// inconsistent (nothing can be followed); a single bad link (out of range,
+/// or to the region itself) is reported and then skipped by the facet
+/// checks ([`usable_link`]).
 pub fn check_structure(partition: &Partition, report: &mut Report) -> bool {
     let count = partition.regions.len();
     let mut sound = true;
     for (k, r) in partition.regions.iter().enumerate() {
-        let ok = r.id == k
+        let shapes = r.id == k
             && r.neighbors.len() == r.polytope.len()
-            && r.polytope.origins.len() == r.polytope.len()
+            && r.polytope.origins.len() == r.polytope.len();
+        let ok = shapes
             && r.neighbors
                 .iter()
                 .all(|n| n.is_none_or(|j| j < count && j != k));
-        sound &= ok;
+        sound &= shapes;
         report.check(check::STRUCTURE, ok, || {
             FailureDetail::new(
                 format!("region {k}"),
@@ -122,6 +128,12 @@ pub fn check_structure(partition: &Partition, report: &mut Report) -> bool {
         });
     }
     sound
+}
+
+/// True when a recorded link can be followed (checked by
+/// [`check_structure`]).
+pub fn usable_link(partition: &Partition, from: usize, to: usize) -> bool {
+    to < partition.regions.len() && to != from
 }
 
 /// Regions holding theta within tolerance, with their interior distance.
@@ -189,16 +201,22 @@ pub fn check_partition_sampled(
         report.merge(r?);
     }
     if sound {
-        let facet_reports: Vec<Report> = (0..partition.regions.len())
+        let facet_reports: Vec<Result<Report, VerifyError>> = (0..partition.regions.len())
             .into_par_iter()
-            .map(|k| {
-                let mut r = Report::new();
-                check_region_facets(partition, &set, tol, options, k, &mut r);
-                r
-            })
+            .map_init(
+                || ReferenceSolver::new(qp, tol),
+                |solver, k| {
+                    let solver = solver.as_mut().map_err(|e| VerifyError::ReferenceSetup {
+                        reason: e.to_string(),
+                    })?;
+                    let mut r = Report::new();
+                    check_region_facets(partition, solver, tol, options, k, &mut r)?;
+                    Ok(r)
+                },
+            )
             .collect();
         for r in facet_reports {
-            report.merge(r);
+            report.merge(r?);
         }
     }
     Ok(())
@@ -215,6 +233,12 @@ fn check_sample(
 ) -> Result<(), VerifyError> {
     let location = format!("{label} at theta = {}", fmt_vector(theta));
     let held = holders(partition, theta, tol);
+    // Clarabel decides feasibility: the core LP that accepted the sample
+    // scales its tolerance by the largest right-hand side (see the README).
+    let reference = solver.solve(theta)?;
+    if held.is_empty() && matches!(reference, ReferenceOutcome::Infeasible { .. }) {
+        return Ok(());
+    }
     report.check(check::COVERAGE, !held.is_empty(), || {
         FailureDetail::new(
             &location,
@@ -264,7 +288,6 @@ fn check_sample(
         });
     let region = &partition.regions[best];
     let (z, lambda) = law_point(region, theta);
-    let reference = solver.solve(theta)?;
     let location = format!("{location}, region {best}");
     check_point(
         qp,
@@ -330,12 +353,12 @@ pub fn facet_point(
 
 fn check_region_facets(
     partition: &Partition,
-    set: &FeasibleSet<'_>,
+    solver: &mut ReferenceSolver<'_>,
     tol: &Tolerances,
     options: &SampleOptions,
     k: usize,
     report: &mut Report,
-) {
+) -> Result<(), VerifyError> {
     let region = &partition.regions[k];
     let poly = &region.polytope;
     for row in 0..poly.len() {
@@ -363,8 +386,17 @@ fn check_region_facets(
         }
         let normal = poly.a.row(row).transpose();
         let outward = &normal / normal.norm();
-        let probe = &point + &outward * (options.facet_probe * radius);
+        // In one dimension a facet is a point and its "radius" is the LP cap;
+        // the region's own inscribed radius bounds the probe too.
+        let reach = radius.min(region.chebyshev_radius);
+        let probe = &point + &outward * (options.facet_probe * reach);
+        let holder = partition
+            .regions
+            .iter()
+            .find(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
+            .map(|x| x.id);
         match region.neighbors[row] {
+            Some(j) if !usable_link(partition, k, j) => {}
             Some(j) => {
                 let neighbor = &partition.regions[j];
                 let inside = neighbor.polytope.contains(&probe, tol)
@@ -396,38 +428,56 @@ fn check_region_facets(
                     facet_point(&a, &b, row, options.radius_cap, tol)
                         .is_some_and(|(_, r)| tol.is_full_dimensional(r))
                 };
-                let elsewhere = || {
-                    partition
-                        .regions
-                        .iter()
-                        .any(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
-                };
-                let linked = inside || (shares_piece() && elsewhere());
+                let linked = inside || (holder.is_some() && shares_piece());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", neighbor.polytope.interior_distance(&probe)), "> 0")
                 });
+                // Compare with the region actually across the facet here
+                // (the recorded one unless facet-to-facet fails).
+                let across = if inside { Some(j) } else { holder };
+                let Some(across) = across else { continue };
                 let z_here = region.law.primal(&point);
-                let z_there = neighbor.law.primal(&point);
+                let z_there = partition.regions[across].law.primal(&point);
                 let distance =
                     crate::point::inf_norm(&(&z_here - &z_there)) / z_here.amax().max(1.0);
                 report.observe("partition.law_jump", distance, || location.clone());
                 report.check(check::CONTINUITY, distance <= tol.agreement, || {
                     FailureDetail::new(
                         &location,
-                        format!("the laws of regions {k} and {j} differ on their shared facet"),
+                        format!(
+                            "the laws of regions {k} and {across} differ on their shared facet"
+                        ),
                         format!("relative jump {distance:.3e}"),
                         format!("<= {:.1e}", tol.agreement),
                     )
                 });
             }
             None => {
-                let outside = !set.contains(&probe);
+                let qp = &partition.problem.problem;
+                if !qp.in_parameter_set(&probe, tol) {
+                    report.pass(check::BOUNDARY);
+                    continue;
+                }
+                let outcome = solver.solve(&probe)?;
+                let outside = matches!(outcome, ReferenceOutcome::Infeasible { .. });
                 report.check(check::BOUNDARY, outside, || {
-                    FailureDetail::new(&location, "the facet has no neighbour but the parameters across it are feasible (a hole)", format!("feasible at {}", fmt_vector(&probe)), "infeasible across a boundary facet")
+                    FailureDetail::new(
+                        &location,
+                        match holder {
+                            Some(h) => format!("the facet has no neighbour but region {h} lies across it (a missing link)"),
+                            None => "the facet has no neighbour but the parameters across it are feasible and in no region (a hole)".to_string(),
+                        },
+                        match &outcome {
+                            ReferenceOutcome::Solved(_) => format!("Clarabel solves QP(theta) at {}", fmt_vector(&probe)),
+                            ReferenceOutcome::Infeasible { status } | ReferenceOutcome::Inconclusive { status } => format!("{status} at {}", fmt_vector(&probe)),
+                        },
+                        "QP(theta) infeasible across a boundary facet",
+                    )
                 });
             }
         }
     }
+    Ok(())
 }
 
 /// Region transitions of a trace (module docs).
@@ -472,7 +522,24 @@ pub fn check_trace_regions(
                 .find(|&j| partition.regions[j].polytope.contains(&theta_mid, tol))
         });
         step_region[k] = found;
-        report.check(check::REGION, found.is_some(), || {
+        // Degenerate problems have several optimal active sets on a step
+        // (rows tight with zero multiplier, or dependent rows); then a region
+        // with another set but the same optimizer on the step is a match,
+        // and its transitions are not compared.
+        let same_optimizer = || {
+            let z_from = if k == 0 {
+                &trace.initial.z
+            } else {
+                &trace.steps[k - 1].z
+            };
+            let z_mid = (z_from + &step.z) * 0.5;
+            partition.regions.iter().any(|x| {
+                x.polytope.contains(&theta_mid, tol)
+                    && crate::point::inf_norm(&(x.law.primal(&theta_mid) - &z_mid))
+                        <= tol.agreement * z_mid.amax().max(1.0)
+            })
+        };
+        report.check(check::REGION, found.is_some() || same_optimizer(), || {
             FailureDetail::new(
                 at(format!("step {k} middle")),
                 format!(
@@ -499,7 +566,7 @@ pub fn check_trace_regions(
         let region = &partition.regions[r];
         let theta = trace.theta_at(step.tau_to);
         let location = at(format!("step {k} end (tau = {}), region {r}", step.tau_to));
-        let facet = facet_row_at(&region.polytope, &theta, want, tol);
+        let facet = facet_row_at(region, &partition.problem.problem, &theta, want, tol);
         report.check(check::TRANSITION, facet.is_some(), || {
             FailureDetail::new(
                 &location,
@@ -516,7 +583,7 @@ pub fn check_trace_regions(
             .filter(|s| s.tau_to - s.tau_from > tol.step)
             .and(step_region.get(k + 1).copied().flatten());
         if let Some(next_region) = next {
-            let recorded = region.neighbors[facet];
+            let recorded = region.neighbors[facet].filter(|&j| usable_link(partition, r, j));
             report.check(check::TRANSITION, recorded == Some(next_region), || {
                 FailureDetail::new(
                     &location,
@@ -529,16 +596,53 @@ pub fn check_trace_regions(
     }
 }
 
-/// A row of the polytope with the given origin that is tight at theta.
+/// A row of the polytope tight at theta that stands for the event's row:
+/// its origin names that row, or (when the explorer kept another row of the
+/// same hyperplane, as at a degenerate breakpoint) its hyperplane is the one
+/// the event's row defines under the region's law.
 fn facet_row_at(
-    poly: &Polytope,
+    region: &CriticalRegion,
+    qp: &Mpqp,
     theta: &DVector<f64>,
     origin: RowOrigin,
     tol: &Tolerances,
 ) -> Option<usize> {
+    let poly = &region.polytope;
     let v = &poly.a * theta;
-    (0..poly.len()).find(|&i| {
+    let tight = |i: usize| {
         let scale = Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]);
-        poly.origins[i] == origin && (poly.b[i] - v[i]).abs() <= tol.kkt * scale
+        (poly.b[i] - v[i]).abs() <= tol.kkt * scale
+    };
+    if let Some(i) = (0..poly.len()).find(|&i| poly.origins[i] == origin && tight(i)) {
+        return Some(i);
+    }
+    let law = &region.law;
+    let (a, b) = match origin {
+        RowOrigin::Primal(row) => {
+            let gi = qp.g().row(row);
+            (
+                (gi * &law.gain).transpose() - qp.s_theta().row(row).transpose(),
+                qp.w()[row] - (gi * &law.offset)[0],
+            )
+        }
+        RowOrigin::Dual(row) => {
+            let k = region.active_set.position(row)?;
+            if k >= law.dual_offset.len() {
+                return None;
+            }
+            (-law.dual_gain.row(k).transpose(), law.dual_offset[k])
+        }
+        RowOrigin::ParamSet(_) => return None,
+    };
+    let norm = a.norm();
+    if norm <= tol.linear_independence {
+        return None;
+    }
+    let (a, b) = (a / norm, b / norm);
+    (0..poly.len()).find(|&i| {
+        let n = poly.a.row(i).norm();
+        tight(i)
+            && (poly.a.row(i).transpose() / n - &a).amax() <= tol.agreement
+            && (poly.b[i] / n - b).abs() <= tol.agreement * b.abs().max(1.0)
     })
 }
