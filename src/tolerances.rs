@@ -40,7 +40,8 @@ pub struct Tolerances {
     /// smaller than `blocking * max(1, |numerator|)` does not block. Default 1e-12.
     pub blocking: f64,
     /// Absolute in parameter space: a polytope whose Chebyshev radius is below
-    /// this is not full-dimensional. Default 1e-7.
+    /// this is not full-dimensional. Default 1e-9 (ppopt-gen-x6 has a true
+    /// region of radius 2.8e-8; 1e-7 would drop it).
     pub min_radius: f64,
     /// Scaled by the row norm: feasibility tolerance of the LPs on polytopes. Default 1e-9.
     pub lp_feasibility: f64,
@@ -77,7 +78,7 @@ impl Default for Tolerances {
             linear_independence: 1e-10,
             step: 1e-12,
             blocking: 1e-12,
-            min_radius: 1e-7,
+            min_radius: 1e-9,
             lp_feasibility: 1e-9,
             facet_step: 1e-6,
             refactorization: 1e-9,

@@ -208,24 +208,24 @@ fn graph_exploration_matches_consensus_and_sampling() {
 
 /// ppopt-gen-x6: PPOPT's 367 regions include one whose Chebyshev radius is
 /// about 2.8e-8 (Theta is the box |theta_i| <= 145). At the default
-/// `min_radius` (1e-7) that region is not full-dimensional and the explorer
-/// reports 366; at 1e-9 both algorithms report 367.
+/// `min_radius` (1e-9) the explorer reports 367; at 1e-7 that region is not
+/// full-dimensional and it reports 366.
 #[test]
 fn gen_x6_counts_depend_only_on_min_radius() {
     let file = shared("ppopt-gen-x6-t3-m15-s2");
     let default = explore_with(&file, Algorithm::Graph, Tolerances::default());
-    let fine_tol = Tolerances {
-        min_radius: 1e-9,
+    let coarse_tol = Tolerances {
+        min_radius: 1e-7,
         ..Tolerances::default()
     };
-    let fine = explore_with(&file, Algorithm::Graph, fine_tol);
-    assert_eq!(fine.regions.len(), 367);
-    assert_eq!(default.regions.len(), 366);
-    let thin: Vec<f64> = fine
+    let coarse = explore_with(&file, Algorithm::Graph, coarse_tol);
+    assert_eq!(default.regions.len(), 367);
+    assert_eq!(coarse.regions.len(), 366);
+    let thin: Vec<f64> = default
         .regions
         .iter()
         .map(|r| r.chebyshev_radius)
-        .filter(|&r| r <= Tolerances::default().min_radius)
+        .filter(|&r| r <= coarse_tol.min_radius)
         .collect();
     assert_eq!(thin.len(), 1, "{thin:?}");
     check_by_sampling(&file, &default, 300, 11);
