@@ -357,18 +357,23 @@ fn cross(
         }
         RowOrigin::ParamSet(_) => unreachable!("handled above"),
     }
+    // A finding that is this region again (an alias of its active set, or a
+    // piece the collector would merge into it) is no neighbour: the facet is
+    // then crossed by the QP below.
     if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
-        work.facet_to_facet += 1;
-        return (found, work);
+        if !is_self(view, &found, region.id, tol) {
+            work.facet_to_facet += 1;
+            return (found, work);
+        }
     }
     // 2. A QP just beyond the facet. Its region must touch the facet's
     //    center; if it does not, a thin region lies in between, and the probe
     //    moves closer (PROBE_SHRINK) before the first finding is kept.
     let mut fallback = None;
-    let mut scale = 1.0;
-    for _ in 0..PROBE_ATTEMPTS {
+    // Closer probes first (a thin region in between), then farther ones (a
+    // probe still inside this region, where its facet is nearly degenerate).
+    for scale in PROBE_SCALES {
         let probe = probe_point(region, facet, tol, scale);
-        scale *= PROBE_SHRINK;
         work.qps += 1;
         // Warm start from this region's law: primal feasible at the probe
         // beyond a dual facet (solve_from checks, and falls back otherwise).
@@ -380,6 +385,9 @@ fn cross(
         };
         for candidate in candidates_from_solution(qp, &sol, tol) {
             if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
+                if is_self(view, &found, region.id, tol) {
+                    continue;
+                }
                 if finding_touches(view, &found, &facet.point, tol) {
                     return (found, work);
                 }
@@ -391,9 +399,31 @@ fn cross(
     (fallback.unwrap_or(Crossing::Unresolved), work)
 }
 
-/// QP probes per facet, each `PROBE_SHRINK` times closer to the facet.
-const PROBE_ATTEMPTS: usize = 3;
-const PROBE_SHRINK: f64 = 0.05;
+/// True when a finding is the region `id` itself: its own id, or a new
+/// piece that [`Collector::add`] would merge into it (same tight rows,
+/// interiors that meet).
+fn is_self(view: &Collector, found: &Crossing, id: usize, tol: &Tolerances) -> bool {
+    match found {
+        Crossing::Known(k) => *k == id,
+        Crossing::New(b) => {
+            let own = &view.built[id];
+            own.tight_rows == b.tight_rows
+                && (own
+                    .region
+                    .polytope
+                    .interior_distance(&b.region.chebyshev_center)
+                    > tol.min_radius
+                    || b.region
+                        .polytope
+                        .interior_distance(&own.region.chebyshev_center)
+                        > tol.min_radius)
+        }
+        _ => false,
+    }
+}
+
+/// QP probes per facet, as multiples of the facet step.
+const PROBE_SCALES: [f64; 5] = [1.0, 0.05, 0.0025, 20.0, 400.0];
 
 fn finding_touches(
     view: &Collector,

@@ -31,12 +31,13 @@ fn sampled(p: &Partition) -> Report {
 
 #[test]
 fn clean_partitions_verify_clean() {
-    // rand4x2-s4-N2 is left out: the explorer on main (77aee64) links some
-    // facets to their own region, which partition.structure reports.
+    // rand4x2-s4-N2 is degenerate: the explorer used to link some of its
+    // facets to their own region, which partition.structure reported.
     for name in [
         "traffic2d-N2.json",
         "traffic2d-P0-N3.json",
         "dblint-N5.json",
+        "rand4x2-s4-N2.json",
     ] {
         let p = partition(name);
         let report = sampled(&p);
@@ -195,6 +196,7 @@ mod certified_checks {
             "traffic2d-N2.json",
             "traffic2d-P0-N3.json",
             "dblint-N5.json",
+            "rand4x2-s4-N2.json",
         ] {
             let p = partition(name);
             let report = certified(&p);
