@@ -14,7 +14,9 @@
 //!   optimal on the step's interior.
 //! - `homotopy.reference_z`, `homotopy.reference_objective`,
 //!   `homotopy.reference_conclusive`: agreement with Clarabel at theta_from,
-//!   at every breakpoint and at every step's middle.
+//!   at every breakpoint and at every step's middle (except the breakpoint of
+//!   an `Infeasible` event when Clarabel does not solve it: it lies on the
+//!   boundary of the feasible parameter set, and KKT certifies it there).
 //! - `homotopy.continuity`: the first step starts at tau = 0 with the
 //!   initial active set, and each step starts where the previous one ended.
 //! - `homotopy.event`: the row named by an event is the one that enters or
@@ -250,9 +252,18 @@ pub fn check_trace(
             report,
         );
         let reference = solver.solve(&theta_to)?;
-        check_against_reference(
-            qp, tol, &theta_to, &step.z, &reference, ctx, &end_loc, report,
-        );
+        // The breakpoint of an `Infeasible` event lies on the boundary of the
+        // feasible parameter set, where the QP's feasible set may have no
+        // interior and an interior-point solver may call it infeasible or
+        // stop short. There the KKT check above (primal feasibility included)
+        // is the certificate; Clarabel is compared only when it solved.
+        let on_boundary = matches!(step.event, TraceEvent::Infeasible { .. })
+            && !matches!(reference, ReferenceOutcome::Solved(_));
+        if !on_boundary {
+            check_against_reference(
+                qp, tol, &theta_to, &step.z, &reference, ctx, &end_loc, report,
+            );
+        }
         // 2e. The middle of a step of positive length.
         if step.tau_to - step.tau_from > tol.step {
             let tau_mid = 0.5 * (step.tau_from + step.tau_to);
