@@ -53,6 +53,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // `empc ... | head` must end quietly, not panic in println! on a closed pipe.
+    sigpipe::reset();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args),
