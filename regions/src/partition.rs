@@ -171,6 +171,25 @@ fn vector(field: &str, data: &[f64], len: usize) -> Result<DVector<f64>, Regions
 }
 
 impl Partition {
+    /// The adjacency graph as undirected edges `(a, b)`, `a < b`, each once,
+    /// sorted; links of a region to itself are left out.
+    pub fn adjacency_edges(&self) -> Vec<(usize, usize)> {
+        let mut edges: Vec<(usize, usize)> = self
+            .regions
+            .iter()
+            .flat_map(|r| {
+                r.neighbors
+                    .iter()
+                    .flatten()
+                    .filter(move |&&other| other != r.id)
+                    .map(move |&other| (r.id.min(other), r.id.max(other)))
+            })
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+
     /// The partition as a JSON value.
     pub fn to_value(&self) -> Value {
         let regions: Vec<RegionJson> = self

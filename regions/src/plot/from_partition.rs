@@ -244,19 +244,11 @@ impl PartitionScene {
             Vec::new()
         };
         let drawn: std::collections::BTreeSet<usize> = cells.iter().map(|c| c.id).collect();
-        let mut adjacency: Vec<(usize, usize)> = partition
-            .regions
-            .iter()
-            .flat_map(|r| {
-                r.neighbors
-                    .iter()
-                    .flatten()
-                    .map(move |&n| (r.id.min(n), r.id.max(n)))
-            })
-            .filter(|(a, b)| a != b && drawn.contains(a) && drawn.contains(b))
+        let adjacency: Vec<(usize, usize)> = partition
+            .adjacency_edges()
+            .into_iter()
+            .filter(|(a, b)| drawn.contains(a) && drawn.contains(b))
             .collect();
-        adjacency.sort_unstable();
-        adjacency.dedup();
 
         let title = options.title.clone().unwrap_or_else(|| {
             let name = if problem.name.is_empty() {
