@@ -4,7 +4,7 @@
 //!   one element per QP after the first): warm (OASS from the previous
 //!   optimum), cold (the cold start for every QP), split (n_s = 4, all
 //!   sub-steps), and `cold_solve` from scratch (H factored every call) on the
-//!   first 200 QPs. Compare with the qpOASES figures in README.md.
+//!   first 200 QPs. Compare with the qpOASES figures in docs/oass.md.
 //! - `factor_update/n`: one row added to and one removed from a factor with
 //!   n/2 active rows, for n = 10 .. 160: the O(n^2) cost per change.
 //!

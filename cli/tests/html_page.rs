@@ -203,12 +203,12 @@ fn bad_inputs_exit_with_2() {
 }
 
 #[test]
-fn readme_example_runs() {
-    let readme = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md");
+fn teaching_page_doc_example_runs() {
+    let readme = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/teaching-page.md");
     let text = std::fs::read_to_string(&readme).unwrap();
     let section = text
-        .split_once("## The teaching page")
-        .expect("the README's teaching-page section")
+        .split_once("# The teaching page")
+        .expect("the teaching-page doc")
         .1;
     let block = between(section, "```sh\n", "```").expect("the example block");
     let dir = work_dir("html_readme_example");

@@ -19,7 +19,7 @@
 //! cannot cycle, after a run of degenerate pivots.
 //!
 //! `regions/benches/lp.rs` compares this kernel with good_lp (microlp
-//! backend) on the Chebyshev LPs of real regions; the README records why the
+//! backend) on the Chebyshev LPs of real regions; docs/regions.md records why the
 //! explorer uses this kernel.
 
 use nalgebra::{DMatrix, DVector};

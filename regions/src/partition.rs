@@ -8,7 +8,7 @@
 //! to the scan when the walk leaves the partition or exceeds its step budget,
 //! so both always agree on which law applies.
 //!
-//! The format (documented in README.md):
+//! The format (documented in docs/formats.md):
 //!
 //! ```text
 //! { "format": "empc-partition-v1",

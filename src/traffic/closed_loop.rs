@@ -115,7 +115,7 @@ impl Controller for FixedTime {
 }
 
 /// One closed-loop run, per cycle and in total. Stable JSON keys (see
-/// README.md).
+/// docs/traffic.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunRecord {
     pub strategy: String,

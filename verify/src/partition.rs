@@ -234,7 +234,7 @@ fn check_sample(
     let location = format!("{label} at theta = {}", fmt_vector(theta));
     let held = holders(partition, theta, tol);
     // Clarabel decides feasibility: the core LP that accepted the sample
-    // scales its tolerance by the largest right-hand side (see the README).
+    // scales its tolerance by the largest right-hand side (see docs/verify.md).
     let reference = solver.solve(theta)?;
     if held.is_empty() && matches!(reference, ReferenceOutcome::Infeasible { .. }) {
         return Ok(());
