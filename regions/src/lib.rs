@@ -15,7 +15,6 @@
 //! | [`explore`] | graph (facet-stepping) exploration, rayon over the frontier |
 //! | [`combinatorial`] | active-set enumeration with pruning (cross-check) |
 //! | [`partition`] | `Partition`: stats, point location, JSON format |
-//! | [`plot`] | SVG/PNG pictures of partitions, homotopy paths and traffic charts |
 //!
 //! Call sequence: `explore` -> first region (`qp::solve` at a center point,
 //! `CriticalRegion::build`) -> per layer, per facet: facet-to-facet proposal
@@ -30,7 +29,6 @@ pub mod error;
 pub mod explore;
 pub mod lp;
 pub mod partition;
-pub mod plot;
 pub mod polytope;
 pub mod qp;
 pub mod region;

@@ -27,7 +27,7 @@ use empc::mpc::condense;
 use empc::oass::{cold_solve, Budget, OnlineSolver};
 use empc::trace::Trace;
 use empc::{MpqpFile, Tolerances};
-use empc_regions::plot::{
+use empc_plot::{
     path_from_trace, render_png, render_svg, PartitionScene, PathStyle, PlotOptions, SceneOptions,
     TraceOverlayOptions,
 };
@@ -216,7 +216,7 @@ fn demo_scene(
     partition: &Partition,
     records: &[CycleRecord],
     realtime_paths: bool,
-) -> Result<PartitionScene, empc_regions::plot::PlotError> {
+) -> Result<PartitionScene, empc_plot::PlotError> {
     let title = if realtime_paths {
         "MPC-ours: a homotopy per sample interval"
     } else {

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
 use empc::trace::Trace;
-use empc_regions::plot::overlay::sample_interval_paths;
-use empc_regions::plot::{
+use empc_plot::overlay::sample_interval_paths;
+use empc_plot::{
     output_kind, path_from_trace, render_file, ColorBy, LabelMode, OutputKind, PartitionScene,
     PlotError, PlotOptions, SceneOptions, Slice, TraceOverlayOptions,
 };

@@ -238,7 +238,7 @@ pub fn write_figures(
     study: &empc::traffic::report::StudyJson,
     sweeps: &[empc::traffic::report::NamedSweep],
 ) -> Result<Vec<String>, CliError> {
-    use empc_regions::plot::{render_chart_svg, Chart, ChartKind, Series};
+    use empc_plot::{render_chart_svg, Chart, ChartKind, Series};
     let mut names = Vec::new();
     let mut changes = Chart::new(
         ChartKind::Line,

@@ -6,9 +6,9 @@
 
 mod plot_support;
 
-use empc_regions::plot::labels::break_lines;
-use empc_regions::plot::overlay::sample_interval_paths;
-use empc_regions::plot::{
+use empc_plot::labels::break_lines;
+use empc_plot::overlay::sample_interval_paths;
+use empc_plot::{
     path_from_trace, render_png, render_svg, Breakpoint, BreakpointKind, ColorMode, PartitionScene,
     PathOverlay, PathStyle, PlotOptions, SceneBuilder, TraceOverlayOptions,
 };
@@ -272,7 +272,7 @@ fn bf_relabel(mut scene: PartitionScene, bf: &BruteForce) -> PartitionScene {
 /// tiny: the size of the paper's Figure 6 partition, with active-set-like
 /// labels to crowd it.
 fn voronoi_scene(n: usize) -> PartitionScene {
-    use empc_regions::plot::geometry::halfplane_polygon;
+    use empc_plot::geometry::halfplane_polygon;
     let mut state: u64 = 0x9e3779b97f4a7c15;
     let mut next = || {
         state = state

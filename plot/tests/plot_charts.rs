@@ -5,8 +5,8 @@
 mod plot_support;
 
 use empc::traffic::closed_loop::RunRecord;
-use empc_regions::plot::render_chart_png;
-use empc_regions::plot::traffic::{
+use empc_plot::render_chart_png;
+use empc_plot::traffic::{
     changes_chart, changes_panels, cpu_chart, queue_chart, sweep_panels, write_figures,
 };
 use plot_support::out_dir;

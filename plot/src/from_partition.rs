@@ -17,8 +17,8 @@ use nalgebra::DVector;
 use super::geometry::{self, Point};
 use super::scene::padded_bounds;
 use super::{Cell, ColorMode, PartitionScene, PlotError, Shading};
-use crate::partition::Partition;
-use crate::polytope::Polytope;
+use empc_regions::Partition;
+use empc_regions::Polytope;
 
 /// How regions are labelled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -281,7 +281,7 @@ impl PartitionScene {
 /// inaccessibility; None for the colourings that are one number per region.
 fn region_shading(
     partition: &Partition,
-    region: &crate::region::CriticalRegion,
+    region: &empc_regions::CriticalRegion,
     vertices: &[Point],
     slice: &Slice,
     color: ColorBy,

@@ -8,8 +8,8 @@ mod plot_support;
 use empc::oass::{Budget, OnlineSolver};
 use empc::trace::Trace;
 use empc::{Mpqp, MpqpData, MpqpFile, Tolerances};
-use empc_regions::plot::overlay::sample_interval_paths;
-use empc_regions::plot::{
+use empc_plot::overlay::sample_interval_paths;
+use empc_plot::{
     path_from_trace, render_png, render_svg, ColorBy, LabelMode, PartitionScene, PlotOptions,
     SceneOptions, Slice, TraceOverlayOptions,
 };
@@ -158,7 +158,7 @@ fn scalar_colouring_has_a_value_per_region() {
             for &(a, b) in &scene.adjacency {
                 let (ca, cb) = (by_id(a), by_id(b));
                 for &v in &ca.vertices {
-                    if empc_regions::plot::geometry::boundary_distance(&cb.vertices, v).abs() < 1e-6
+                    if empc_plot::geometry::boundary_distance(&cb.vertices, v).abs() < 1e-6
                     {
                         shared += 1;
                         let (fa, fb) = (ca.shading.unwrap().value(v), cb.shading.unwrap().value(v));

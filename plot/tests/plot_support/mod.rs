@@ -15,8 +15,8 @@ use std::path::PathBuf;
 use empc::kkt::{affine_law, kkt_residuals, AffineLaw, HessianFactor};
 use empc::trace::{Trace, TraceEvent, TracePoint, TraceStep, TRACE_FORMAT};
 use empc::{ActiveSet, Mpqp, MpqpFile, RowKind, Tolerances};
-use empc_regions::plot::geometry::{self, Point};
-use empc_regions::plot::{PartitionScene, SceneBuilder};
+use empc_plot::geometry::{self, Point};
+use empc_plot::{PartitionScene, SceneBuilder};
 use nalgebra::DVector;
 
 /// KKT residual accepted as optimal in the brute force.

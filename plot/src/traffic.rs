@@ -191,7 +191,7 @@ pub fn write_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plot::render_chart_svg;
+    use crate::render_chart_svg;
 
     fn record(strategy: &str, changes: Vec<usize>, cpu: Vec<f64>) -> RunRecord {
         let n = changes.len();

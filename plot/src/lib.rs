@@ -29,7 +29,7 @@
 //! run records become charts through [`traffic`].
 //!
 //! ```
-//! use empc_regions::plot::{render_svg, Breakpoint, BreakpointKind, PathOverlay, PathStyle, PlotOptions, SceneBuilder};
+//! use empc_plot::{render_svg, Breakpoint, BreakpointKind, PathOverlay, PathStyle, PlotOptions, SceneBuilder};
 //!
 //! // Two regions split at x = 1, a path crossing the split.
 //! let scene = SceneBuilder::new([0.0, 0.0, 2.0, 1.0])
