@@ -7,9 +7,44 @@ use serde::{Deserialize, Serialize};
 /// The set of constraint rows that hold with equality, in the user's row
 /// indices. Always sorted and deduplicated, so that equal sets compare,
 /// hash and print the same way.
+///
+/// Deserialization goes through [`ActiveSet::try_from`]: a file that lists
+/// rows unsorted or twice is rejected rather than silently reordered, since
+/// every consumer binary-searches the rows and a writer that emits them out
+/// of order has a bug worth reporting.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(transparent)]
+#[serde(try_from = "Vec<usize>", into = "Vec<usize>")]
 pub struct ActiveSet(Vec<usize>);
+
+/// A list of rows that is not strictly ascending.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("active set rows must be strictly ascending (sorted, no repeats), found {found} after {after}")]
+pub struct UnsortedActiveSet {
+    /// The row that came before.
+    pub after: usize,
+    /// The row that broke the order.
+    pub found: usize,
+}
+
+impl TryFrom<Vec<usize>> for ActiveSet {
+    type Error = UnsortedActiveSet;
+
+    fn try_from(rows: Vec<usize>) -> Result<Self, Self::Error> {
+        if let Some(w) = rows.windows(2).find(|w| w[0] >= w[1]) {
+            return Err(UnsortedActiveSet {
+                after: w[0],
+                found: w[1],
+            });
+        }
+        Ok(Self(rows))
+    }
+}
+
+impl From<ActiveSet> for Vec<usize> {
+    fn from(set: ActiveSet) -> Self {
+        set.0
+    }
+}
 
 impl ActiveSet {
     /// The empty set.
@@ -111,6 +146,17 @@ impl FromIterator<usize> for ActiveSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn deserialization_rejects_unsorted_and_repeated_rows() {
+        let ok: ActiveSet = serde_json::from_str("[1, 3, 8]").unwrap();
+        assert_eq!(ok.rows(), &[1, 3, 8]);
+        let unsorted = serde_json::from_str::<ActiveSet>("[3, 1]").unwrap_err();
+        assert!(unsorted.to_string().contains("found 1 after 3"), "{unsorted}");
+        let repeated = serde_json::from_str::<ActiveSet>("[1, 1]").unwrap_err();
+        assert!(repeated.to_string().contains("found 1 after 1"), "{repeated}");
+        assert_eq!(serde_json::to_string(&ok).unwrap(), "[1,3,8]");
+    }
 
     #[test]
     fn canonical_order_and_display() {

@@ -37,7 +37,7 @@ pub mod tolerances;
 pub mod trace;
 pub mod traffic;
 
-pub use active_set::ActiveSet;
+pub use active_set::{ActiveSet, UnsortedActiveSet};
 pub use error::ProblemError;
 pub use mpqp::{Mpqp, MpqpData, RowKind};
 pub use mpqp_file::MpqpFile;
