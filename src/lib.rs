@@ -3,6 +3,9 @@
 //! The multi-parametric QP (mpQP), its file format, MPC condensing, the
 //! online active set strategy and the traffic model of Zou, Lu and Li
 //! (computation load balancing for real-time MPC of urban traffic signals).
+//! The traffic study (`traffic`) is behind the cargo feature `traffic`
+//! (off by default; the `empc` CLI turns it on), so that a user of the
+//! mpQP / OASS core compiles neither it nor `rand`.
 //!
 //! ## Notation
 //!
@@ -35,6 +38,7 @@ pub mod oass;
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;
+#[cfg(feature = "traffic")]
 pub mod traffic;
 
 pub use active_set::{ActiveSet, UnsortedActiveSet};

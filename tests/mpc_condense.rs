@@ -563,6 +563,11 @@ fn longer_horizons_and_the_toy_network_agree_through_clarabel() {
     }
     let soft = traffic2d(5, Traffic2dVariant::Base, true);
     assert_eq!(check_with_reference(&soft, 20, 50), 20);
+}
+
+#[cfg(feature = "traffic")]
+#[test]
+fn the_toy_network_agrees_through_clarabel() {
     let toy = empc::traffic::Network::toy().mpc_spec();
     assert_eq!(check_with_reference(&toy, 10, 60), 10);
 }
