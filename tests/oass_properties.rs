@@ -17,7 +17,7 @@ use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
 use empc_verify::report::Report;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
 #[derive(Debug, Clone)]
 struct Case {
@@ -111,7 +111,11 @@ fn config() -> Config {
     Config {
         cases: 96,
         rng_seed: RngSeed::Fixed(20081203),
-        failure_persistence: None,
+        // A failure found once is replayed first on every later run
+        // (tests/proptest-regressions/, committed).
+        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+            "proptest-regressions",
+        ))),
         ..Config::default()
     }
 }

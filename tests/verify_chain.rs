@@ -13,7 +13,7 @@ use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
 fn problem(duplicate_row: bool) -> impl Strategy<Value = Mpqp> {
     (2usize..4, 2usize..6, 0.2f64..1.0).prop_flat_map(move |(n, m, delta)| {
@@ -90,7 +90,11 @@ fn config() -> Config {
     Config {
         cases: 12,
         rng_seed: RngSeed::Fixed(20261212),
-        failure_persistence: None,
+        // A failure found once is replayed first on every later run
+        // (tests/proptest-regressions/, committed).
+        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+            "proptest-regressions",
+        ))),
         ..Config::default()
     }
 }

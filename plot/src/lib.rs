@@ -484,8 +484,16 @@ mod tests {
     }
 
     #[test]
-    fn fonts_register_once() {
+    fn registered_fonts_measure_text() {
+        use plotters::style::{FontDesc, FontFamily, FontStyle};
         ensure_fonts().unwrap();
-        ensure_fonts().unwrap();
+        // plotters resolves the family only once it is registered; an
+        // unregistered family makes box_size fail.
+        for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Oblique] {
+            let (w, h) = FontDesc::new(FontFamily::Name(FONT_FAMILY), 20.0, style)
+                .box_size("Hg 12")
+                .unwrap();
+            assert!(w > 20 && h > 10, "{}: {w} x {h}", style.as_str());
+        }
     }
 }
