@@ -19,10 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn shared_problem(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/problems")
-        .join(format!("{name}.json"));
-    MpqpFile::read(&path, &Tolerances::default()).unwrap_or_else(|e| panic!("{e}"))
+    empc_testkit::read_shared("problems", &format!("{name}.json"))
 }
 
 fn max_diff(a: &DMatrix<f64>, b: &DMatrix<f64>, what: &str, name: &str) -> f64 {

@@ -1,21 +1,8 @@
 //! Every shared problem and sequence file loads and validates.
 
-use std::path::PathBuf;
-
 use empc::{MpqpFile, Tolerances};
 
-fn shared(dir: &str) -> Vec<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(dir);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    files
-}
+use empc_testkit::shared_files as shared;
 
 #[test]
 fn every_shared_problem_loads() {

@@ -13,13 +13,9 @@ use plot_support::out_dir;
 
 /// A seeded record: `level` changes on average, CPU time about `ms`.
 fn record(strategy: &str, level: f64, ms: f64, seed: u64) -> RunRecord {
-    let mut state = seed;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    use empc_testkit::Rng;
+    let mut rng = empc_testkit::rng(seed);
+    let mut next = move || rng.random::<f64>();
     let cycles = 100;
     let changes: Vec<usize> = (0..cycles)
         .map(|_| (level * 2.0 * next()).round() as usize)

@@ -273,13 +273,9 @@ fn bf_relabel(mut scene: PartitionScene, bf: &BruteForce) -> PartitionScene {
 /// labels to crowd it.
 fn voronoi_scene(n: usize) -> PartitionScene {
     use empc_plot::geometry::halfplane_polygon;
-    let mut state: u64 = 0x9e3779b97f4a7c15;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    use empc_testkit::Rng;
+    let mut rng = empc_testkit::rng(0x9e37_79b9);
+    let mut next = || rng.random::<f64>();
     let bounds = [0.0, 0.0, 140.0, 110.0];
     let sites: Vec<[f64; 2]> = (0..n)
         .map(|k| {

@@ -22,16 +22,8 @@ use nalgebra::DVector;
 /// KKT residual accepted as optimal in the brute force.
 const KKT_OK: f64 = 1e-7;
 
-pub fn problem_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/problems")
-        .join(name)
-}
-
 pub fn read_problem(name: &str) -> MpqpFile {
-    let path = problem_path(name);
-    MpqpFile::read(&path, &Tolerances::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    empc_testkit::read_shared("problems", name)
 }
 
 /// A region found by brute force.
