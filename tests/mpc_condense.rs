@@ -8,8 +8,6 @@
 //! the condensed problem's; the condensed KKT residuals at the oracle's u then
 //! certify that the condensed optimizer equals the uncondensed one.
 
-use std::path::PathBuf;
-
 use empc::examples::{traffic2d, Traffic2dVariant};
 use empc::kkt::kkt_residuals;
 use empc::mpc::{condense, MpcSpec, Prediction};
