@@ -55,8 +55,7 @@ impl OnlineSolver {
             if self.tol.is_dependent(proj.residual, proj.norm) {
                 return Err(OassError::DependentEqualities { row });
             }
-            self.factor.add_projected(row);
-            self.mark_active(row);
+            self.add_row(row, 0.0);
         }
         self.target_solution();
         self.z.copy_from(&self.zstar);

@@ -33,6 +33,8 @@ pub struct KktFactor {
     r: DMatrix<f64>,
     /// Row of G at each position.
     rows: Vec<usize>,
+    /// Scratch of the same capacity as `rows`, for [`KktFactor::refactorize`].
+    rebuild_rows: Vec<usize>,
     /// `J' a` of the last projected row.
     d: DVector<f64>,
     /// Givens rotations applied since construction.
@@ -62,6 +64,7 @@ impl KktFactor {
             linv_t,
             r: DMatrix::zeros(n, n),
             rows: Vec::with_capacity(n),
+            rebuild_rows: Vec::with_capacity(n),
             d: DVector::zeros(n),
             rotations: 0,
         })
@@ -71,6 +74,21 @@ impl KktFactor {
     pub fn reset(&mut self) {
         self.j.copy_from(&self.linv_t);
         self.rows.clear();
+    }
+
+    /// Rebuilds J and R from `L^-T` for the active rows, re-added in factor
+    /// order (their columns of `gt`, which is G'): discards the drift of the
+    /// updates. O(k n^2) and allocation-free (the rows move to a scratch list
+    /// of the same capacity and back).
+    pub fn refactorize(&mut self, gt: &DMatrix<f64>) {
+        std::mem::swap(&mut self.rows, &mut self.rebuild_rows);
+        self.reset();
+        for pos in 0..self.rebuild_rows.len() {
+            let row = self.rebuild_rows[pos];
+            self.project(gt.column(row).as_slice());
+            self.add_projected(row);
+        }
+        self.rebuild_rows.clear();
     }
 
     /// Number of active rows k.
@@ -297,6 +315,18 @@ mod tests {
             assert!(err < 1e-12, "after row {row}: {err}");
         }
         assert_eq!(f.rows(), &[5, 1, 9, 2, 4]);
+        // A rebuild keeps the rows and their order and gives the factors of
+        // a fresh factorization that adds them in that order.
+        f.refactorize(&gt);
+        assert_eq!(f.rows(), &[5, 1, 9, 2, 4]);
+        let mut fresh = KktFactor::new(&h).unwrap();
+        for row in [5, 1, 9, 2, 4] {
+            fresh.project(gt.column(row).as_slice());
+            fresh.add_projected(row);
+        }
+        assert_eq!(f.j, fresh.j);
+        assert_eq!(f.r.view((0, 0), (5, 5)), fresh.r.view((0, 0), (5, 5)));
+        assert!(f.reconstruction_error(&h, &gt) < 1e-12);
     }
 
     #[test]

@@ -13,6 +13,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::factorization::KktFactor;
+use super::records::record;
 use super::{
     Budget, Counters, Event, Homotopy, OassError, Ratio, Solution, SolverOptions, Status, Step,
 };
@@ -62,8 +63,6 @@ pub struct OnlineSolver {
     alpha: DVector<f64>,
     jg: DVector<f64>,
     y: DVector<f64>,
-    /// Changes made since tau last advanced: (row, true = added).
-    chain: Vec<(usize, bool)>,
     /// Zobrist hash of the active set, and the hashes of the sets visited
     /// since tau last advanced: a repeat is a cycle.
     set_hash: u64,
@@ -115,7 +114,6 @@ impl OnlineSolver {
             alpha: DVector::zeros(n),
             jg: DVector::zeros(n),
             y: DVector::zeros(n),
-            chain: Vec::with_capacity(2 * (m + 1)),
             set_hash: 0,
             chain_hashes: Vec::with_capacity(2 * (m + 1)),
             cycling: false,
@@ -168,7 +166,7 @@ impl OnlineSolver {
         let mut steps = Vec::new();
         let mut counters = Counters::default();
         let (status, changes) = self.run(budget, Some(&mut steps), &mut counters)?;
-        self.finish();
+        self.sync_solution();
         Ok(Homotopy {
             steps,
             status,
@@ -187,7 +185,7 @@ impl OnlineSolver {
         self.begin(theta_target)?;
         let mut counters = Counters::default();
         let (status, changes) = self.run(budget, None, &mut counters)?;
-        self.finish();
+        self.sync_solution();
         Ok(Advance {
             status,
             changes,
@@ -235,23 +233,17 @@ impl OnlineSolver {
         self.slack_star.gemv_tr(-1.0, &self.gt, &self.zstar, 1.0);
     }
 
-    /// Rebuilds the factors of the active set from `L^-T`.
+    /// Rebuilds the factors of the active set from `L^-T`, without
+    /// allocating ([`KktFactor::refactorize`]).
     pub(super) fn refactorize(&mut self, counters: &mut Counters) {
-        let rows: Vec<usize> = self.factor.rows().to_vec();
-        self.factor.reset();
-        for row in rows {
-            self.factor.project(self.gt.column(row).as_slice());
-            self.factor.add_projected(row);
-        }
+        self.factor.refactorize(&self.gt);
         self.updates_since_refactorization = 0;
         counters.refactorizations += 1;
     }
 
-    /// Moves theta to the reached point and refreshes the public solution.
-    pub(super) fn finish(&mut self) {
-        self.sync_solution();
-    }
-
+    /// Copies the current point (theta, which `run` has already moved to the
+    /// point reached, z and the multipliers) into the public solution, rows
+    /// sorted.
     pub(super) fn sync_solution(&mut self) {
         let rows = self.factor.rows();
         self.order.clear();
@@ -347,7 +339,7 @@ impl OnlineSolver {
     pub(super) fn run(
         &mut self,
         budget: Budget,
-        mut record: Option<&mut Vec<Step>>,
+        mut steps: Option<&mut Vec<Step>>,
         counters: &mut Counters,
     ) -> Result<(Status, usize), OassError> {
         let (n, m) = (self.qp.n(), self.qp.m());
@@ -369,52 +361,25 @@ impl OnlineSolver {
             if self.cycling {
                 counters.least_index_steps += 1;
             }
-            let ratios = |tau: f64, solver: &Self| {
-                (
-                    primal.map(|(row, t)| Ratio {
-                        row,
-                        tau: tau + t * (1.0 - tau),
-                    }),
-                    dual.map(|(pos, t)| Ratio {
-                        row: solver.factor.rows()[pos],
-                        tau: tau + t * (1.0 - tau),
-                    }),
-                )
-            };
-            let blocking = match (primal, dual) {
-                (None, None) => None,
-                (Some((row, t)), None) => Some(Blocking::Primal { row, t }),
-                (None, Some((pos, t))) => Some(Blocking::Dual { pos, t }),
-                (Some((row, tp)), Some((pos, td))) => {
-                    let tie = self.tol.is_tie(td, tp);
-                    if tie && self.cycling {
-                        // Least index over both tests.
-                        if self.factor.rows()[pos] < row {
-                            Some(Blocking::Dual { pos, t: td })
-                        } else {
-                            Some(Blocking::Primal { row, t: tp })
-                        }
-                    } else if td < tp || tie {
-                        Some(Blocking::Dual { pos, t: td })
-                    } else {
-                        Some(Blocking::Primal { row, t: tp })
-                    }
-                }
-            };
             // 3. No blocking row before the target: take the full step.
-            let Some(blocking) = blocking else {
+            let Some(blocking) = self.choose_blocking(primal, dual) else {
                 self.accept_target(counters);
-                if let Some(steps) = record.as_deref_mut() {
-                    let (primal_ratio, dual_ratio) = ratios(tau, self);
-                    let step = self.step_record(tau, 1.0, Event::Reached, primal_ratio, dual_ratio);
-                    steps.push(step);
-                }
+                record(&mut steps, || {
+                    self.step_record(tau, 1.0, Event::Reached, None, None)
+                });
                 tau = 1.0;
                 break Status::Reached;
             };
             let t = match blocking {
                 Blocking::Primal { t, .. } | Blocking::Dual { t, .. } => t,
             };
+            // The ratios in the caller's tau, named before the set changes.
+            let ratio = |t: f64, row: usize| Ratio {
+                row,
+                tau: tau + t * (1.0 - tau),
+            };
+            let primal_ratio = primal.map(|(row, t)| ratio(t, row));
+            let dual_ratio = dual.map(|(pos, t)| ratio(t, self.factor.rows()[pos]));
             // 4. Move to the blocking point; the active set stays optimal there.
             let tau_to = (tau + t * (1.0 - tau)).min(1.0);
             self.z.axpy(t, &self.zstar, 1.0 - t);
@@ -432,7 +397,9 @@ impl OnlineSolver {
                 Blocking::Primal { row, .. } => self.slack[row] = 0.0,
                 Blocking::Dual { pos, .. } => self.lambda[pos] = 0.0,
             }
-            let (primal_ratio, dual_ratio) = ratios(tau, self);
+            let step = |solver: &Self, event| {
+                solver.step_record(tau, tau_to, event, primal_ratio, dual_ratio)
+            };
             // 5. Budget: stop at the blocking point, which is optimal.
             let needed = match blocking {
                 Blocking::Dual { .. } => 1,
@@ -446,11 +413,7 @@ impl OnlineSolver {
                 }
             };
             if budget.max_changes.is_some_and(|max| changes + needed > max) {
-                if let Some(steps) = record.as_deref_mut() {
-                    let step =
-                        self.step_record(tau, tau_to, Event::Interrupted, primal_ratio, dual_ratio);
-                    steps.push(step);
-                }
+                record(&mut steps, || step(self, Event::Interrupted));
                 tau = tau_to;
                 break Status::BudgetSpent { at_tau: tau };
             }
@@ -458,96 +421,47 @@ impl OnlineSolver {
             match blocking {
                 Blocking::Dual { pos, .. } => {
                     let row = self.factor.rows()[pos];
-                    if let Some(steps) = record.as_deref_mut() {
-                        let step = self.step_record(
-                            tau,
-                            tau_to,
-                            Event::Removed { row },
-                            primal_ratio,
-                            dual_ratio,
-                        );
-                        steps.push(step);
-                    }
+                    record(&mut steps, || step(self, Event::Removed { row }));
                     self.remove_position(pos);
-                    self.note_change(row, false, counters);
+                    self.note_change(counters);
                     counters.removed += 1;
                     changes += 1;
                 }
                 Blocking::Primal { row, .. } if needed == 1 => {
-                    if let Some(steps) = record.as_deref_mut() {
-                        let step = self.step_record(
-                            tau,
-                            tau_to,
-                            Event::Added { row },
-                            primal_ratio,
-                            dual_ratio,
-                        );
-                        steps.push(step);
-                    }
+                    record(&mut steps, || step(self, Event::Added { row }));
                     // The projection of step 5 is still in the factor.
-                    let k = self.factor.len();
-                    self.factor.add_projected(row);
-                    self.lambda[k] = 0.0;
-                    self.active[row] = true;
-                    self.set_hash ^= zobrist(row);
-                    self.note_change(row, true, counters);
+                    self.add_row(row, 0.0);
+                    self.note_change(counters);
                     counters.added += 1;
                     changes += 1;
                 }
                 Blocking::Primal { row, .. } => {
                     // 7. Dependent row: exchange, or infeasible beyond tau_to.
-                    match self.exchange_candidate() {
-                        None => {
-                            let rows = self.dependence_rows(row);
-                            if let Some(steps) = record.as_deref_mut() {
-                                let step = self.step_record(
-                                    tau,
-                                    tau_to,
-                                    Event::Infeasible { rows: rows.clone() },
-                                    primal_ratio,
-                                    dual_ratio,
-                                );
-                                steps.push(step);
-                            }
-                            tau = tau_to;
-                            break Status::Infeasible { at_tau: tau, rows };
-                        }
-                        Some((out_pos, s)) => {
-                            let out_row = self.factor.rows()[out_pos];
-                            if let Some(steps) = record.as_deref_mut() {
-                                let step = self.step_record(
-                                    tau,
-                                    tau_to,
-                                    Event::Added { row },
-                                    primal_ratio,
-                                    dual_ratio,
-                                );
-                                steps.push(step);
-                            }
-                            let k = self.factor.len();
-                            for p in 0..k {
-                                self.lambda[p] -= s * self.alpha[p];
-                            }
-                            self.lambda[out_pos] = 0.0;
-                            if let Some(steps) = record.as_deref_mut() {
-                                steps.push(self.exchange_record(tau_to, row, s, out_row));
-                            }
-                            self.remove_position(out_pos);
-                            self.factor.project(self.gt.column(row).as_slice());
-                            let k = self.factor.len();
-                            self.factor.add_projected(row);
-                            self.lambda[k] = s;
-                            self.active[row] = true;
-                            self.set_hash ^= zobrist(row);
-                            // One visited set for the two changes.
-                            self.chain.push((out_row, false));
-                            self.note_change(row, true, counters);
-                            counters.exchanges += 1;
-                            counters.added += 1;
-                            counters.removed += 1;
-                            changes += 2;
-                        }
+                    let Some((out_pos, s)) = self.exchange_candidate() else {
+                        let rows = self.dependence_rows(row);
+                        record(&mut steps, || {
+                            step(self, Event::Infeasible { rows: rows.clone() })
+                        });
+                        tau = tau_to;
+                        break Status::Infeasible { at_tau: tau, rows };
+                    };
+                    let out_row = self.factor.rows()[out_pos];
+                    record(&mut steps, || step(self, Event::Added { row }));
+                    let k = self.factor.len();
+                    for p in 0..k {
+                        self.lambda[p] -= s * self.alpha[p];
                     }
+                    self.lambda[out_pos] = 0.0;
+                    record(&mut steps, || self.exchange_record(tau_to, row, s, out_row));
+                    self.remove_position(out_pos);
+                    self.factor.project(self.gt.column(row).as_slice());
+                    self.add_row(row, s);
+                    // One visited set for the two changes.
+                    self.note_change(counters);
+                    counters.exchanges += 1;
+                    counters.added += 1;
+                    counters.removed += 1;
+                    changes += 2;
                 }
             }
             tau = tau_to;
@@ -565,6 +479,35 @@ impl OnlineSolver {
         }
         counters.rotations += self.factor.rotations() - rotations_before;
         Ok((status, changes))
+    }
+
+    /// The blocking event of an iteration from the two ratio tests: the
+    /// earlier one, a removal on a tie; once a cycle is detected, the least
+    /// row index over both tests on a tie.
+    fn choose_blocking(
+        &self,
+        primal: Option<(usize, f64)>,
+        dual: Option<(usize, f64)>,
+    ) -> Option<Blocking> {
+        match (primal, dual) {
+            (None, None) => None,
+            (Some((row, t)), None) => Some(Blocking::Primal { row, t }),
+            (None, Some((pos, t))) => Some(Blocking::Dual { pos, t }),
+            (Some((row, tp)), Some((pos, td))) => {
+                let tie = self.tol.is_tie(td, tp);
+                if tie && self.cycling {
+                    if self.factor.rows()[pos] < row {
+                        Some(Blocking::Dual { pos, t: td })
+                    } else {
+                        Some(Blocking::Primal { row, t: tp })
+                    }
+                } else if td < tp || tie {
+                    Some(Blocking::Dual { pos, t: td })
+                } else {
+                    Some(Blocking::Primal { row, t: tp })
+                }
+            }
+        }
     }
 
     /// Takes the target optimum; refactorizes when the active rows' residual
@@ -589,6 +532,17 @@ impl OnlineSolver {
         })
     }
 
+    /// Appends `row`, whose projection is the last one the factor computed
+    /// and is independent of the active rows, with multiplier `lambda`.
+    pub(super) fn add_row(&mut self, row: usize, lambda: f64) {
+        let k = self.factor.len();
+        self.factor.add_projected(row);
+        self.lambda[k] = lambda;
+        self.active[row] = true;
+        self.set_hash ^= zobrist(row);
+    }
+
+    /// Drops the active row at factor position `pos` and its multiplier.
     pub(super) fn remove_position(&mut self, pos: usize) {
         let row = self.factor.rows()[pos];
         let k = self.factor.len();
@@ -602,17 +556,16 @@ impl OnlineSolver {
 
     /// Starts a new run of zero-length steps at the current active set.
     fn clear_chain(&mut self) {
-        self.chain.clear();
         self.chain_hashes.clear();
         self.chain_hashes.push(self.set_hash);
         self.cycling = false;
     }
 
-    /// Records a change made at the current tau; an active set seen before
-    /// at this tau means the ratio tests cycle, and (with the guard on) ties
-    /// are broken by the least row index from now until tau advances.
-    fn note_change(&mut self, row: usize, added: bool, counters: &mut Counters) {
-        self.chain.push((row, added));
+    /// Notes the active set after a change made at the current tau; a set
+    /// seen before at this tau means the ratio tests cycle, and (with the
+    /// guard on) ties are broken by the least row index from now until tau
+    /// advances.
+    fn note_change(&mut self, counters: &mut Counters) {
         if self.chain_hashes.contains(&self.set_hash) && self.options.anti_cycling {
             if !self.cycling {
                 counters.cycles_detected += 1;
@@ -625,12 +578,6 @@ impl OnlineSolver {
     /// Resets the active-set hash (the factor was reset).
     pub(super) fn reset_hash(&mut self) {
         self.set_hash = 0;
-    }
-
-    /// Marks a row active outside the loop (equality rows of the cold start).
-    pub(super) fn mark_active(&mut self, row: usize) {
-        self.active[row] = true;
-        self.set_hash ^= zobrist(row);
     }
 
     /// After a dependent projection: `alpha` with `a = N alpha`, and the

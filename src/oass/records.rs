@@ -9,6 +9,14 @@ use super::homotopy::OnlineSolver;
 use super::{Event, Ratio, Step};
 use crate::active_set::ActiveSet;
 
+/// Pushes the record `make` builds when the call keeps records (`homotopy`);
+/// `advance` passes `None` and never builds one.
+pub(super) fn record(steps: &mut Option<&mut Vec<Step>>, make: impl FnOnce() -> Step) {
+    if let Some(steps) = steps {
+        steps.push(make());
+    }
+}
+
 impl OnlineSolver {
     /// The active set in force and its multipliers, sorted by row (for step records).
     fn sorted_point(&self) -> (ActiveSet, DVector<f64>) {
