@@ -80,21 +80,19 @@ pub fn matrix(name: &str, obj: &Bound<'_, PyAny>, rows: Dim, cols: Dim) -> PyRes
 /// A 1-D array of length `len`.
 pub fn vector(name: &str, obj: &Bound<'_, PyAny>, len: Dim) -> PyResult<DVector<f64>> {
     let expected = format!("({},)", len.text());
-    // The fast path for the per-call functions (evaluate, solve): a float64
-    // array needs no conversion.
+    // The fast path for the per-call functions (evaluate, solve): a
+    // contiguous float64 array is copied as it is, without numpy's
+    // conversion and borrow bookkeeping.
     if let Ok(array) = obj.cast::<PyArray1<f64>>() {
-        let ro = array.readonly();
-        let view = ro.as_array();
-        if !len.accepts(view.len()) {
-            return Err(PyValueError::new_err(format!(
-                "{name}: expected a 1-D array of shape {expected}, got shape ({},)",
-                view.len()
-            )));
+        if let Ok(data) = array.to_vec() {
+            if !len.accepts(data.len()) {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: expected a 1-D array of shape {expected}, got shape ({},)",
+                    data.len()
+                )));
+            }
+            return Ok(DVector::from_vec(data));
         }
-        return Ok(match ro.as_slice() {
-            Ok(s) => DVector::from_column_slice(s),
-            Err(_) => DVector::from_iterator(view.len(), view.iter().copied()),
-        });
     }
     let array = as_array(name, obj, &expected)?;
     let view = array.as_array();
