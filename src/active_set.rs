@@ -18,7 +18,9 @@ pub struct ActiveSet(Vec<usize>);
 
 /// A list of rows that is not strictly ascending.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("active set rows must be strictly ascending (sorted, no repeats), found {found} after {after}")]
+#[error(
+    "active set rows must be strictly ascending (sorted, no repeats), found {found} after {after}"
+)]
 pub struct UnsortedActiveSet {
     /// The row that came before.
     pub after: usize,
@@ -152,9 +154,15 @@ mod tests {
         let ok: ActiveSet = serde_json::from_str("[1, 3, 8]").unwrap();
         assert_eq!(ok.rows(), &[1, 3, 8]);
         let unsorted = serde_json::from_str::<ActiveSet>("[3, 1]").unwrap_err();
-        assert!(unsorted.to_string().contains("found 1 after 3"), "{unsorted}");
+        assert!(
+            unsorted.to_string().contains("found 1 after 3"),
+            "{unsorted}"
+        );
         let repeated = serde_json::from_str::<ActiveSet>("[1, 1]").unwrap_err();
-        assert!(repeated.to_string().contains("found 1 after 1"), "{repeated}");
+        assert!(
+            repeated.to_string().contains("found 1 after 1"),
+            "{repeated}"
+        );
         assert_eq!(serde_json::to_string(&ok).unwrap(), "[1,3,8]");
     }
 

@@ -8,7 +8,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum ProblemError {
     /// A matrix or vector has the wrong size.
-    #[error("field `{field}`: wrong shape, expected {expected}, got {got}")]
+    #[error("field `{field}`: wrong shape (expected {expected}, found {got})")]
     DimensionMismatch {
         field: String,
         expected: String,

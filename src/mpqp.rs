@@ -84,11 +84,17 @@ impl Mpqp {
     /// nonempty parameter set.
     pub fn new(data: MpqpData, tol: &Tolerances) -> Result<Self, ProblemError> {
         tol.validate()?;
-        let n = data.h.nrows();
+        // n from H unless f and F agree on another size: then H is the odd
+        // one out and the error must name it, not f.
+        let n = if data.h.nrows() != data.f.len() && data.f.len() == data.f_theta.nrows() {
+            data.f.len()
+        } else {
+            data.h.nrows()
+        };
         let m = data.g.nrows();
         let p = data.theta_a.ncols();
         let q = data.theta_a.nrows();
-        if n == 0 {
+        if data.h.nrows() == 0 {
             return Err(ProblemError::invalid(
                 "H",
                 "the QP has no variables (H is 0 x 0)",
@@ -426,11 +432,16 @@ fn check_len(field: &str, v: &DVector<f64>, len: usize) -> Result<(), ProblemErr
     if v.len() != len {
         return Err(ProblemError::DimensionMismatch {
             field: field.into(),
-            expected: format!("{len} entries"),
-            got: format!("{} entries", v.len()),
+            expected: entries(len),
+            got: entries(v.len()),
         });
     }
     Ok(())
+}
+
+/// `1 entry`, `3 entries`.
+pub(crate) fn entries(n: usize) -> String {
+    format!("{n} {}", if n == 1 { "entry" } else { "entries" })
 }
 
 fn check_finite_matrix(field: &str, m: &DMatrix<f64>) -> Result<(), ProblemError> {
@@ -479,30 +490,116 @@ fn check_symmetric(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemErro
     Ok(())
 }
 
-/// A plain Cholesky factorization that reports the failing pivot.
+/// H is positive definite when its Cholesky factorization succeeds with
+/// pivots above `definiteness * max(1, max |H_ij|)`.
 fn check_positive_definite(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemError> {
+    cholesky_lower(h, tol).map(|_| ())
+}
+
+/// Columns per block of [`cholesky_lower`]: the trailing update then runs
+/// as matrix products (nalgebra hands large ones to a cache-blocked kernel).
+const CHOLESKY_BLOCK: usize = 64;
+
+/// The lower Cholesky factor L of H = L L', right-looking and blocked, or
+/// the first pivot (Schur complement entry) at or below the threshold. About
+/// n^3/3 flops, most of them in the block updates.
+fn cholesky_lower(h: &DMatrix<f64>, tol: &Tolerances) -> Result<DMatrix<f64>, ProblemError> {
     let n = h.nrows();
-    let scale = 1.0_f64.max(h.amax());
-    let mut l = DMatrix::<f64>::zeros(n, n);
-    for j in 0..n {
-        let mut d = h[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if d.is_nan() || d <= tol.definiteness * scale {
-            return Err(ProblemError::NotPositiveDefinite { pivot: j, value: d });
-        }
-        let d = d.sqrt();
-        l[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut v = h[(i, j)];
-            for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)];
+    let threshold = tol.definiteness * 1.0_f64.max(h.amax());
+    let mut a = h.clone();
+    let mut k = 0;
+    while k < n {
+        let b = CHOLESKY_BLOCK.min(n - k);
+        let end = k + b;
+        // 1. The diagonal block, column by column (left-looking inside it),
+        //    and the panel below it: L21 = A21 L11^-T, column by column.
+        for j in k..end {
+            for c in k..j {
+                let l_jc = a[(j, c)];
+                if l_jc != 0.0 {
+                    for i in j..n {
+                        a[(i, j)] -= a[(i, c)] * l_jc;
+                    }
+                }
             }
-            l[(i, j)] = v / d;
+            let d = a[(j, j)];
+            if d.is_nan() || d <= threshold {
+                return Err(ProblemError::NotPositiveDefinite { pivot: j, value: d });
+            }
+            let d = d.sqrt();
+            for i in j..n {
+                a[(i, j)] /= d;
+            }
+        }
+        // 2. The trailing lower triangle: A22 -= L21 L21', one block column
+        //    at a time so that the upper triangle is never touched.
+        if end < n {
+            let l21 = a.view((end, k), (n - end, b)).clone_owned();
+            let mut jb = end;
+            while jb < n {
+                let width = CHOLESKY_BLOCK.min(n - jb);
+                let top = l21.rows(jb - end, width).transpose();
+                let lower = l21.rows(jb - end, n - jb);
+                a.view_mut((jb, jb), (n - jb, width))
+                    .gemm(-1.0, &lower, &top, 1.0);
+                jb += width;
+            }
+        }
+        k = end;
+    }
+    for j in 1..n {
+        for i in 0..j {
+            a[(i, j)] = 0.0;
         }
     }
-    Ok(())
+    Ok(a)
+}
+
+/// Up to this size `condition_number_estimate` is the exact ratio of the
+/// extreme eigenvalues (a symmetric eigensolver is cheap there).
+const EXACT_CONDITION_UP_TO: usize = 200;
+/// Power and inverse iterations of the estimate.
+const CONDITION_ITERATIONS: usize = 60;
+
+impl Mpqp {
+    /// The 2-norm condition number of H: exact for small H, else estimated
+    /// by power iteration for the largest eigenvalue and inverse iteration
+    /// (two triangular solves with the Cholesky factor per step) for the
+    /// smallest, O(n^2) per iteration after one O(n^3/3) factorization.
+    /// The estimate is a lower bound of the true value and usually within a
+    /// few percent of it. Returns `(value, exact)`.
+    pub fn condition_number_estimate(&self, tol: &Tolerances) -> (f64, bool) {
+        let h = &self.data.h;
+        let n = h.nrows();
+        if n <= EXACT_CONDITION_UP_TO {
+            return (self.condition_number(), true);
+        }
+        let Ok(l) = cholesky_lower(h, tol) else {
+            return (f64::INFINITY, false);
+        };
+        // A start vector with a component along every eigenvector, almost surely.
+        let start = DVector::from_fn(n, |i, _| 1.0 + ((i * 7919) % 101) as f64 / 101.0);
+        let mut x = start.normalize();
+        let mut largest = 0.0;
+        for _ in 0..CONDITION_ITERATIONS {
+            let y = h * &x;
+            largest = x.dot(&y);
+            x = y.normalize();
+        }
+        let mut x = start.normalize();
+        let mut inverse_largest = 0.0;
+        for _ in 0..CONDITION_ITERATIONS {
+            let Some(y) = l.solve_lower_triangular(&x) else {
+                return (f64::INFINITY, false);
+            };
+            let Some(y) = l.tr_solve_lower_triangular(&y) else {
+                return (f64::INFINITY, false);
+            };
+            inverse_largest = x.dot(&y);
+            x = y.normalize();
+        }
+        (largest * inverse_largest, false)
+    }
 }
 
 #[cfg(test)]
@@ -581,6 +678,70 @@ pub(crate) mod tests {
             Mpqp::new(d, &tol),
             Err(ProblemError::IndexOutOfRange { .. })
         ));
+    }
+
+    #[test]
+    fn blocked_cholesky_reconstructs_h_and_finds_the_failing_pivot() {
+        let tol = Tolerances::default();
+        // A seeded SPD matrix larger than two blocks: H = B B' + n I.
+        let n = 2 * CHOLESKY_BLOCK + 17;
+        let mut state = 12345_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let b = DMatrix::from_fn(n, n, |_, _| next());
+        let h = &b * b.transpose() + DMatrix::identity(n, n) * n as f64;
+        let l = cholesky_lower(&h, &tol).unwrap();
+        let residual = (&l * l.transpose() - &h).amax();
+        assert!(residual < 1e-9 * h.amax(), "{residual}");
+        // Make it indefinite after the first block: the pivot found is there.
+        let mut bad = h.clone();
+        let j = CHOLESKY_BLOCK + 5;
+        bad[(j, j)] = -1.0;
+        match cholesky_lower(&bad, &tol) {
+            Err(ProblemError::NotPositiveDefinite { pivot, .. }) => assert_eq!(pivot, j),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn condition_estimate_is_close_to_the_eigenvalue_ratio() {
+        let tol = Tolerances::default();
+        let n = EXACT_CONDITION_UP_TO + 30;
+        // Diagonal H with known extreme eigenvalues 0.5 and 400.
+        let mut d = small();
+        d.h = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                0.5 + 399.5 * i as f64 / (n - 1) as f64
+            } else {
+                0.0
+            }
+        });
+        d.f = DVector::zeros(n);
+        d.f_theta = DMatrix::zeros(n, 1);
+        d.g = DMatrix::zeros(0, n);
+        d.w = DVector::zeros(0);
+        d.s_theta = DMatrix::zeros(0, 1);
+        let qp = Mpqp::new(d, &tol).unwrap();
+        let (estimate, exact) = qp.condition_number_estimate(&tol);
+        assert!(!exact);
+        assert!(
+            estimate <= 800.0 * (1.0 + 1e-9) && estimate > 700.0,
+            "{estimate}"
+        );
+    }
+
+    #[test]
+    fn a_small_h_in_a_larger_problem_is_blamed_on_h() {
+        let tol = Tolerances::default();
+        let mut d = small();
+        d.h = DMatrix::identity(1, 1);
+        assert!(
+            matches!(Mpqp::new(d, &tol), Err(ProblemError::DimensionMismatch { ref field, .. }) if field == "H")
+        );
     }
 
     #[test]

@@ -116,7 +116,7 @@ impl MpqpFile {
             Some(other) => {
                 return Err(ProblemError::invalid(
                     "format",
-                    format!("expected \"{MPQP_FORMAT}\", got {other}"),
+                    format!("expected \"{MPQP_FORMAT}\", found {other}"),
                 ))
             }
             None => return Err(missing("format")),
@@ -153,7 +153,7 @@ impl MpqpFile {
             Some(other) => {
                 return Err(ProblemError::invalid(
                     "equalities",
-                    format!("expected an array of row indices, got {other}"),
+                    format!("expected an array of row indices, found {other}"),
                 ))
             }
         };
@@ -179,8 +179,8 @@ impl MpqpFile {
                     if t.len() != p {
                         return Err(ProblemError::DimensionMismatch {
                             field: format!("thetas[{k}]"),
-                            expected: format!("{p} entries"),
-                            got: format!("{} entries", t.len()),
+                            expected: crate::mpqp::entries(p),
+                            got: crate::mpqp::entries(t.len()),
                         });
                     }
                     let t = DVector::from_vec(t);
@@ -210,8 +210,8 @@ impl MpqpFile {
                     if z.len() != n {
                         return Err(ProblemError::DimensionMismatch {
                             field: format!("z_ref[{k}]"),
-                            expected: format!("{n} entries"),
-                            got: format!("{} entries", z.len()),
+                            expected: crate::mpqp::entries(n),
+                            got: crate::mpqp::entries(z.len()),
                         });
                     }
                     out.push(Some(DVector::from_vec(z)));
@@ -224,7 +224,7 @@ impl MpqpFile {
                 return Err(ProblemError::DimensionMismatch {
                     field: "z_ref".into(),
                     expected: format!("{} entries (one per theta)", t.len()),
-                    got: format!("{} entries", z.len()),
+                    got: crate::mpqp::entries(z.len()),
                 });
             }
         }
@@ -234,7 +234,7 @@ impl MpqpFile {
             Some(other) => {
                 return Err(ProblemError::invalid(
                     "name",
-                    format!("expected a string, got {other}"),
+                    format!("expected a string, found {other}"),
                 ))
             }
         };
@@ -244,7 +244,7 @@ impl MpqpFile {
             Some(other) => {
                 return Err(ProblemError::invalid(
                     "description",
-                    format!("expected a string, got {other}"),
+                    format!("expected a string, found {other}"),
                 ))
             }
         };
@@ -360,18 +360,120 @@ fn number_value(x: f64) -> Value {
 
 /// Parses JSON, accepting the non-standard tokens `NaN`, `Infinity` and
 /// `-Infinity` outside strings (they become sentinel strings that the number
-/// readers turn back into non-finite values).
+/// readers turn back into non-finite values). A key that appears twice in
+/// one object is an error: JSON readers disagree on which value wins.
 pub fn parse_json_lenient(text: &str) -> Result<Value, ProblemError> {
-    match serde_json::from_str::<Value>(text) {
-        Ok(v) => Ok(v),
+    match serde_json::from_str::<Unique>(text) {
+        Ok(v) => Ok(v.0),
         Err(first) => {
+            if let Some(err) = duplicate_key_error(&first) {
+                return Err(err);
+            }
             let replaced = replace_nonfinite_tokens(text);
-            serde_json::from_str::<Value>(&replaced).map_err(|_| ProblemError::Parse {
-                what: "not valid JSON".into(),
-                reason: first.to_string(),
-            })
+            match serde_json::from_str::<Unique>(&replaced) {
+                Ok(v) => Ok(v.0),
+                Err(second) => Err(duplicate_key_error(&second).unwrap_or(ProblemError::Parse {
+                    what: "not valid JSON".into(),
+                    reason: first.to_string(),
+                })),
+            }
         }
     }
+}
+
+/// Marks the error of a repeated key so that it can be told from syntax errors.
+const DUPLICATE_KEY: &str = "duplicate key ";
+
+fn duplicate_key_error(e: &serde_json::Error) -> Option<ProblemError> {
+    let text = e.to_string();
+    let rest = text.strip_prefix(DUPLICATE_KEY)?;
+    let (key, place) = rest.split_once('\u{1f}')?;
+    Some(ProblemError::Invalid {
+        field: key.to_string(),
+        reason: format!(
+            "duplicate key{place} (JSON readers disagree on which value wins; keep one)"
+        ),
+    })
+}
+
+/// A JSON value whose objects have distinct keys.
+struct Unique(Value);
+
+impl<'de> serde::Deserialize<'de> for Unique {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(UniqueVisitor).map(Unique)
+    }
+}
+
+struct UniqueVisitor;
+
+impl<'de> serde::de::Visitor<'de> for UniqueVisitor {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+        Ok(number_value(v))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_string()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut items = Vec::new();
+        while let Some(Unique(v)) = seq.next_element()? {
+            items.push(v);
+        }
+        Ok(Value::Array(items))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut obj = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if obj.contains_key(&key) {
+                // serde_json appends " at line L column C" to the message.
+                return Err(serde::de::Error::custom(format!(
+                    "{DUPLICATE_KEY}{key}\u{1f}"
+                )));
+            }
+            let Unique(v) = map.next_value()?;
+            obj.insert(key, v);
+        }
+        Ok(Value::Object(obj))
+    }
+}
+
+/// A serde message about a value of the document, with the sentinels of
+/// `NaN` and the infinities named as the file wrote them.
+pub fn describe_value_error(message: &str) -> String {
+    let mut text = message.to_string();
+    for (token, name) in [
+        (NAN_TOKEN, "NaN"),
+        (NEG_INF_TOKEN, "-Infinity"),
+        (INF_TOKEN, "Infinity"),
+    ] {
+        let shown = format!("invalid type: string {token}");
+        text = text.replace(&shown, &format!("{name} is not a finite number"));
+        text = text.replace(token, name);
+    }
+    text
 }
 
 const NAN_TOKEN: &str = "\"__empc_NaN__\"";
@@ -429,8 +531,9 @@ fn first_row_len(v: &Value) -> Option<usize> {
 }
 
 fn rows_of<'a>(v: &'a Value, field: &str) -> Result<&'a Vec<Value>, ProblemError> {
-    v.as_array()
-        .ok_or_else(|| ProblemError::invalid(field, format!("expected an array, got {}", kind(v))))
+    v.as_array().ok_or_else(|| {
+        ProblemError::invalid(field, format!("expected an array, found {}", kind(v)))
+    })
 }
 
 fn kind(v: &Value) -> &'static str {
@@ -456,7 +559,7 @@ fn number(v: &Value, field: &str) -> Result<f64, ProblemError> {
         }
         other => Err(ProblemError::invalid(
             field,
-            format!("expected a number, got {}", kind(other)),
+            format!("expected a number, found {}", kind(other)),
         )),
     }
 }

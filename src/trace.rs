@@ -95,7 +95,7 @@ impl Trace {
         if self.format != TRACE_FORMAT {
             return Err(ProblemError::Invalid {
                 field: "format".into(),
-                reason: format!("expected \"{TRACE_FORMAT}\", got \"{}\"", self.format),
+                reason: format!("expected \"{TRACE_FORMAT}\", found \"{}\"", self.format),
             });
         }
         for (field, v, len) in [
@@ -106,8 +106,8 @@ impl Trace {
             if v.len() != len {
                 return Err(ProblemError::DimensionMismatch {
                     field: field.into(),
-                    expected: format!("{len} entries"),
-                    got: format!("{} entries", v.len()),
+                    expected: crate::mpqp::entries(len),
+                    got: crate::mpqp::entries(v.len()),
                 });
             }
         }
@@ -118,7 +118,7 @@ impl Trace {
                     "{} entries (one per active row)",
                     self.initial.active_set.len()
                 ),
-                got: format!("{} entries", self.initial.lambda.len()),
+                got: crate::mpqp::entries(self.initial.lambda.len()),
             });
         }
         let mut last = 0.0;
@@ -141,15 +141,15 @@ impl Trace {
             if s.z.len() != n {
                 return Err(ProblemError::DimensionMismatch {
                     field: format!("steps[{k}].z"),
-                    expected: format!("{n} entries"),
-                    got: format!("{} entries", s.z.len()),
+                    expected: crate::mpqp::entries(n),
+                    got: crate::mpqp::entries(s.z.len()),
                 });
             }
             if s.lambda.len() != s.active_set.len() {
                 return Err(ProblemError::DimensionMismatch {
                     field: format!("steps[{k}].lambda"),
                     expected: format!("{} entries (one per active row)", s.active_set.len()),
-                    got: format!("{} entries", s.lambda.len()),
+                    got: crate::mpqp::entries(s.lambda.len()),
                 });
             }
             last = s.tau_to;
@@ -164,9 +164,38 @@ impl Trace {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        serde_json::from_str(&text).map_err(|e| ProblemError::Parse {
-            what: format!("{}: {TRACE_FORMAT}", path.display()),
-            reason: e.to_string(),
+        Self::from_json_str(&text).map_err(|e| match e {
+            ProblemError::Parse { what, reason } => ProblemError::Parse {
+                what: format!("{}: {what}", path.display()),
+                reason,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses the JSON text of a trace: duplicate keys are an error, and a
+    /// file of another format is named by its `format` before any field of
+    /// the trace is looked for.
+    pub fn from_json_str(text: &str) -> Result<Self, ProblemError> {
+        let value = crate::mpqp_file::parse_json_lenient(text)?;
+        match value.get("format") {
+            Some(serde_json::Value::String(s)) if s == TRACE_FORMAT => {}
+            Some(other) => {
+                return Err(ProblemError::Invalid {
+                    field: "format".into(),
+                    reason: format!("expected \"{TRACE_FORMAT}\", found {other}"),
+                })
+            }
+            None => {
+                return Err(ProblemError::Invalid {
+                    field: "format".into(),
+                    reason: format!("missing (expected \"{TRACE_FORMAT}\")"),
+                })
+            }
+        }
+        serde_json::from_value(value).map_err(|e| ProblemError::Parse {
+            what: TRACE_FORMAT.into(),
+            reason: crate::mpqp_file::describe_value_error(&e.to_string()),
         })
     }
 

@@ -1,9 +1,12 @@
 //! `empc`: one subcommand per job. Errors go to stderr as one line plus
 //! context; exit code 2 for bad input, 1 for failed checks, 0 otherwise.
 
+mod atomic;
 mod commands;
+mod errors;
 mod html;
 mod output;
+mod progress;
 
 use std::process::ExitCode;
 

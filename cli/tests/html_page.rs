@@ -137,9 +137,15 @@ fn a_wrong_trace_is_drawn_with_a_failed_verdict() {
         .arg(&page_path)
         .output()
         .unwrap();
-    assert!(out.status.success());
+    // The page is written, and the exit says that a trace it shows fails.
+    assert_eq!(out.status.code(), Some(1));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("bad-trace.json: FAILED"), "{stdout}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("1 trace failed verification: bad-trace.json"),
+        "{stderr}"
+    );
     let data = embedded(&std::fs::read_to_string(&page_path).unwrap());
     let verdict = &data["traces"][0]["verdict"];
     assert_eq!(verdict["ok"], false);

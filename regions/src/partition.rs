@@ -254,8 +254,12 @@ impl Partition {
             }
             None => return Err(format_error("format", "missing")),
         }
-        let doc: PartitionJson =
-            serde_json::from_value(value).map_err(|e| format_error("(document)", e.to_string()))?;
+        let doc: PartitionJson = serde_json::from_value(value).map_err(|e| {
+            format_error(
+                "(document)",
+                empc::mpqp_file::describe_value_error(&e.to_string()),
+            )
+        })?;
         let problem = MpqpFile::from_value(doc.problem, tol)?;
         let (n, p, m, q) = (
             problem.problem.n(),

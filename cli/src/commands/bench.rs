@@ -11,12 +11,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
-use empc::{MpqpFile, Tolerances};
+use empc::Tolerances;
 use empc_regions::{explore_file, ExploreOptions, Partition};
 use nalgebra::DVector;
 use serde::Serialize;
 
-use crate::output::{bad_input, failed, print_json, CliError};
+use crate::errors;
+use crate::output::{bad_input, bounded, failed, print_json, CliError, MAX_THREADS};
+use crate::progress::Progress;
 
 #[derive(Args)]
 pub struct BenchArgs {
@@ -34,11 +36,11 @@ pub enum BenchTarget {
 pub struct BenchRegionsArgs {
     /// A directory of mpqp-v1 files (the shared problems).
     pub dir: PathBuf,
-    /// Worker threads of the exploration.
-    #[arg(long, default_value_t = 1)]
+    /// Worker threads of the exploration (0 = one per core; at most 256).
+    #[arg(long, default_value_t = 1, value_parser = bounded::<0, MAX_THREADS>)]
     pub threads: usize,
-    /// Runs per problem; the median is reported.
-    #[arg(long, default_value_t = 5)]
+    /// Runs per problem; the median is reported (1 to 1000).
+    #[arg(long, default_value_t = 5, value_parser = bounded::<1, 1000>)]
     pub repeat: usize,
     /// Print the rows as JSON instead of a markdown table.
     #[arg(long)]
@@ -84,9 +86,10 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
         ..ExploreOptions::default()
     };
     let mut rows = Vec::new();
+    let progress = Progress::new("bench regions", Some(files.len() as u64));
     for path in &files {
-        let file = MpqpFile::read(path, &tol)
-            .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", path.display())))?;
+        progress.message(path.display().to_string());
+        let file = errors::read_problem(path, &tol)?;
         let mut seconds = Vec::with_capacity(args.repeat);
         let mut last = None;
         for _ in 0..args.repeat {
@@ -119,7 +122,9 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             locate_walk_us: walk,
             locate_linear_us: linear,
         });
+        progress.inc(1);
     }
+    progress.finish();
     if args.json {
         print_json(&rows)?;
         return Ok(ExitCode::SUCCESS);

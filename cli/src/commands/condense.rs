@@ -11,7 +11,8 @@ use empc::{MpqpFile, Tolerances};
 use serde::Serialize;
 use serde_json::json;
 
-use crate::output::{bad_input, failed, print_json, CliError};
+use crate::atomic;
+use crate::output::{bad_input, bounded, print_json, CliError, MAX_GRID};
 
 #[derive(Args)]
 pub struct CondenseArgs {
@@ -20,8 +21,9 @@ pub struct CondenseArgs {
     /// Output mpqp-v1 file.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Grid points per parameter for measuring the feasible parameter set.
-    #[arg(long, default_value_t = 41)]
+    /// Grid points per parameter for measuring the feasible parameter set
+    /// (2 to 201).
+    #[arg(long, default_value_t = 41, value_parser = bounded::<2, MAX_GRID>)]
     pub grid: usize,
     /// Print a JSON summary on stdout.
     #[arg(long)]
@@ -48,6 +50,7 @@ pub struct CondenseSummary {
 }
 
 pub fn run(args: CondenseArgs) -> Result<ExitCode, CliError> {
+    atomic::refuse_overwriting_inputs("-o", &args.output, [args.spec.as_path()])?;
     let spec = MpcSpec::read(&args.spec).map_err(bad_input)?;
     let description = format!("condensed by `empc condense` from {}", args.spec.display());
     write_condensed(&spec, &description, &args.output, args.grid, args.json)
@@ -77,7 +80,7 @@ pub fn write_condensed(
         "names": spec.names,
         "feasible_set_nonempty": report.nonempty,
     }));
-    file.write(output).map_err(failed)?;
+    atomic::write_via_path(output, |tmp| file.write(tmp))?;
     describe_feasible_set(&report);
     let summary = CondenseSummary {
         name: spec.name.clone(),

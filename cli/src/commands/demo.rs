@@ -37,21 +37,36 @@ use empc_verify::reference::ReferenceSolver;
 use empc_verify::report::Report;
 use nalgebra::DVector;
 
-use crate::output::{bad_input, failed, CliError};
+use crate::atomic;
+use crate::output::{bounded, failed, CliError};
+use crate::progress::Progress;
+
+/// Bounds of the flags: the partition grows fast with the horizon, and every
+/// interval and cycle is a trace file.
+const MAX_HORIZON: usize = 8;
+const MAX_NS: usize = 1_000;
+const MAX_CYCLES: usize = 1_000;
+
+/// The paper's figures for this example (Section 2.3 and 3.2): critical
+/// regions, and active-set changes per cycle of its four-cycle run.
+const PAPER_REGIONS: usize = 44;
+const PAPER_MPC_CHANGES: [usize; 4] = [62, 64, 61, 65];
+const PAPER_OASS_CHANGES: [usize; 4] = [7, 3, 4, 1];
+const PAPER_LAST_INTERVAL_CHANGES: [usize; 4] = [1, 1, 1, 0];
 
 #[derive(Args)]
 pub struct DemoArgs {
     /// Output directory.
     #[arg(short, long, default_value = "empc-demo")]
     pub output: PathBuf,
-    /// Prediction horizon of the example (cycles).
-    #[arg(long, default_value_t = 3)]
+    /// Prediction horizon of the example (cycles, 1 to 8).
+    #[arg(long, default_value_t = 3, value_parser = bounded::<1, MAX_HORIZON>)]
     pub horizon: usize,
-    /// Sample intervals per cycle of the real-time variant.
-    #[arg(long, default_value_t = 6)]
+    /// Sample intervals per cycle of the real-time variant (1 to 1000).
+    #[arg(long, default_value_t = 6, value_parser = bounded::<1, MAX_NS>)]
     pub ns: usize,
-    /// Cycles of the closed loop.
-    #[arg(long, default_value_t = 4)]
+    /// Cycles of the closed loop (1 to 1000).
+    #[arg(long, default_value_t = 4, value_parser = bounded::<1, MAX_CYCLES>)]
     pub cycles: usize,
 }
 
@@ -73,15 +88,12 @@ struct CycleRecord {
 }
 
 pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
-    if args.ns == 0 || args.cycles == 0 || args.horizon == 0 {
-        return Err(bad_input(anyhow::anyhow!(
-            "--ns, --cycles and --horizon must be at least 1"
-        )));
-    }
     let tol = Tolerances::default();
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating {}", args.output.display()))
         .map_err(failed)?;
+    let progress = Progress::new("demo", None);
+    progress.message("partition");
 
     // 1. The problem and its partition.
     let spec = traffic2d(args.horizon, Traffic2dVariant::Base, true);
@@ -98,14 +110,15 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         "names": spec.names,
     }));
     let problem_path = args.output.join("problem.json");
-    file.write(&problem_path).map_err(failed)?;
+    atomic::write_via_path(&problem_path, |tmp| file.write(tmp))?;
     let options = ExploreOptions {
         tolerances: tol,
         ..ExploreOptions::default()
     };
     let partition = explore_file(&file, &options, &mut |_| {}).map_err(failed)?;
     let partition_path = args.output.join("partition.json");
-    partition.write(&partition_path).map_err(failed)?;
+    atomic::write_via_path(&partition_path, |tmp| partition.write(tmp))?;
+    progress.message("closed loop");
 
     // 2. The closed loop with the three controllers.
     let mut records = Vec::new();
@@ -148,6 +161,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     }
 
     // 3. Verification of every step against Clarabel.
+    progress.message("verification");
     let mut report = Report::new();
     let mut reference = ReferenceSolver::new(&qp, &tol).map_err(failed)?;
     for (c, record) in records.iter().enumerate() {
@@ -161,7 +175,6 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         }
     }
     let traces_dir = args.output.join("traces");
-    std::fs::create_dir_all(&traces_dir).map_err(failed)?;
     for (c, record) in records.iter().enumerate() {
         for (k, trace) in record.traces.iter().enumerate() {
             let name = if k == 0 {
@@ -169,28 +182,33 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
             } else {
                 format!("cycle{}-interval{k}.json", c + 1)
             };
-            trace.write(traces_dir.join(name)).map_err(failed)?;
+            atomic::write_via_path(&traces_dir.join(name), |tmp| trace.write(tmp))?;
         }
     }
 
     // 4. The pictures: the partition with the OASS path of every cycle, and
     //    with the real-time variant's sub-paths.
+    progress.message("pictures");
     let mut written = Vec::new();
     for (name, realtime_paths) in [("partition-oass", false), ("partition-realtime", true)] {
         let scene = demo_scene(&partition, &records, realtime_paths).map_err(failed)?;
         let svg_path = args.output.join(format!("{name}.svg"));
         let png_path = args.output.join(format!("{name}.png"));
         let svg = render_svg(&scene, &PlotOptions::default()).map_err(failed)?;
-        std::fs::write(&svg_path, svg).map_err(failed)?;
-        render_png(&scene, &PlotOptions::default(), &png_path, 1200, 900).map_err(failed)?;
+        atomic::write_bytes(&svg_path, svg)?;
+        atomic::write_via_path(&png_path, |tmp| {
+            render_png(&scene, &PlotOptions::default(), tmp, 1200, 900)
+                .map_err(|e| anyhow::anyhow!(crate::errors::one_line(&e.to_string())))
+        })?;
         written.push(svg_path);
         written.push(png_path);
     }
 
     // 5. The summary.
+    progress.finish();
     let summary = summary_markdown(&args, &partition, &records, &report);
     let summary_path = args.output.join("SUMMARY.md");
-    std::fs::write(&summary_path, &summary).map_err(failed)?;
+    atomic::write_bytes(&summary_path, &summary)?;
     println!("{summary}");
     println!("wrote {}", problem_path.display());
     println!("wrote {}", partition_path.display());
@@ -280,46 +298,107 @@ fn summary_markdown(
     records: &[CycleRecord],
     report: &Report,
 ) -> String {
+    let paper_setting = args.horizon == 3 && args.cycles == PAPER_MPC_CHANGES.len();
+    let paper = |values: &[usize], c: usize| -> String {
+        match values.get(c) {
+            Some(v) if paper_setting => v.to_string(),
+            _ => "-".into(),
+        }
+    };
     let mut s = String::new();
     let _ = writeln!(s, "# empc demo: the paper's 2D traffic example\n");
     let _ = writeln!(
         s,
-        "Problem `{}` (soft state constraints, horizon {}): {} critical regions, found in {:.3} s.\n",
+        "Problem `{}` (Zou, Lu and Li, Section 2.3: two queues, green times 5 <= u <= 55, u1 + u2 <= 60, \
+         soft state constraints, horizon {}): {} critical regions, found in {:.3} s \
+         (the paper's partition has {PAPER_REGIONS} cells; its constraint handling differs in detail, see docs/traffic.md).\n",
         partition.problem.name,
         args.horizon,
         partition.regions.len(),
         partition.stats.seconds
     );
+    let _ = writeln!(s, "## Files written\n");
+    let _ = writeln!(s, "| file | what it holds | read it with |");
+    let _ = writeln!(s, "|---|---|---|");
+    for (file, what, with) in [
+        (
+            "problem.json",
+            "the condensed mpQP (mpqp-v1)",
+            "`empc info problem.json`",
+        ),
+        (
+            "partition.json",
+            "the critical regions with their laws and neighbours (empc-partition-v1)",
+            "`empc locate partition.json --theta 20,15`",
+        ),
+        (
+            "traces/cycleC-oass.json",
+            "the OASS homotopy of cycle C, from one cycle's end to the next (empc-trace-v1)",
+            "`empc verify problem.json --trace traces/cycle1-oass.json`",
+        ),
+        (
+            "traces/cycleC-intervalK.json",
+            "the real-time variant's homotopy over sample interval K of cycle C",
+            "`empc html partition.json --trace traces/cycle1-interval1.json -o page.html`",
+        ),
+        (
+            "partition-oass.svg, .png",
+            "the partition with the OASS path of every cycle",
+            "a browser or image viewer",
+        ),
+        (
+            "partition-realtime.svg, .png",
+            "the partition with the sample-interval paths of the real-time variant",
+            "a browser or image viewer",
+        ),
+        ("SUMMARY.md", "this page", ""),
+    ] {
+        let _ = writeln!(s, "| `{file}` | {what} | {with} |");
+    }
     let _ = writeln!(
         s,
-        "Active-set changes per cycle (real-time variant: {} sample intervals per cycle):\n",
+        "\n## Active-set changes per cycle\n\n\
+         The closed loop runs {} signal cycles from the queues {:?}; the real-time variant measures the queues \
+         at {} sample intervals per cycle. Columns:\n\n\
+         - **measured queues**: the state x at the end of the cycle (vehicles on link 1 and link 2), the parameter theta of the cycle's QP;\n\
+         - **MPC (cold)**: active-set changes of a cold start from the empty active set (the paper's plain MPC, which it starts from a random point);\n\
+         - **MPC-oass**: changes of one homotopy from the previous cycle's optimum to this cycle's state (each region boundary crossed is one change);\n\
+         - **MPC-ours, per interval**: changes of the real-time variant in each sample interval, in order;\n\
+         - **MPC-ours, last interval**: the changes left at the end of the cycle, when the green times must be applied (the figure the real-time variant exists to make small);\n\
+         - **paper**: the paper's figure for the same column (Section 2.3 for MPC and MPC-oass, Section 3.2 for the last interval), shown only for the default horizon 3 and 4 cycles. \
+         The paper's MPC counts come from a solver started at a random point and its demand differs, so only the order of magnitude and the trend compare.\n",
+        args.cycles,
+        START_QUEUES,
         args.ns
     );
     let _ = writeln!(
         s,
-        "| cycle | measured queues | MPC (cold) | MPC-oass | MPC-ours, all intervals | MPC-ours, last interval |"
+        "| cycle | measured queues | MPC (cold) | paper | MPC-oass | paper | MPC-ours, per interval | MPC-ours, last interval | paper |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (c, r) in records.iter().enumerate() {
         let _ = writeln!(
             s,
-            "| {} | [{:.1}, {:.1}] | {} | {} | {:?} | {} |",
+            "| {} | [{:.1}, {:.1}] | {} | {} | {} | {} | {:?} | {} | {} |",
             c + 1,
             r.theta[0],
             r.theta[1],
             r.cold_changes,
+            paper(&PAPER_MPC_CHANGES, c),
             r.warm_changes,
+            paper(&PAPER_OASS_CHANGES, c),
             r.realtime_changes,
-            r.realtime_changes.last().copied().unwrap_or(0)
+            r.realtime_changes.last().copied().unwrap_or(0),
+            paper(&PAPER_LAST_INTERVAL_CHANGES, c)
         );
     }
     let _ = writeln!(
         s,
-        "\nVerification against Clarabel: {}.\n",
+        "\n## Verification\n\nEvery homotopy step checked against Clarabel (KKT at breakpoints and step middles, events, region transitions): {}.\n",
         if report.ok() {
             "every check holds"
         } else {
-            "FAILED"
+            "FAILED (the demo exits 1)"
         }
     );
     let _ = writeln!(s, "```\n{}\n```", report.to_string().trim_end());

@@ -10,8 +10,9 @@ use empc::examples::{
     traffic2d, Traffic2dVariant, TRAFFIC2D_ARRIVALS, TRAFFIC2D_CYCLE, TRAFFIC2D_DISCHARGE,
 };
 
+use crate::atomic;
 use crate::commands::condense::write_condensed;
-use crate::output::{bad_input, failed, CliError};
+use crate::output::{bad_input, bounded, failed, CliError, MAX_GRID, MAX_HORIZON};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum ExampleName {
@@ -23,8 +24,8 @@ pub enum ExampleName {
 pub struct ExampleArgs {
     /// Which example.
     pub name: ExampleName,
-    /// Prediction horizon N (cycles).
-    #[arg(long, default_value_t = 3)]
+    /// Prediction horizon N (cycles, 1 to 20).
+    #[arg(long, default_value_t = 3, value_parser = bounded::<1, MAX_HORIZON>)]
     pub horizon: usize,
     /// Soft state constraints (slack variables, exact penalty).
     #[arg(long)]
@@ -38,8 +39,9 @@ pub struct ExampleArgs {
     /// Also write the MPC spec (TOML) here.
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Grid points per parameter for measuring the feasible parameter set.
-    #[arg(long, default_value_t = 41)]
+    /// Grid points per parameter for measuring the feasible parameter set
+    /// (2 to 201).
+    #[arg(long, default_value_t = 41, value_parser = bounded::<2, MAX_GRID>)]
     pub grid: usize,
     /// Print a JSON summary on stdout.
     #[arg(long)]
@@ -59,8 +61,7 @@ pub fn run(args: ExampleArgs) -> Result<ExitCode, CliError> {
     };
     if let Some(path) = &args.spec {
         let text = toml::to_string(&spec).map_err(failed)?;
-        std::fs::write(path, text)
-            .map_err(|e| failed(anyhow::anyhow!("{}: {e}", path.display())))?;
+        atomic::write_bytes(path, text)?;
     }
     if !args.soft {
         eprintln!(

@@ -8,25 +8,30 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use empc::trace::Trace;
 use empc::Tolerances;
-use empc_regions::Partition;
 use empc_verify::VerifyError;
 
+use crate::atomic;
+use crate::errors::{self, plural};
 use crate::html::data::View;
 use crate::html::{self, colors, data, PageData};
-use crate::output::{bad_input, failed, parse_vector, CliError};
+use crate::output::{bad_input, bounded, failed, parse_vector, CliError, EXIT_CHECK_FAILED};
+
+/// Largest --ns (the page draws every interval).
+const MAX_NS: usize = 1_000;
 
 #[derive(Args)]
 pub struct HtmlArgs {
     /// A partition file (empc-partition-v1, from `empc regions -o`).
     pub partition: PathBuf,
-    /// Saved homotopy traces (empc-trace-v1) to draw and verify.
-    #[arg(long = "trace", num_args = 1..)]
+    /// A saved homotopy trace (empc-trace-v1) to draw and verify; repeat
+    /// the flag for several (one value per flag, as in `plot`). A trace that
+    /// fails verification is shown with its verdict and makes the exit 1.
+    #[arg(long = "trace", value_name = "TRACE")]
     pub traces: Vec<PathBuf>,
     /// Sample intervals of the real-time variant the page starts with
     /// (1 = the plain OASS step; the page lets the reader change it).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = bounded::<1, MAX_NS>)]
     pub ns: usize,
     /// For p > 2: the two coordinates to draw, `i,j` (counted from 0).
     #[arg(long, requires = "at")]
@@ -88,12 +93,12 @@ fn view(args: &HtmlArgs, p: usize) -> Result<View, CliError> {
 
 pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
-    if args.ns == 0 {
-        return Err(bad_input(anyhow::anyhow!(
-            "--ns: at least one sample interval"
-        )));
-    }
-    let partition = Partition::read(&args.partition).map_err(bad_input)?;
+    atomic::refuse_overwriting_inputs(
+        "-o",
+        &args.output,
+        std::iter::once(args.partition.as_path()).chain(args.traces.iter().map(PathBuf::as_path)),
+    )?;
+    let partition = errors::read_partition(&args.partition)?;
     let p = partition.problem.problem.p();
     let view = view(&args, p)?;
     if partition.regions.is_empty() {
@@ -104,7 +109,7 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     }
     let mut traces = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
-        let trace = Trace::read(path).map_err(bad_input)?;
+        let trace = errors::read_trace(path)?;
         let name = file_name(path);
         if trace.theta_from.len() == p
             && trace.theta_to.len() == p
@@ -143,13 +148,26 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
         view,
     };
     let text = html::render(&page);
-    std::fs::write(&args.output, text)
-        .map_err(|e| failed(anyhow::anyhow!("{}: {e}", args.output.display())))?;
+    atomic::write_bytes(&args.output, text)?;
     println!(
-        "page written to {} ({} regions, {} traces)",
+        "page written to {} ({}, {})",
         args.output.display(),
-        partition.regions.len(),
-        page.traces.len()
+        plural(partition.regions.len(), "region", "regions"),
+        plural(page.traces.len(), "trace", "traces")
     );
-    Ok(ExitCode::SUCCESS)
+    let failing: Vec<&str> = page
+        .traces
+        .iter()
+        .filter(|t| !t.verdict.ok)
+        .map(|t| t.name.as_str())
+        .collect();
+    if failing.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    eprintln!(
+        "error: {} failed verification: {} (the page shows the verdict)",
+        plural(failing.len(), "trace", "traces"),
+        failing.join(", ")
+    );
+    Ok(ExitCode::from(EXIT_CHECK_FAILED))
 }

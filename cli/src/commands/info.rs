@@ -4,10 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use empc::{MpqpFile, RowKind, Tolerances};
+use empc::{RowKind, Tolerances};
 use serde::Serialize;
 
-use crate::output::{bad_input, print_json, CliError};
+use crate::errors::{self, plural};
+use crate::output::{print_json, CliError};
 
 #[derive(Args)]
 pub struct InfoArgs {
@@ -16,6 +17,11 @@ pub struct InfoArgs {
     /// Print a JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The exact condition number of H from a symmetric eigensolver (O(n^3)
+    /// with a large constant); by default H above 200 x 200 gets an
+    /// estimate from its Cholesky factor.
+    #[arg(long)]
+    pub exact_condition: bool,
 }
 
 /// A radius above this counts as unbounded in the summaries.
@@ -32,6 +38,8 @@ struct Info {
     parameter_only_rows: Vec<usize>,
     always_true_rows: Vec<usize>,
     condition_number_h: f64,
+    /// False when `condition_number_h` is an estimate (a lower bound).
+    condition_number_exact: bool,
     parameter_set: SetInfo,
     feasible_parameter_set: SetInfo,
     thetas: Option<usize>,
@@ -48,8 +56,13 @@ struct SetInfo {
 
 pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
+    let file = errors::read_problem(&args.file, &tol)?;
     let qp = &file.problem;
+    let (condition, exact) = if args.exact_condition {
+        (qp.condition_number(), true)
+    } else {
+        qp.condition_number_estimate(&tol)
+    };
     let set_info = |s: Option<empc::mpqp::ParameterSetSummary>| match s {
         Some(s) => SetInfo {
             empty: false,
@@ -77,15 +90,23 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
             .count(),
         parameter_only_rows: qp.parameter_only_rows().collect(),
         always_true_rows: qp.always_true_rows().collect(),
-        condition_number_h: qp.condition_number(),
+        condition_number_h: condition,
+        condition_number_exact: exact,
         parameter_set: set_info(qp.parameter_set_summary(RADIUS_CAP, &tol)),
         feasible_parameter_set: set_info(qp.feasible_parameter_summary(RADIUS_CAP, &tol)),
         thetas: file.thetas.as_ref().map(|t| t.len()),
         warnings: file.warnings.clone(),
     };
+    // Same rule as every command: a problem infeasible for every theta is
+    // bad input, after the description is printed.
+    let verdict = if info.feasible_parameter_set.empty {
+        Err(errors::empty_feasible_set(&args.file))
+    } else {
+        Ok(ExitCode::SUCCESS)
+    };
     if args.json {
         print_json(&info)?;
-        return Ok(ExitCode::SUCCESS);
+        return verdict;
     }
     println!(
         "problem          {}",
@@ -102,7 +123,15 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
     );
     println!("parameters p     {}", info.p);
     println!("parameter rows q {}", info.q);
-    println!("cond(H)          {:.3e}", info.condition_number_h);
+    println!(
+        "cond(H)          {:.3e}{}",
+        info.condition_number_h,
+        if info.condition_number_exact {
+            ""
+        } else {
+            " (estimate, a lower bound; --exact-condition for the exact value)"
+        }
+    );
     if !info.parameter_only_rows.is_empty() {
         println!(
             "parameter-only rows of G (zero rows, moved to the feasible parameter set): {:?}",
@@ -145,10 +174,10 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
         }
     }
     if let Some(k) = info.thetas {
-        println!("sequence         {k} parameter vectors");
+        println!(
+            "sequence         {}",
+            plural(k, "parameter vector", "parameter vectors")
+        );
     }
-    for w in &info.warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(ExitCode::SUCCESS)
+    verdict
 }

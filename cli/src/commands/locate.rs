@@ -5,10 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use empc_regions::Partition;
 use serde::Serialize;
 
-use crate::output::{bad_input, parse_vector, print_json, CliError, EXIT_CHECK_FAILED};
+use crate::output::{format_numbers, parse_vector, print_json, CliError, EXIT_CHECK_FAILED};
 
 #[derive(Args)]
 pub struct LocateArgs {
@@ -31,15 +30,9 @@ struct Located {
 }
 
 pub fn run(args: LocateArgs) -> Result<ExitCode, CliError> {
-    let partition = Partition::read(&args.partition).map_err(bad_input)?;
+    let partition = crate::errors::read_partition(&args.partition)?;
     let theta = parse_vector("--theta", &args.theta)?;
-    let p = partition.problem.problem.p();
-    if theta.len() != p {
-        return Err(bad_input(anyhow::anyhow!(
-            "--theta: {} entries, the partition's problem has p = {p} parameters",
-            theta.len()
-        )));
-    }
+    crate::errors::check_theta_len("--theta", &theta, partition.problem.problem.p())?;
     let found = partition.locate(&theta).map(|id| &partition.regions[id]);
     let located = Located {
         region: found.map(|r| r.id),
@@ -54,8 +47,14 @@ pub fn run(args: LocateArgs) -> Result<ExitCode, CliError> {
             Some(r) => {
                 println!("region     {}", r.id);
                 println!("active set {}", r.active_set);
-                println!("z          {:?}", located.z.as_deref().unwrap_or(&[]));
-                println!("lambda     {:?}", located.lambda.as_deref().unwrap_or(&[]));
+                println!(
+                    "z          {}",
+                    format_numbers(located.z.as_deref().unwrap_or(&[]))
+                );
+                println!(
+                    "lambda     {}",
+                    format_numbers(located.lambda.as_deref().unwrap_or(&[]))
+                );
             }
             None => println!("theta lies in no region (outside the feasible parameter set)"),
         }

@@ -14,16 +14,29 @@ use anyhow::anyhow;
 use clap::{Args, ValueEnum};
 use empc::oass::sequence::{run_sequence, SequenceReport, Strategy};
 use empc::oass::{Budget, Event, OassError, OnlineSolver, SolverOptions, Status};
-use empc::{MpqpFile, Tolerances};
+use empc::Tolerances;
+use nalgebra::DVector;
 use serde::Serialize;
 use serde_json::{Map, Value};
 
-use crate::output::{bad_input, failed, parse_vector, print_json, CliError};
+use crate::atomic;
+use crate::errors::{self, check_theta_len, plural};
+use crate::output::{
+    bad_input, bounded, failed, parse_vector, print_json, CliError, EXIT_CHECK_FAILED,
+};
+use crate::progress::Progress;
+
+/// Bounds of the numeric flags (beyond them a value is almost surely a typo).
+const MAX_CHANGES: usize = 1_000_000_000;
+const MAX_NS: usize = 10_000;
+const MAX_REPEAT: usize = 10_000;
 
 #[derive(Args)]
 pub struct OassArgs {
-    /// An mpqp-v1 file (a sequence file works too).
-    pub file: PathBuf,
+    /// An mpqp-v1 file (a sequence file works too); optional with
+    /// --sequence, whose file holds the problem.
+    #[arg(required_unless_present = "sequence")]
+    pub file: Option<PathBuf>,
     /// Start parameter: comma-separated, p entries.
     #[arg(
         long,
@@ -38,8 +51,9 @@ pub struct OassArgs {
     /// Write the homotopy as an empc-trace-v1 JSON file.
     #[arg(long, requires = "to")]
     pub trace: Option<PathBuf>,
-    /// Largest number of active-set changes for the homotopy.
-    #[arg(long, requires = "to")]
+    /// Largest number of active-set changes for the homotopy (a path cut
+    /// short by it exits 1).
+    #[arg(long, requires = "to", value_parser = bounded::<0, MAX_CHANGES>)]
     pub max_changes: Option<usize>,
     /// A sequence file (mpqp-v1 with `thetas`, optionally `z_ref`).
     #[arg(long)]
@@ -48,10 +62,10 @@ pub struct OassArgs {
     #[arg(long, value_enum, default_value = "all", requires = "sequence")]
     pub strategy: StrategyArg,
     /// Sub-steps per move for the split strategy.
-    #[arg(long, default_value_t = 4, requires = "sequence")]
+    #[arg(long, default_value_t = 4, requires = "sequence", value_parser = bounded::<1, MAX_NS>)]
     pub ns: usize,
     /// Run the sequence this many times and keep each QP's fastest time.
-    #[arg(long, default_value_t = 1, requires = "sequence")]
+    #[arg(long, default_value_t = 1, requires = "sequence", value_parser = bounded::<1, MAX_REPEAT>)]
     pub repeat: usize,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -68,42 +82,47 @@ pub enum StrategyArg {
 
 pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
     if let Some(seq) = &args.sequence {
-        return run_sequence_mode(&args, &file, seq, &tol);
+        return run_sequence_mode(&args, seq, &tol);
     }
-    let (Some(from), Some(to)) = (&args.from, &args.to) else {
+    let (Some(path), Some(from), Some(to)) = (&args.file, &args.from, &args.to) else {
         return Err(bad_input(anyhow!(
-            "give either --from and --to, or --sequence"
+            "give either FILE with --from and --to, or --sequence"
         )));
     };
+    if let Some(trace) = &args.trace {
+        atomic::refuse_overwriting_inputs("--trace", trace, [path.as_path()])?;
+    }
+    let file = errors::read_problem(path, &tol)?;
     let qp = &file.problem;
     let theta0 = parse_vector("--from", from)?;
     let theta1 = parse_vector("--to", to)?;
-    for (flag, theta) in [("--from", &theta0), ("--to", &theta1)] {
-        if theta.len() != qp.p() {
-            return Err(bad_input(anyhow!(
-                "{flag}: expected {} entries (p), got {}",
-                qp.p(),
-                theta.len()
-            )));
-        }
-    }
+    check_theta_len("--from", &theta0, qp.p())?;
+    check_theta_len("--to", &theta1, qp.p())?;
     let mut solver = OnlineSolver::new(qp, tol);
-    let cold = solver.cold_start(&theta0).map_err(|e| match e {
-        OassError::Infeasible { .. } => failed(anyhow!("--from: {e}")),
-        other => bad_input(other),
-    })?;
+    let cold = match solver.cold_start(&theta0) {
+        Ok(cold) => cold,
+        Err(e @ OassError::Infeasible { .. }) => {
+            // Infeasible everywhere is the input's fault; at --from only, a result.
+            errors::require_feasible(path, qp, &tol)?;
+            return Err(failed(anyhow!("--from: {e}")));
+        }
+        Err(other) => return Err(bad_input(other)),
+    };
     let initial = solver.solution().clone();
     let budget = Budget {
         max_changes: args.max_changes,
     };
     let h = solver.homotopy(&theta1, budget).map_err(failed)?;
-    if let Some(path) = &args.trace {
-        h.to_trace(&theta0, &theta1, &initial, &file.name)
-            .write(path)
-            .map_err(failed)?;
+    if let Some(trace_path) = &args.trace {
+        let trace = h.to_trace(&theta0, &theta1, &initial, &file.name);
+        atomic::write_via_path(trace_path, |tmp| trace.write(tmp))?;
     }
+    // A path that stops short of tau = 1 is an incomplete result.
+    let code = match h.status {
+        Status::Reached => ExitCode::SUCCESS,
+        Status::Infeasible { .. } | Status::BudgetSpent { .. } => ExitCode::from(EXIT_CHECK_FAILED),
+    };
     if args.json {
         #[derive(Serialize)]
         struct PathOut<'a> {
@@ -118,26 +137,44 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
             homotopy: &h,
             solution: solver.solution(),
         })?;
-        return Ok(ExitCode::SUCCESS);
+        return Ok(code);
     }
     println!(
         "cold start at --from: {} changes, active set {}",
         cold.changes, initial.active_set
     );
-    println!(
-        "{:>4}  {:>10}  {:>10}  {:<12}  {:>5}  {:>14}  active set in force",
-        "step", "tau_from", "tau_to", "event", "row", "objective"
-    );
-    for (k, s) in h.steps.iter().enumerate() {
-        let (name, row) = match &s.event {
+    let events: Vec<(&str, String)> = h
+        .steps
+        .iter()
+        .map(|s| match &s.event {
             Event::Added { row } => ("added", row.to_string()),
             Event::Removed { row } => ("removed", row.to_string()),
             Event::Reached => ("reached", "-".into()),
-            Event::Infeasible { rows } => ("infeasible", format!("{rows:?}")),
+            Event::Infeasible { rows } => (
+                "infeasible",
+                rows.iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(","),
+            ),
             Event::Interrupted => ("interrupted", "-".into()),
-        };
+        })
+        .collect();
+    // The row column is as wide as its widest entry (an infeasible event
+    // lists all its blocking rows), so the table stays in line.
+    let width = events
+        .iter()
+        .map(|(_, r)| r.len())
+        .max()
+        .unwrap_or(0)
+        .max(4);
+    println!(
+        "{:>4}  {:>10}  {:>10}  {:<11}  {:>width$}  {:>13}  active set in force",
+        "step", "tau_from", "tau_to", "event", "rows", "objective"
+    );
+    for (k, (s, (name, row))) in h.steps.iter().zip(&events).enumerate() {
         println!(
-            "{:>4}  {:>10.6}  {:>10.6}  {:<12}  {:>5}  {:>14.6e}  {}",
+            "{:>4}  {:>10.6}  {:>10.6}  {:<11}  {:>width$}  {:>13.6e}  {}",
             k,
             s.tau_from,
             s.tau_to,
@@ -154,9 +191,61 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
         }
         Status::BudgetSpent { at_tau } => format!("change budget spent at tau = {at_tau:.6}"),
     };
-    println!("{status}; {} active-set changes", h.changes);
+    println!(
+        "{status}; {}",
+        plural(h.changes, "active-set change", "active-set changes")
+    );
     println!("final active set {}", solver.solution().active_set);
-    Ok(ExitCode::SUCCESS)
+    Ok(code)
+}
+
+/// How a sequence's solutions compare with its `z_ref`.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ZRefComparison {
+    /// QPs where both z and z_ref exist.
+    pub compared: usize,
+    /// Largest `|z - z_ref|_inf / max(1, |z_ref|_inf)` over them.
+    pub worst: f64,
+    /// QPs whose scaled error exceeds the tolerance `agreement`.
+    pub beyond_tolerance: Vec<usize>,
+    /// QPs where exactly one of z and z_ref exists.
+    pub feasibility_differs: Vec<usize>,
+}
+
+impl ZRefComparison {
+    /// True when every QP agrees with its reference.
+    pub fn agrees(&self) -> bool {
+        self.beyond_tolerance.is_empty() && self.feasibility_differs.is_empty()
+    }
+}
+
+/// Compares solutions with a sequence's `z_ref` by the verifier's tolerance
+/// `agreement` (used by `oass --sequence` and `verify`).
+pub fn compare_z_ref(
+    z: &[Option<DVector<f64>>],
+    z_ref: &[Option<DVector<f64>>],
+    tol: &Tolerances,
+) -> ZRefComparison {
+    let mut out = ZRefComparison::default();
+    for (index, (z, r)) in z.iter().zip(z_ref).enumerate() {
+        match (z, r) {
+            (Some(z), Some(r)) => {
+                out.compared += 1;
+                let err = if z.len() == r.len() {
+                    (z - r).amax() / r.amax().max(1.0)
+                } else {
+                    f64::INFINITY
+                };
+                out.worst = out.worst.max(err);
+                if err.is_nan() || err > tol.agreement {
+                    out.beyond_tolerance.push(index);
+                }
+            }
+            (None, None) => {}
+            _ => out.feasibility_differs.push(index),
+        }
+    }
+    out
 }
 
 /// Totals, mean and max of changes; min, median, max of microseconds; over
@@ -195,17 +284,20 @@ fn summarize(changes: &[usize], micros: &[f64]) -> Summary {
 
 fn run_sequence_mode(
     args: &OassArgs,
-    file: &MpqpFile,
     seq_path: &PathBuf,
     tol: &Tolerances,
 ) -> Result<ExitCode, CliError> {
-    let seq = MpqpFile::read(seq_path, tol).map_err(bad_input)?;
+    let seq = errors::read_problem(seq_path, tol)?;
     let thetas = seq.thetas.as_ref().ok_or_else(|| {
         bad_input(anyhow!(
             "{}: field `thetas`: missing (not a sequence file)",
             seq_path.display()
         ))
     })?;
+    let file = match &args.file {
+        Some(path) if path != seq_path => errors::read_problem(path, tol)?,
+        _ => seq.clone(),
+    };
     let qp = &file.problem;
     if seq.problem.n() != qp.n() || seq.problem.p() != qp.p() {
         return Err(bad_input(anyhow!(
@@ -216,9 +308,6 @@ fn run_sequence_mode(
             qp.n(),
             qp.p()
         )));
-    }
-    if args.ns == 0 || args.repeat == 0 {
-        return Err(bad_input(anyhow!("--ns and --repeat must be at least 1")));
     }
     let strategies: Vec<Strategy> = match args.strategy {
         StrategyArg::Cold => vec![Strategy::Cold],
@@ -233,14 +322,21 @@ fn run_sequence_mode(
     let z_ref = seq.z_ref.as_deref();
     let mut out = Map::new();
     let mut text = Vec::new();
+    let mut disagreements = Vec::new();
+    let progress = Progress::new(
+        "oass",
+        Some((strategies.len() * args.repeat * thetas.len()) as u64),
+    );
     for strategy in strategies {
         let mut best: Option<SequenceReport> = None;
         for _ in 0..args.repeat {
+            progress.message(strategy.name());
             let report = run_sequence(qp, thetas, z_ref, strategy, tol, SolverOptions::default())
                 .map_err(|e| match e {
                 OassError::Problem(_) => bad_input(e),
                 other => failed(other),
             })?;
+            progress.inc(thetas.len() as u64);
             best = Some(match best {
                 None => report,
                 Some(mut b) => {
@@ -257,13 +353,30 @@ fn run_sequence_mode(
             });
         }
         let report = best.expect("repeat >= 1");
+        let comparison = z_ref.map(|r| compare_z_ref(&report.z, r, tol));
         let summary = summarize(&report.changes, &report.micros);
         let total_summary = report
             .changes_total
             .as_ref()
             .zip(report.micros_total.as_ref())
             .map(|(c, m)| summarize(c, m));
-        text.push(format_summary(&report, &summary, total_summary.as_ref()));
+        text.push(format_summary(
+            &report,
+            &summary,
+            total_summary.as_ref(),
+            comparison.as_ref(),
+        ));
+        if let Some(c) = comparison.as_ref().filter(|c| !c.agrees()) {
+            disagreements.push(format!(
+                "{}: {} of {} QPs differ from z_ref beyond the tolerance {:.0e} (worst scaled |z - z_ref| {:.1e}), {} differ in feasibility",
+                strategy.name(),
+                c.beyond_tolerance.len(),
+                thetas.len(),
+                tol.agreement,
+                c.worst,
+                c.feasibility_differs.len()
+            ));
+        }
         let mut value = serde_json::to_value(&report).map_err(failed)?;
         if let Value::Object(obj) = &mut value {
             obj.insert(
@@ -275,6 +388,9 @@ fn run_sequence_mode(
                     "summary_total".into(),
                     serde_json::to_value(ts).map_err(failed)?,
                 );
+            }
+            if let Some(c) = &comparison {
+                obj.insert("z_ref".into(), serde_json::to_value(c).map_err(failed)?);
             }
         }
         out.insert(strategy.name().into(), value);
@@ -295,25 +411,46 @@ fn run_sequence_mode(
             println!("{line}");
         }
     }
-    Ok(ExitCode::SUCCESS)
+    progress.finish();
+    if disagreements.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    for d in &disagreements {
+        eprintln!("error: {}: {d}", seq_path.display());
+    }
+    Ok(ExitCode::from(EXIT_CHECK_FAILED))
 }
 
-fn format_summary(report: &SequenceReport, s: &Summary, total: Option<&Summary>) -> String {
+fn format_summary(
+    report: &SequenceReport,
+    s: &Summary,
+    total: Option<&Summary>,
+    comparison: Option<&ZRefComparison>,
+) -> String {
     let mut notes = Vec::new();
     if !report.infeasible.is_empty() {
         notes.push(format!("{} infeasible", report.infeasible.len()));
     }
     if !report.cold_fallbacks.is_empty() {
-        notes.push(format!("{} cold fallbacks", report.cold_fallbacks.len()));
-    }
-    if let Some(err) = report.max_err_z_ref {
-        notes.push(format!("max |z - z_ref| {err:.1e}"));
-    }
-    if !report.z_ref_disagreements.is_empty() {
-        notes.push(format!(
-            "{} feasibility disagreements with z_ref",
-            report.z_ref_disagreements.len()
+        notes.push(plural(
+            report.cold_fallbacks.len(),
+            "cold fallback",
+            "cold fallbacks",
         ));
+    }
+    if let Some(c) = comparison {
+        if c.compared > 0 {
+            notes.push(format!("max scaled |z - z_ref| {:.1e}", c.worst));
+        }
+        if !c.beyond_tolerance.is_empty() {
+            notes.push(format!("{} beyond tolerance", c.beyond_tolerance.len()));
+        }
+        if !c.feasibility_differs.is_empty() {
+            notes.push(format!(
+                "{} feasibility disagreements with z_ref",
+                c.feasibility_differs.len()
+            ));
+        }
     }
     let name = match report.strategy {
         Strategy::Split { ns } => format!("split final/{ns}"),

@@ -5,36 +5,38 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use crate::atomic;
+use crate::commands::traffic::write_figures;
+use crate::output::{bad_input, bounded, failed, CliError};
+use crate::progress::Progress;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
 use empc::traffic::network::TRAFFIC2D_NETWORK;
 use empc::traffic::paper::{paper_report, PaperSettings};
 use empc::traffic::Network;
-use indicatif::ProgressBar;
 
-use crate::commands::traffic::write_figures;
-use crate::output::{bad_input, failed, CliError};
+/// Bounds of the flags (beyond them the report would not end in a day).
+const MAX_SWEEP: usize = 1_000;
+const MAX_CYCLES: usize = 100_000;
 
 #[derive(Args)]
 pub struct PaperArgs {
-    /// Output directory.
+    /// Output directory (created when missing).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Seed of the random scenario's demand (any value; the same seed gives
+    /// the same report).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Largest n_s of the sweep.
-    #[arg(long, default_value_t = 60)]
+    /// Largest n_s of the sweep (the paper's Figure 2 uses 60; 1 to 1000).
+    #[arg(long, default_value_t = 60, value_parser = bounded::<1, MAX_SWEEP>)]
     pub sweep: usize,
-    #[arg(long, default_value_t = 100)]
+    /// Signal cycles of each closed-loop run (the paper's 100; 2 to 100000).
+    #[arg(long, default_value_t = 100, value_parser = bounded::<2, MAX_CYCLES>)]
     pub cycles: usize,
 }
 
 pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
-    if args.cycles < 2 || args.sweep == 0 {
-        return Err(bad_input(anyhow::anyhow!(
-            "--cycles must be at least 2 and --sweep at least 1"
-        )));
-    }
     let toy = Network::toy();
     let net_2d = Network::from_toml_str(TRAFFIC2D_NETWORK).map_err(failed)?;
     let settings = PaperSettings {
@@ -52,22 +54,20 @@ pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
         ),
         ..PaperSettings::default()
     };
-    let bar = ProgressBar::new_spinner();
+    let bar = Progress::new("paper", None);
     let out = paper_report(&toy, &net_2d, &settings, &mut |stage| {
-        bar.set_message(stage.to_string())
+        bar.message(stage.to_string())
     })
     .map_err(|e| match e {
         TrafficError::Problem(p) => bad_input(p),
         other => failed(other),
     })?;
-    bar.finish_and_clear();
-    std::fs::create_dir_all(&args.output)
-        .map_err(|e| failed(anyhow::anyhow!("{}: {e}", args.output.display())))?;
+    bar.finish();
     let mut figures = Vec::new();
     for (i, study) in out.studies.iter().enumerate() {
         let text = serde_json::to_string_pretty(study).map_err(failed)?;
         let path = args.output.join(format!("traffic-{}.json", study.scenario));
-        std::fs::write(path, text).map_err(failed)?;
+        atomic::write_bytes(&path, text)?;
         // The sweeps ran on the constant scenario (the first study).
         let sweeps = if i == 0 { &out.sweeps[..] } else { &[] };
         figures.extend(write_figures(&args.output, study, sweeps)?);
@@ -77,7 +77,7 @@ pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
     for f in &figures {
         markdown.push_str(&format!("![{f}]({f})\n\n"));
     }
-    std::fs::write(args.output.join("REPORT.md"), &markdown).map_err(failed)?;
+    atomic::write_bytes(&args.output.join("REPORT.md"), &markdown)?;
     eprintln!("wrote {}", args.output.join("REPORT.md").display());
     Ok(ExitCode::SUCCESS)
 }

@@ -16,9 +16,10 @@ use empc_plot::{
     output_kind, path_from_trace, render_file, ColorBy, LabelMode, OutputKind, PartitionScene,
     PlotError, PlotOptions, SceneOptions, Slice, TraceOverlayOptions,
 };
-use empc_regions::{Partition, RegionsError};
 
-use crate::output::{bad_input, failed, parse_vector, CliError};
+use crate::atomic;
+use crate::errors::{self, plural};
+use crate::output::{bad_input, bounded, failed, parse_vector, CliError};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum LabelArg {
@@ -62,7 +63,7 @@ pub struct PlotArgs {
     pub interval_traces: Vec<PathBuf>,
     /// The control cycle the interval traces belong to (for the labels
     /// x(i|t)).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = bounded::<0, MAX_CYCLE>)]
     pub cycle: usize,
     /// The two parameter coordinates to draw (0-based), e.g. `0,2`.
     #[arg(long, value_name = "I,J")]
@@ -70,11 +71,11 @@ pub struct PlotArgs {
     /// The point the slice goes through (all p coordinates).
     #[arg(long, value_name = "THETA", allow_hyphen_values = true)]
     pub at: Option<String>,
-    /// Picture width in pixels.
-    #[arg(long, default_value_t = 1200)]
+    /// Picture width in pixels (200 to 10000).
+    #[arg(long, default_value_t = 1200, value_parser = clap::value_parser!(u32).range(MIN_SIZE.0 as i64..=MAX_SIDE as i64))]
     pub width: u32,
-    /// Picture height in pixels.
-    #[arg(long, default_value_t = 900)]
+    /// Picture height in pixels (150 to 10000).
+    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(MIN_SIZE.1 as i64..=MAX_SIDE as i64))]
     pub height: u32,
     /// Title (default: the problem's name and the region count).
     #[arg(long)]
@@ -88,29 +89,22 @@ pub struct PlotArgs {
 const MIN_SIZE: (u32, u32) = (200, 150);
 /// Larger than this is almost surely a typo (and a huge allocation).
 const MAX_SIDE: u32 = 10_000;
+/// Largest --cycle (a label, but a huge one is a typo).
+const MAX_CYCLE: usize = 1_000_000_000;
 
 pub fn run(args: PlotArgs) -> Result<ExitCode, CliError> {
     // 1. Arguments that need no file.
+    // (--width and --height are bounded by their value parsers.)
     output_kind(&args.output).map_err(bad_input)?;
-    if args.width < MIN_SIZE.0
-        || args.height < MIN_SIZE.1
-        || args.width > MAX_SIDE
-        || args.height > MAX_SIDE
-    {
-        return Err(bad_input(anyhow::anyhow!(
-            "--width/--height: {}x{} is outside {}x{} .. {MAX_SIDE}x{MAX_SIDE}",
-            args.width,
-            args.height,
-            MIN_SIZE.0,
-            MIN_SIZE.1
-        )));
-    }
-    let partition = Partition::read(&args.partition).map_err(|e| match e {
-        RegionsError::Io { .. } | RegionsError::Format { .. } | RegionsError::Problem(_) => {
-            bad_input(e)
-        }
-        other => failed(other),
-    })?;
+    atomic::refuse_overwriting_inputs(
+        "-o",
+        &args.output,
+        std::iter::once(&args.partition)
+            .chain(&args.traces)
+            .chain(&args.interval_traces)
+            .map(PathBuf::as_path),
+    )?;
+    let partition = errors::read_partition(&args.partition)?;
     let qp = &partition.problem.problem;
     let slice = parse_slice(args.slice.as_deref(), args.at.as_deref(), qp.p())?;
     let axes = slice.as_ref().map_or((0, 1), |s| s.axes);
@@ -133,7 +127,7 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, CliError> {
     };
     let mut scene = PartitionScene::from_partition(&partition, &options).map_err(plot_error)?;
     let read_trace = |path: &PathBuf| -> Result<Trace, CliError> {
-        let trace = Trace::read(path).map_err(bad_input)?;
+        let trace = errors::read_trace(path)?;
         trace
             .validate(qp.n(), qp.p())
             .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", path.display())))?;
@@ -183,18 +177,21 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, CliError> {
         legend: !args.no_legend,
         ..Default::default()
     };
-    render_file(&scene, &plot, &args.output).map_err(plot_error)?;
+    atomic::write_via_path(&args.output, |tmp| {
+        render_file(&scene, &plot, tmp)
+            .map_err(|e| anyhow::anyhow!(errors::one_line(&e.to_string())))
+    })?;
     let kind = match output_kind(&args.output).map_err(bad_input)? {
         OutputKind::Svg => "SVG",
         OutputKind::Png => "PNG",
     };
     println!(
-        "wrote {} ({kind}, {}x{}): {} regions, {} paths",
+        "wrote {} ({kind}, {}x{}): {}, {}",
         args.output.display(),
         args.width,
         args.height,
-        scene.cells.len(),
-        scene.paths.len()
+        plural(scene.cells.len(), "region", "regions"),
+        plural(scene.paths.len(), "path", "paths")
     );
     Ok(ExitCode::SUCCESS)
 }

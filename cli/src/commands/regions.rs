@@ -15,7 +15,11 @@ use empc_regions::{explore_file, Algorithm, ExploreOptions, Progress, RegionsErr
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::output::{bad_input, failed, print_json, CliError};
+use crate::atomic;
+use crate::errors;
+use crate::output::{
+    bad_input, bounded, failed, positive_finite, print_json, CliError, MAX_HORIZON, MAX_THREADS,
+};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum AlgorithmArg {
@@ -27,8 +31,8 @@ pub enum AlgorithmArg {
 pub struct RegionsArgs {
     /// An mpqp-v1 file, an MPC spec (.toml or .json), or `traffic2d`.
     pub file: PathBuf,
-    /// `traffic2d` only: prediction horizon N.
-    #[arg(long, default_value_t = 3)]
+    /// `traffic2d` only: prediction horizon N (1 to 20).
+    #[arg(long, default_value_t = 3, value_parser = bounded::<1, MAX_HORIZON>)]
     pub horizon: usize,
     /// `traffic2d` only: base, x0toN, P0 or eqcycle.
     #[arg(long, default_value = "base")]
@@ -38,7 +42,7 @@ pub struct RegionsArgs {
     pub soft: bool,
     /// Smallest Chebyshev radius of a full-dimensional region (overrides the
     /// tolerance `min_radius`).
-    #[arg(long)]
+    #[arg(long, value_parser = positive_finite)]
     pub min_radius: Option<f64>,
     /// Where to write the partition (empc-partition-v1 JSON).
     #[arg(short, long)]
@@ -46,8 +50,8 @@ pub struct RegionsArgs {
     /// Enumeration algorithm.
     #[arg(long, value_enum, default_value = "graph")]
     pub algorithm: AlgorithmArg,
-    /// Worker threads (0 = one per core).
-    #[arg(long, default_value_t = 1)]
+    /// Worker threads (0 = one per core; at most 256).
+    #[arg(long, default_value_t = 1, value_parser = bounded::<0, MAX_THREADS>)]
     pub threads: usize,
     /// Print only `{"regions", "seconds", "lps", "qps", "threads"}` on stdout.
     #[arg(long)]
@@ -88,12 +92,14 @@ pub fn load_problem(
     }
     let text = std::fs::read_to_string(file)
         .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", file.display())))?;
-    let is_mpqp = empc::mpqp_file::parse_json_lenient(&text)
-        .ok()
-        .and_then(|v| v.get("format").cloned())
-        .is_some();
+    // A file with a `format`, or JSON that does not parse (a truncated
+    // problem), gets the mpqp-v1 reader's message, not the spec reader's.
+    let is_mpqp = match empc::mpqp_file::parse_json_lenient(&text) {
+        Ok(v) => v.get("format").is_some(),
+        Err(_) => file.extension().is_none_or(|e| e != "toml"),
+    };
     if is_mpqp {
-        return MpqpFile::read(file, tol).map_err(bad_input);
+        return errors::read_problem(file, tol);
     }
     let spec = MpcSpec::read(file).map_err(bad_input)?;
     let qp = condense_with(&spec, tol).map_err(bad_input)?;
@@ -105,6 +111,9 @@ pub fn load_problem(
 }
 
 pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
+    if let Some(out) = &args.output {
+        atomic::refuse_overwriting_inputs("-o", out, [args.file.as_path()])?;
+    }
     let mut tol = Tolerances::default();
     if let Some(r) = args.min_radius {
         tol.min_radius = r;
@@ -137,14 +146,14 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
     let result = explore_file(&file, &options, &mut report);
     bar.finish_and_clear();
     let partition = result.map_err(|e| match e {
+        RegionsError::EmptyFeasibleSet => errors::empty_feasible_set(&args.file),
         RegionsError::Problem(_)
-        | RegionsError::EmptyFeasibleSet
         | RegionsError::BadOption { .. }
         | RegionsError::TooManyCandidates { .. } => bad_input(e),
         other => failed(other),
     })?;
     if let Some(path) = &args.output {
-        partition.write(path).map_err(failed)?;
+        atomic::write_via_path(path, |tmp| partition.write(tmp))?;
     }
     let s = &partition.stats;
     if args.json {
@@ -157,18 +166,18 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
         })?;
     } else {
         println!(
-            "{}: {} regions ({}), {:.4} s, {} LPs, {} QPs, {} threads",
+            "{}: {} ({}), {:.4} s, {} LPs, {} QPs, {}",
             if file.name.is_empty() {
                 "problem"
             } else {
                 &file.name
             },
-            s.regions,
+            errors::plural(s.regions, "region", "regions"),
             s.algorithm,
             s.seconds,
             s.lps,
             s.qps,
-            s.threads
+            errors::plural(s.threads, "thread", "threads")
         );
         println!(
             "facets crossed {}, by the facet-to-facet rule {}, duplicates merged {}, unresolved {}",

@@ -9,12 +9,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use empc::{MpqpFile, Tolerances};
+use empc::Tolerances;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
 use serde::Serialize;
 
 use crate::output::{
-    bad_input, failed, parse_vector, print_json, CliError, EXIT_BAD_INPUT, EXIT_CHECK_FAILED,
+    bad_input, failed, format_number, format_numbers, parse_vector, print_json, CliError,
+    EXIT_BAD_INPUT, EXIT_CHECK_FAILED,
 };
 
 #[derive(Args)]
@@ -27,6 +28,9 @@ pub struct SolveArgs {
     /// Print a JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Print lambda for every row of G (by default only the active rows').
+    #[arg(long)]
+    pub all: bool,
 }
 
 #[derive(Serialize)]
@@ -40,9 +44,10 @@ struct SolveOutput<'a> {
 
 pub fn run(args: SolveArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
+    let file = crate::errors::read_problem(&args.file, &tol)?;
     let qp = &file.problem;
     let theta = parse_vector("--theta", &args.theta)?;
+    crate::errors::check_theta_len("--theta", &theta, qp.p())?;
     qp.check_theta(&theta).map_err(bad_input)?;
     let mut solver = ReferenceSolver::new(qp, &tol).map_err(failed)?;
     let outcome = solver.solve(&theta).map_err(failed)?;
@@ -71,9 +76,23 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, CliError> {
                 s.iterations,
                 if s.polished { ", polished" } else { "" }
             );
-            println!("objective     {:.10e}", s.objective);
-            println!("z             {}", format_vector(s.z.iter()));
-            println!("lambda        {}", format_vector(s.lambda_full.iter()));
+            println!("objective     {}", format_number(s.objective));
+            println!("z             {}", format_numbers(s.z.iter()));
+            if args.all {
+                println!("lambda        {}", format_numbers(s.lambda_full.iter()));
+            } else {
+                let active: Vec<String> = s
+                    .active_set
+                    .rows()
+                    .iter()
+                    .map(|&i| format!("{i}: {}", format_number(s.lambda_full[i])))
+                    .collect();
+                println!(
+                    "lambda        {{{}}} (active rows; --all for all {} rows)",
+                    active.join(", "),
+                    s.lambda_full.len()
+                );
+            }
             println!("active set    {}", s.active_set);
             if !s.weakly_active.is_empty() {
                 println!(
@@ -90,9 +109,4 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, CliError> {
         }
     }
     Ok(code)
-}
-
-fn format_vector<'a>(values: impl Iterator<Item = &'a f64>) -> String {
-    let parts: Vec<String> = values.map(|v| format!("{v:.10e}")).collect();
-    format!("[{}]", parts.join(", "))
 }

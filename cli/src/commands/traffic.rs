@@ -6,6 +6,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use crate::atomic;
+use crate::output::{bad_input, bounded, failed, nonnegative_finite, print_json, CliError};
+use crate::progress::Progress;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
 use empc::traffic::report::{rho_histogram, rho_table, strategy_tables, sweep_table};
@@ -14,9 +17,13 @@ use empc::traffic::strategies::{IntervalSettings, Strategy};
 use empc::traffic::study::{paper_samples, run_all, sweep};
 use empc::traffic::Network;
 use empc::Tolerances;
-use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::output::{bad_input, failed, print_json, CliError};
+/// Bounds of the numeric flags: beyond them a run would not end in a day
+/// (cycles, horizon, n_s) or the value is a typo (budget).
+const MAX_CYCLES: usize = 100_000;
+const MAX_HORIZON: usize = 50;
+const MAX_NS: usize = 1_000;
+const MAX_BUDGET: usize = 1_000_000;
 
 #[derive(Args)]
 pub struct TrafficArgs {
@@ -33,23 +40,28 @@ pub struct TrafficArgs {
     #[arg(long, default_value = "30")]
     pub ns: String,
     /// Active-set changes allowed per intermediate interval (ours).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = bounded::<0, MAX_BUDGET>)]
     pub budget: usize,
-    /// Source inflow of the constant scenario (veh/h).
-    #[arg(long, default_value_t = CONSTANT_DEMAND)]
+    /// Source inflow of the constant scenario (veh/h, 0 to 100000).
+    #[arg(long, default_value_t = CONSTANT_DEMAND, value_parser = demand)]
     pub demand: f64,
-    #[arg(long, default_value_t = PAPER_CYCLES)]
+    /// Signal cycles of the closed-loop run (the paper's 100 by default;
+    /// 1 to 100000).
+    #[arg(long, default_value_t = PAPER_CYCLES, value_parser = bounded::<1, MAX_CYCLES>)]
     pub cycles: usize,
+    /// Seed of the random scenario's demand (any value; the same seed gives
+    /// the same run).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Prediction horizon (cycles); the network file's when absent.
-    #[arg(long)]
+    /// Prediction horizon (cycles, 1 to 50); the network file's when absent.
+    #[arg(long, value_parser = bounded::<1, MAX_HORIZON>)]
     pub horizon: Option<usize>,
     /// Hard state constraints (infeasible cycles are then reported as errors).
     #[arg(long)]
     pub hard: bool,
-    /// Also sweep n_s = 1..=MAX for ours (the paper's Figure 2 uses 60).
-    #[arg(long)]
+    /// Also sweep n_s = 1..=MAX for ours (the paper's Figure 2 uses 60;
+    /// 1 to 1000).
+    #[arg(long, value_parser = bounded::<1, MAX_NS>)]
     pub sweep: Option<usize>,
     /// Write traffic-SCENARIO.md and traffic-SCENARIO.json here.
     #[arg(short, long)]
@@ -57,6 +69,18 @@ pub struct TrafficArgs {
     /// Print the study as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Largest --demand: far beyond any road's capacity, yet finite in every
+/// queue the plant computes.
+const MAX_DEMAND: f64 = 100_000.0;
+
+fn demand(text: &str) -> Result<f64, String> {
+    let value = nonnegative_finite(text)?;
+    if value > MAX_DEMAND {
+        return Err(format!("{value} veh/h is above {MAX_DEMAND}"));
+    }
+    Ok(value)
 }
 
 fn traffic_err(e: TrafficError) -> CliError {
@@ -72,9 +96,6 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         None => Network::toy(),
     };
     if let Some(n) = args.horizon {
-        if n == 0 {
-            return Err(bad_input(anyhow::anyhow!("--horizon: must be at least 1")));
-        }
         net.spec.horizon = n;
     }
     if args.hard {
@@ -92,23 +113,12 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             .parse()
             .map_err(|e: String| bad_input(anyhow::anyhow!("--strategy: {e}")))?]
     };
-    if args.cycles == 0 {
-        return Err(bad_input(anyhow::anyhow!("--cycles: must be at least 1")));
-    }
     let tol = Tolerances::default();
-    if !(args.demand.is_finite() && args.demand >= 0.0) {
-        return Err(bad_input(anyhow::anyhow!(
-            "--demand: must be a nonnegative number of veh/h"
-        )));
-    }
     let scenario = Scenario::with_constant_demand(kind, args.cycles, args.seed, args.demand);
-    let bar = ProgressBar::new((strategies.len() * args.cycles) as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>16} [{bar:30}] {pos}/{len}").map_err(failed)?,
-    );
+    let bar = Progress::new("traffic", Some((strategies.len() * args.cycles) as u64));
     let mut notes = Vec::new();
     let samples = if args.ns == "paper" {
-        bar.set_message("n_a estimate");
+        bar.message("n_a estimate");
         let est = run_all(
             &net,
             &scenario,
@@ -128,10 +138,10 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         args.ns
             .parse::<usize>()
             .ok()
-            .filter(|&n| n >= 1)
+            .filter(|&n| (1..=MAX_NS).contains(&n))
             .ok_or_else(|| {
                 bad_input(anyhow::anyhow!(
-                    "--ns: expected a positive integer or `paper`, got `{}`",
+                    "--ns: expected a whole number in 1..={MAX_NS} or `paper`, found `{}`",
                     args.ns
                 ))
             })?
@@ -141,11 +151,11 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         budget: args.budget,
     };
     let study = run_all(&net, &scenario, &strategies, settings, &tol, &mut |s| {
-        bar.set_message(s.key());
+        bar.message(s.key());
         bar.inc(args.cycles as u64);
     })
     .map_err(traffic_err)?;
-    bar.finish_and_clear();
+    bar.finish();
 
     let mut md = format!(
         "# Traffic study: {} scenario, {} cycles, seed {}, network `{}`\n\n",
@@ -188,7 +198,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     let mut sweeps = Vec::new();
     if let Some(max) = args.sweep {
         for strategy in [Strategy::Ours, Strategy::OursPredicted] {
-            let bar = ProgressBar::new(max as u64);
+            let bar = Progress::new(&format!("n_s sweep ({strategy})"), Some(max as u64));
             let rows = sweep(
                 &net,
                 &scenario,
@@ -199,7 +209,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
                 &mut |_| bar.inc(1),
             )
             .map_err(traffic_err)?;
-            bar.finish_and_clear();
+            bar.finish();
             md.push_str(&format!(
                 "\nn_s sweep ({strategy}; the paper's Figure 2):\n\n"
             ));
@@ -208,12 +218,10 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         }
     }
     if let Some(dir) = &args.output {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| failed(anyhow::anyhow!("{}: {e}", dir.display())))?;
         let base = dir.join(format!("traffic-{}", study.scenario));
-        std::fs::write(base.with_extension("md"), &md).map_err(failed)?;
+        atomic::write_bytes(&base.with_extension("md"), &md)?;
         let json = serde_json::to_string_pretty(&study).map_err(failed)?;
-        std::fs::write(base.with_extension("json"), json).map_err(failed)?;
+        atomic::write_bytes(&base.with_extension("json"), json)?;
         let figures = write_figures(dir, &study, &sweeps)?;
         eprintln!(
             "wrote {}.md and .json, {}",
@@ -264,7 +272,7 @@ pub fn write_figures(
     }
     let svg = render_chart_svg(&[changes, cpu], 900, 700).map_err(failed)?;
     let name = format!("changes-{}.svg", study.scenario);
-    std::fs::write(dir.join(&name), svg).map_err(failed)?;
+    atomic::write_bytes(&dir.join(&name), svg)?;
     names.push(name);
     if !sweeps.is_empty() {
         let mut chart = Chart::new(
@@ -282,7 +290,7 @@ pub fn write_figures(
         }
         let svg = render_chart_svg(&[chart], 900, 400).map_err(failed)?;
         let name = format!("sweep-{}.svg", study.scenario);
-        std::fs::write(dir.join(&name), svg).map_err(failed)?;
+        atomic::write_bytes(&dir.join(&name), svg)?;
         names.push(name);
     }
     Ok(names)

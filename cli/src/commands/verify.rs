@@ -16,16 +16,18 @@ use std::time::Instant;
 
 use anyhow::anyhow;
 use clap::Args;
-use empc::trace::Trace;
 use empc::{MpqpFile, Tolerances};
-use empc_regions::{explore_file, ExploreOptions, Partition};
+use empc_regions::{explore_file, ExploreOptions};
 use empc_verify::certified::check_partition_certified;
 use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
 use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
 use rayon::prelude::*;
 
-use crate::output::{bad_input, failed, print_json, CliError, EXIT_CHECK_FAILED};
+use crate::commands::oass::compare_z_ref;
+use crate::errors;
+use crate::output::{bad_input, bounded, failed, print_json, CliError, EXIT_CHECK_FAILED};
+use crate::progress::Progress;
 
 #[derive(Args)]
 pub struct VerifyArgs {
@@ -38,11 +40,11 @@ pub struct VerifyArgs {
     #[arg(long = "trace", value_name = "TRACE")]
     pub traces: Vec<PathBuf>,
     /// Random OASS paths to trace and check (default 8 when no --trace).
-    #[arg(long)]
+    #[arg(long, value_parser = bounded::<0, MAX_PATHS>)]
     pub paths: Option<usize>,
     /// Uniform samples of the feasible parameter set for the partition
     /// (a quarter as many again near its boundary).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = bounded::<0, MAX_SAMPLES>)]
     pub samples: usize,
     /// Also run the LP-certified partition checks.
     #[arg(long)]
@@ -55,6 +57,9 @@ pub struct VerifyArgs {
     pub json: bool,
 }
 
+/// Bounds of --paths and --samples (each path and sample is kept in memory).
+const MAX_PATHS: usize = 100_000;
+const MAX_SAMPLES: usize = 10_000_000;
 /// Paths traced when neither --trace nor --paths is given.
 const DEFAULT_PATHS: usize = 8;
 /// Radius cap for sampling unbounded feasible parameter sets.
@@ -62,15 +67,17 @@ const RADIUS_CAP: f64 = 1e3;
 
 pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&args.file, &tol).map_err(bad_input)?;
+    let file = errors::read_problem(&args.file, &tol)?;
     let qp = &file.problem;
+    errors::require_feasible(&args.file, qp, &tol)?;
+    let progress = Progress::new("verify", None);
     let started = Instant::now();
     let mut report = Report::new();
 
     // 1. Inputs: saved traces, a saved partition.
     let mut traces = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
-        let trace = Trace::read(path).map_err(bad_input)?;
+        let trace = errors::read_trace(path)?;
         empc_verify::validate_trace(qp, &trace)
             .map_err(|e| bad_input(anyhow!("{}: {e}", path.display())))?;
         traces.push((path.display().to_string(), trace));
@@ -78,7 +85,7 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     let only_traces = !args.traces.is_empty() && args.partition.is_none() && args.paths.is_none();
     let partition = match &args.partition {
         Some(path) => {
-            let p = Partition::read(path).map_err(bad_input)?;
+            let p = errors::read_partition(path)?;
             if p.problem.problem.data() != qp.data() {
                 return Err(bad_input(anyhow!(
                     "{}: the partition belongs to another problem than {}",
@@ -90,6 +97,7 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
         }
         None if only_traces => None,
         None => {
+            progress.message("exploring the partition");
             let options = ExploreOptions {
                 threads: 0,
                 tolerances: tol,
@@ -115,6 +123,7 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     };
 
     // 2. Paths of the online solver.
+    progress.message("tracing OASS paths");
     let paths = match args.paths {
         Some(k) => k,
         None if args.traces.is_empty() => DEFAULT_PATHS,
@@ -131,6 +140,10 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     ));
 
     // 3. Trace checks, one Clarabel workspace per thread.
+    progress.message(format!(
+        "checking {}",
+        errors::plural(traces.len(), "trace", "traces")
+    ));
     let trace_reports: Vec<Result<Report, VerifyError>> = traces
         .par_iter()
         .map_init(
@@ -152,8 +165,12 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
         report.merge(r.map_err(failed)?);
     }
 
-    // 4. Partition checks.
+    // 4. The sequence's reference optima, when the file has them.
+    check_z_ref(&file, &tol, &mut report).map_err(failed)?;
+
+    // 5. Partition checks.
     if let Some(p) = &partition {
+        progress.message("checking the partition");
         let options = SampleOptions {
             samples: args.samples,
             boundary_samples: args.samples / 4,
@@ -167,6 +184,7 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
         }
     }
 
+    progress.finish();
     let seconds = started.elapsed().as_secs_f64();
     let total: usize = report.checks().values().map(|c| c.checked).sum();
     if args.json {
@@ -174,9 +192,13 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     } else {
         println!("{report}");
         println!(
-            "{} traces, {} regions, {seconds:.2} s ({:.0} checks per second)",
-            traces.len(),
-            partition.as_ref().map_or(0, |p| p.regions.len()),
+            "{}, {}, {seconds:.2} s ({:.0} checks per second)",
+            errors::plural(traces.len(), "trace", "traces"),
+            errors::plural(
+                partition.as_ref().map_or(0, |p| p.regions.len()),
+                "region",
+                "regions"
+            ),
             total as f64 / seconds.max(f64::MIN_POSITIVE)
         );
     }
@@ -185,4 +207,42 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     } else {
         ExitCode::from(EXIT_CHECK_FAILED)
     })
+}
+
+/// `sequence.z_ref`: each `z_ref` of a sequence file against Clarabel at its
+/// theta, by the tolerance `agreement` (one check per QP).
+fn check_z_ref(file: &MpqpFile, tol: &Tolerances, report: &mut Report) -> Result<(), VerifyError> {
+    let (Some(thetas), Some(z_ref)) = (&file.thetas, &file.z_ref) else {
+        return Ok(());
+    };
+    let mut solver = ReferenceSolver::new(&file.problem, tol)?;
+    let mut z = Vec::with_capacity(thetas.len());
+    for theta in thetas {
+        z.push(match solver.solve(theta)? {
+            empc_verify::ReferenceOutcome::Solved(s) => Some(s.z),
+            _ => None,
+        });
+    }
+    let comparison = compare_z_ref(&z, z_ref, tol);
+    for k in 0..thetas.len() {
+        if comparison.beyond_tolerance.contains(&k) || comparison.feasibility_differs.contains(&k) {
+            report.fail(
+                "sequence.z_ref",
+                format!("thetas[{k}]"),
+                "z_ref disagrees with Clarabel",
+                match (&z[k], &z_ref[k]) {
+                    (Some(z), Some(r)) if z.len() == r.len() => format!(
+                        "scaled |z - z_ref| = {:.2e}",
+                        (z - r).amax() / r.amax().max(1.0)
+                    ),
+                    (None, _) => "Clarabel: infeasible".into(),
+                    _ => "z_ref: infeasible (null)".into(),
+                },
+                format!("agreement within {:.0e}", tol.agreement),
+            );
+        } else {
+            report.pass("sequence.z_ref");
+        }
+    }
+    Ok(())
 }

@@ -1,0 +1,219 @@
+//! Progress of long jobs, on stderr, the same for every command.
+//!
+//! On a terminal an indicatif bar (a spinner when the total is unknown); in
+//! a pipe or a CI log one plain line every few seconds, nothing at all for
+//! jobs that end within the first interval. Stdout stays the command's
+//! result. The handle is `Clone + Send + Sync`, so rayon workers can report.
+//!
+//! ```ignore
+//! let progress = Progress::new("verify", Some(traces.len() as u64));
+//! progress.inc(1);                      // one unit done
+//! progress.message("partition checks"); // what is running now
+//! progress.finish();
+//! ```
+
+use std::io::{IsTerminal, Write};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Seconds between two plain lines when stderr is not a terminal.
+const LINE_INTERVAL: Duration = Duration::from_secs(5);
+
+/// A progress reporter; see the module docs.
+#[derive(Clone)]
+pub struct Progress {
+    inner: Arc<Inner>,
+}
+
+struct Inner {
+    label: String,
+    total: Option<u64>,
+    started: Instant,
+    bar: Option<ProgressBar>,
+    plain: Mutex<Plain>,
+}
+
+/// The state of the plain-line mode.
+struct Plain {
+    done: u64,
+    message: String,
+    last_line: Instant,
+    interval: Duration,
+    sink: Option<Box<dyn Write + Send>>,
+}
+
+impl Progress {
+    /// A reporter for a job of `total` units (None: unknown).
+    pub fn new(label: &str, total: Option<u64>) -> Self {
+        if std::io::stderr().is_terminal() {
+            let bar = match total {
+                Some(t) => ProgressBar::new(t).with_style(
+                    ProgressStyle::with_template(
+                        "{prefix} [{bar:30}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                ),
+                None => ProgressBar::new_spinner().with_style(
+                    ProgressStyle::with_template("{spinner} {prefix}: {msg} ({elapsed})")
+                        .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+                ),
+            };
+            bar.set_prefix(label.to_string());
+            bar.enable_steady_tick(Duration::from_millis(200));
+            Self::build(label, total, Some(bar), LINE_INTERVAL, None)
+        } else {
+            Self::build(
+                label,
+                total,
+                None,
+                LINE_INTERVAL,
+                Some(Box::new(std::io::stderr())),
+            )
+        }
+    }
+
+    /// Plain lines into `sink` every `interval` (for tests).
+    #[cfg(test)]
+    fn to_sink(
+        label: &str,
+        total: Option<u64>,
+        interval: Duration,
+        sink: Box<dyn Write + Send>,
+    ) -> Self {
+        Self::build(label, total, None, interval, Some(sink))
+    }
+
+    fn build(
+        label: &str,
+        total: Option<u64>,
+        bar: Option<ProgressBar>,
+        interval: Duration,
+        sink: Option<Box<dyn Write + Send>>,
+    ) -> Self {
+        let now = Instant::now();
+        Self {
+            inner: Arc::new(Inner {
+                label: label.to_string(),
+                total,
+                started: now,
+                bar,
+                plain: Mutex::new(Plain {
+                    done: 0,
+                    message: String::new(),
+                    last_line: now,
+                    interval,
+                    sink,
+                }),
+            }),
+        }
+    }
+
+    /// `n` more units done.
+    pub fn inc(&self, n: u64) {
+        if let Some(bar) = &self.inner.bar {
+            bar.inc(n);
+            return;
+        }
+        self.update(|p| p.done += n);
+    }
+
+    /// What is running now (a stage, a count).
+    pub fn message(&self, message: impl Into<String>) {
+        let message = message.into();
+        if let Some(bar) = &self.inner.bar {
+            bar.set_message(message);
+            return;
+        }
+        self.update(|p| p.message = message);
+    }
+
+    /// Clears the bar; the plain mode says nothing more.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.inner.bar {
+            bar.finish_and_clear();
+        }
+    }
+
+    fn update(&self, change: impl FnOnce(&mut Plain)) {
+        let Ok(mut plain) = self.inner.plain.lock() else {
+            return;
+        };
+        change(&mut plain);
+        let now = Instant::now();
+        if now.duration_since(plain.last_line) < plain.interval {
+            return;
+        }
+        plain.last_line = now;
+        let line = self.line(&plain, now);
+        if let Some(sink) = plain.sink.as_mut() {
+            // A closed stderr must not end the job.
+            let _ = writeln!(sink, "{line}");
+        }
+    }
+
+    fn line(&self, plain: &Plain, now: Instant) -> String {
+        let mut line = format!("{}:", self.inner.label);
+        match self.inner.total {
+            Some(t) => line.push_str(&format!(" {}/{t}", plain.done)),
+            None if plain.done > 0 => line.push_str(&format!(" {}", plain.done)),
+            None => {}
+        }
+        if !plain.message.is_empty() {
+            line.push(' ');
+            line.push_str(&plain.message);
+        }
+        line.push_str(&format!(
+            " ({:.0} s)",
+            now.duration_since(self.inner.started).as_secs_f64()
+        ));
+        line
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sink the test can read back.
+    #[derive(Clone, Default)]
+    struct Shared(Arc<Mutex<Vec<u8>>>);
+
+    impl Write for Shared {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn plain_lines_name_the_job_and_its_count() {
+        let sink = Shared::default();
+        let progress = Progress::to_sink("verify", Some(4), Duration::ZERO, Box::new(sink.clone()));
+        progress.message("traces");
+        progress.inc(3);
+        progress.finish();
+        let text = String::from_utf8(sink.0.lock().unwrap().clone()).unwrap();
+        let last = text.lines().last().unwrap();
+        assert!(last.starts_with("verify: 3/4 traces ("), "{text}");
+    }
+
+    #[test]
+    fn short_jobs_print_nothing() {
+        let sink = Shared::default();
+        let progress = Progress::to_sink(
+            "paper",
+            None,
+            Duration::from_secs(3600),
+            Box::new(sink.clone()),
+        );
+        progress.message("stage 1");
+        progress.inc(1);
+        assert!(sink.0.lock().unwrap().is_empty());
+    }
+}

@@ -1,0 +1,106 @@
+//! Helpers of the command-line tests: run `empc`, write small files.
+
+#![allow(dead_code)] // each test file uses a part
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::{json, Value};
+
+/// What one run of `empc` gave.
+pub struct Run {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Run {
+    /// No panic (exit 101) and no death by a signal (an abort).
+    pub fn ended_cleanly(&self) -> bool {
+        (0..=2).contains(&self.code) && !self.stderr.contains("panicked")
+    }
+}
+
+pub fn empc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args(args)
+        .output()
+        .expect("run empc");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// A fresh directory under the target's temporary directory.
+pub fn work_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// min 1/2|z|^2 + theta (z1 - z2) s.t. z <= 1, theta in [-1, 1]: two
+/// variables, one parameter, three regions.
+pub fn tiny() -> Value {
+    json!({
+        "format": "mpqp-v1",
+        "name": "tiny",
+        "description": "test problem",
+        "H": [[1.0, 0.0], [0.0, 1.0]],
+        "f": [0.0, 0.0],
+        "F": [[2.0], [-2.0]],
+        "G": [[1.0, 0.0], [0.0, 1.0]],
+        "w": [1.0, 1.0],
+        "S": [[0.0], [0.0]],
+        "theta_A": [[1.0], [-1.0]],
+        "theta_b": [1.0, 1.0]
+    })
+}
+
+/// `tiny` plus the rows z1 <= -1 and -z1 <= -1: infeasible for every theta.
+pub fn contradictory() -> Value {
+    let mut v = tiny();
+    v["G"] = json!([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]]);
+    v["w"] = json!([1.0, 1.0, -1.0, -1.0]);
+    v["S"] = json!([[0.0], [0.0], [0.0], [0.0]]);
+    v
+}
+
+/// Writes `tiny` and its partition into `dir`: (problem, partition).
+pub fn tiny_with_partition(dir: &Path) -> (PathBuf, PathBuf) {
+    let problem = write(dir, "tiny.json", &tiny().to_string());
+    let partition = dir.join("tiny-partition.json");
+    let run = empc(&[
+        "regions".as_ref(),
+        problem.as_os_str(),
+        "-o".as_ref(),
+        partition.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    (problem, partition)
+}
+
+/// An OASS trace of `tiny` from theta = -0.9 to 0.9 in `dir`.
+pub fn tiny_trace(dir: &Path, problem: &Path) -> PathBuf {
+    let trace = dir.join("tiny-trace.json");
+    let run = empc(&[
+        "oass".as_ref(),
+        problem.as_os_str(),
+        "--from".as_ref(),
+        "-0.9".as_ref(),
+        "--to".as_ref(),
+        "0.9".as_ref(),
+        "--trace".as_ref(),
+        trace.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    trace
+}
