@@ -187,3 +187,48 @@ fn wrong_theta_and_infeasible_qp_exit_2() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("infeasible"), "{stderr}");
 }
+
+/// The oracle's repro: a copy of traffic2d-N3 whose rows of G, w and S are
+/// multiplied by 1e6 was "solved" at objective -255.35 at this theta, where
+/// the optimum (of the original, and so of the copy) is -262.34. Now the
+/// copy's answer is the original's.
+#[test]
+fn rows_scaled_by_1e6_give_the_original_optimum() {
+    let tol = Tolerances::default();
+    let path = shared_problems()
+        .into_iter()
+        .find(|p| p.ends_with("traffic2d-N3.json"))
+        .unwrap();
+    let file = MpqpFile::read(&path, &tol).unwrap();
+    let qp = &file.problem;
+    let copy = empc_verify::strategies::ScaledCopy::new(
+        qp,
+        DVector::from_element(qp.m(), 1e6),
+        DVector::from_element(qp.n(), 1.0),
+        DVector::from_element(qp.p(), 1.0),
+    )
+    .unwrap();
+    let scaled_path =
+        std::env::temp_dir().join(format!("empc-solve-rows-1e6-{}.json", std::process::id()));
+    MpqpFile::new(
+        "traffic2d-N3-rows-1e6",
+        "rows of G, w, S x1e6",
+        copy.scaled.clone(),
+    )
+    .write(&scaled_path)
+    .unwrap();
+    let theta = "33.40404,43.292402";
+    let run = |p: &PathBuf| {
+        let (code, out, err) = empc(&["solve", p.to_str().unwrap(), "--theta", theta, "--json"]);
+        assert_eq!(code, 0, "{err}");
+        let v: Value = serde_json::from_str(&out).unwrap();
+        v["objective"].as_f64().unwrap()
+    };
+    let original = run(&path);
+    let scaled = run(&scaled_path);
+    std::fs::remove_file(&scaled_path).ok();
+    assert!(
+        (original - scaled).abs() <= 1e-6 * original.abs(),
+        "original {original}, scaled {scaled}"
+    );
+}

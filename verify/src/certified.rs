@@ -36,7 +36,7 @@
 //! of pieces in the worst case; the work is O(R p) LPs for boxes, O(sum of
 //! rows) LPs for containment and one LP per candidate pair.
 
-use empc::kkt::{affine_law, HessianFactor};
+use crate::kkt::{affine_law, HessianFactor};
 use empc::lp::{chebyshev_ball, minimize, LpOutcome};
 use empc::{Mpqp, RowKind, Tolerances};
 use empc_regions::{CriticalRegion, Partition};

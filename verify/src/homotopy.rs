@@ -21,10 +21,9 @@
 //!   initial active set, and each step starts where the previous one ended.
 //! - `homotopy.event`: the row named by an event is the one that enters or
 //!   leaves (A_{k+1} = A_k + row or A_k - row), an added row is on its bound
-//!   at the breakpoint (scaled slack within `Tolerances::kkt`), a removed
-//!   row's multiplier is zero there (`|lambda_i| |g_i|` within
-//!   `Tolerances::kkt * max(1, |f + F theta|_inf)`, its share of the
-//!   stationarity residual).
+//!   at the breakpoint (slack over the row's terms within `Tolerances::kkt`),
+//!   a removed row's multiplier is zero there (its force's share of the
+//!   stationarity terms within `Tolerances::kkt`, `crate::kkt`).
 //! - `homotopy.termination`: the trace ends with `Reached` at tau = 1,
 //!   `Infeasible` or `Interrupted`, and only its last step is terminal.
 //! - `homotopy.infeasibility`: after an `Infeasible` event Clarabel must find
@@ -40,6 +39,7 @@ use empc::{ActiveSet, Mpqp, ProblemError, Tolerances};
 use nalgebra::DVector;
 
 use crate::error::VerifyError;
+use crate::kkt::{multiplier_share, rhs, row_terms, stationarity_terms};
 use crate::point::{check_against_reference, check_kkt, fmt_vector, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
@@ -53,6 +53,55 @@ pub mod check {
     pub const EVENT: &str = "homotopy.event";
     pub const TERMINATION: &str = "homotopy.termination";
     pub const INFEASIBILITY: &str = "homotopy.infeasibility";
+    pub const PROBLEM: &str = "homotopy.problem";
+    pub const INTERRUPTED: &str = "homotopy.interrupted";
+}
+
+/// What the caller knows about where a trace comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TraceOrigin<'a> {
+    /// The name of the problem file the trace is checked against.
+    pub problem: &'a str,
+    /// True when the trace was produced under a change budget (or the user
+    /// accepts interrupted traces): an `Interrupted` event is then a normal
+    /// ending, otherwise a failure.
+    pub allow_interrupted: bool,
+}
+
+/// `homotopy.problem` (a warning when the trace names another problem than
+/// the file: the field is informational, but a mismatch usually means the
+/// wrong pair of files) and `homotopy.interrupted` (an `Interrupted` event
+/// fails unless `origin.allow_interrupted`: a trace that stops short of its
+/// target without a budget has not shown the path).
+pub fn check_trace_origin(
+    trace: &Trace,
+    origin: &TraceOrigin<'_>,
+    label: &str,
+    report: &mut Report,
+) {
+    let at = if label.is_empty() { "trace" } else { label };
+    if !trace.problem.is_empty() && trace.problem != origin.problem {
+        report.warn(
+            check::PROBLEM,
+            at,
+            format!(
+                "the trace names problem \"{}\", the file is \"{}\"",
+                trace.problem, origin.problem
+            ),
+        );
+    }
+    for (k, step) in trace.steps.iter().enumerate() {
+        if step.event == TraceEvent::Interrupted {
+            report.check(check::INTERRUPTED, origin.allow_interrupted, || {
+                FailureDetail::new(
+                    format!("{at}, step {k} end (tau = {})", step.tau_to),
+                    "the trace was interrupted but no change budget was given (--allow-interrupted accepts it)",
+                    "interrupted",
+                    "reached or infeasible",
+                )
+            });
+        }
+    }
 }
 
 /// Rejects a trace that does not fit the problem (bad input, not a failed
@@ -325,7 +374,7 @@ fn check_event(
 ) -> Result<(), VerifyError> {
     let step = &trace.steps[k];
     let theta = trace.theta_at(step.tau_to);
-    let rhs = qp.rhs(&theta);
+    let rhs = rhs(qp, &theta);
     let terminal = matches!(
         step.event,
         TraceEvent::Reached | TraceEvent::Infeasible { .. } | TraceEvent::Interrupted
@@ -357,7 +406,7 @@ fn check_event(
                     format!("a set without {row}"),
                 )
             });
-            let scale = Tolerances::row_scale(qp.row_norm(row), rhs[row]);
+            let scale = row_terms(qp, row, &step.z, &theta).max(f64::MIN_POSITIVE);
             let slack = (rhs[row] - qp.g().row(row).transpose().dot(&step.z)) / scale;
             report.observe("event.added_row_slack", slack.abs(), || loc.to_string());
             report.check(check::EVENT, slack.abs() <= tol.kkt, || {
@@ -380,8 +429,9 @@ fn check_event(
                     format!("a set with {row}"),
                 ),
                 Some(pos) => {
-                    let grad_scale = qp.gradient(&theta).amax().max(1.0);
-                    let force = step.lambda[pos].abs() * qp.row_norm(row) / grad_scale;
+                    let terms =
+                        stationarity_terms(qp, &theta, &step.z, &step.active_set, &step.lambda);
+                    let force = multiplier_share(qp, row, step.lambda[pos], &terms);
                     report.observe("event.removed_row_multiplier", force, || loc.to_string());
                     report.check(check::EVENT, force <= tol.kkt, || {
                         FailureDetail::new(

@@ -13,24 +13,28 @@
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`partition`] | sampled partition checks and region transitions of traces |
 //! | [`paths`] | seeded random OASS paths as traces |
+//! | [`kkt`] | the judge's own KKT algebra: region laws by an equilibrated dense LU, scale-relative residuals |
 //! | [`point`] | KKT residuals and distance to Clarabel of one candidate |
 //! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
+//! | [`strategies`] | proptest strategies: random, degenerate and badly scaled mpQPs |
 //! | [`report`] | counts per check, failures with details, worst measures |
 
 pub mod certified;
 pub mod error;
 pub mod homotopy;
+pub mod kkt;
 pub mod partition;
 pub mod paths;
 pub mod point;
 pub mod reference;
 pub mod report;
 pub mod sampling;
+pub mod strategies;
 
 pub use error::VerifyError;
-pub use homotopy::{check_trace, validate_trace};
+pub use homotopy::{check_trace, check_trace_origin, validate_trace, TraceOrigin};
 pub use point::{check_against_reference, check_kkt, check_point, Candidate};
 pub use reference::{
     solve_reference, ReferenceOutcome, ReferenceSolution, ReferenceSolver, ReferenceStatus,
 };
-pub use report::{CheckCount, Failure, Report};
+pub use report::{CheckCount, Failure, Report, Warning};

@@ -12,18 +12,23 @@
 //! - `partition.coverage`: every sample of Theta_f (uniform, and near its
 //!   boundary, see [`crate::sampling`]) lies in some region;
 //!   `partition.overlap_sampled`: at most one region has it in its interior
-//!   (interior distance beyond `Tolerances::min_radius`);
+//!   (interior distance beyond [`radius_threshold`]);
 //!   `partition.locate`: `Partition::locate` returns a region holding it.
 //! - `partition.kkt`, `partition.reference_*`: the law of the region holding
 //!   the sample satisfies KKT there and agrees with Clarabel.
 //! - At a relative-interior point of every facet (found by an LP of our own,
-//!   not the explorer's): `partition.continuity`: the two laws agree there
-//!   (`Tolerances::agreement`); `partition.neighbors`: the point pushed
+//!   not the explorer's): `partition.neighbors`: the point pushed
 //!   across the facet lies in the recorded neighbour (or, where the
 //!   facet-to-facet property fails and one link cannot name every
 //!   neighbour, in another region while the recorded one holds a
-//!   (p-1)-dimensional piece of the facet), or, for a facet with no
-//!   neighbour, outside Theta_f (`partition.boundary`).
+//!   (p-1)-dimensional piece of the facet); `partition.continuity`: the two
+//!   laws agree at a relative-interior point of the piece of the facet both
+//!   regions hold (not at the first region's facet point, which may lie
+//!   outside the neighbour), as a difference relative to the laws'
+//!   magnitude there ([`law_jump`], within `Tolerances::agreement`); for a
+//!   facet with no neighbour, `partition.boundary`: the facet lies on the
+//!   boundary of Theta (a tight row of Theta, or a probe outside it: probes
+//!   never leave Theta) or the point across it is infeasible.
 //!
 //! Transitions (`homotopy.region`, `homotopy.transition`): the middle of each
 //! step of positive length lies in a region with the step's active set (or,
@@ -38,7 +43,7 @@ use std::collections::HashMap;
 use empc::lp::{minimize, LpOutcome};
 use empc::trace::{Trace, TraceEvent};
 use empc::{ActiveSet, Mpqp, Tolerances};
-use empc_regions::{CriticalRegion, Partition, RowOrigin};
+use empc_regions::{CriticalRegion, Partition, Polytope, RowOrigin};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -136,14 +141,57 @@ pub fn usable_link(partition: &Partition, from: usize, to: usize) -> bool {
     to < partition.regions.len() && to != from
 }
 
+/// True when theta satisfies every row of the polytope within
+/// `Tolerances::primal_feasibility` relative to the row's terms
+/// `|a_i|'|theta| + |b_i|` (the judge's own test, scale-free).
+pub fn holds(poly: &Polytope, theta: &DVector<f64>, tol: &Tolerances) -> bool {
+    theta.len() == poly.a.ncols()
+        && (0..poly.a.nrows()).all(|i| {
+            let row = poly.a.row(i);
+            let terms = row
+                .iter()
+                .zip(theta.iter())
+                .map(|(a, t)| (a * t).abs())
+                .sum::<f64>()
+                + poly.b[i].abs();
+            (row * theta)[0] - poly.b[i] <= tol.primal_feasibility * terms
+        })
+}
+
+/// The Euclidean distance from theta to the nearest hyperplane of the
+/// polytope, negative outside (`min_i (b_i - a_i theta) / |a_i|`).
+pub fn interior_distance(poly: &Polytope, theta: &DVector<f64>) -> f64 {
+    (0..poly.a.nrows())
+        .map(|i| {
+            let row = poly.a.row(i);
+            let norm = row.norm();
+            if norm > 0.0 {
+                (poly.b[i] - (row * theta)[0]) / norm
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The radius below which a ball counts as a point: `Tolerances::min_radius`
+/// where the feasible parameter set is at least of unit size, and relative
+/// to its size (the half-width of its bounding box) where it is smaller, so
+/// that shrinking the parameters by 1e-6 does not make every region thin.
+pub fn radius_threshold(set: &FeasibleSet<'_>, tol: &Tolerances) -> f64 {
+    let (lower, upper) = set.bounds();
+    let half = (upper - lower).amax() * 0.5;
+    tol.min_radius * half.min(1.0)
+}
+
 /// Regions holding theta within tolerance, with their interior distance.
 fn holders(partition: &Partition, theta: &DVector<f64>, tol: &Tolerances) -> Vec<(usize, f64)> {
     partition
         .regions
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.polytope.contains(theta, tol))
-        .map(|(k, r)| (k, r.polytope.interior_distance(theta)))
+        .filter(|(_, r)| holds(&r.polytope, theta, tol))
+        .map(|(k, r)| (k, interior_distance(&r.polytope, theta)))
         .collect()
 }
 
@@ -173,6 +221,7 @@ pub fn check_partition_sampled(
         });
         return Ok(());
     };
+    let min_radius = radius_threshold(&set, tol);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut samples: Vec<(String, DVector<f64>)> = Vec::new();
     for k in 0..options.samples {
@@ -192,7 +241,7 @@ pub fn check_partition_sampled(
                     reason: e.to_string(),
                 })?;
                 let mut r = Report::new();
-                check_sample(partition, qp, tol, solver, label, theta, &mut r)?;
+                check_sample(partition, qp, tol, min_radius, solver, label, theta, &mut r)?;
                 Ok(r)
             },
         )
@@ -210,7 +259,7 @@ pub fn check_partition_sampled(
                         reason: e.to_string(),
                     })?;
                     let mut r = Report::new();
-                    check_region_facets(partition, solver, tol, options, k, &mut r)?;
+                    check_region_facets(partition, solver, tol, min_radius, options, k, &mut r)?;
                     Ok(r)
                 },
             )
@@ -222,10 +271,12 @@ pub fn check_partition_sampled(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn check_sample(
     partition: &Partition,
     qp: &Mpqp,
     tol: &Tolerances,
+    min_radius: f64,
     solver: &mut ReferenceSolver<'_>,
     label: &str,
     theta: &DVector<f64>,
@@ -249,7 +300,7 @@ fn check_sample(
     });
     let interior: Vec<usize> = held
         .iter()
-        .filter(|(_, d)| *d > tol.min_radius)
+        .filter(|(_, d)| *d > min_radius)
         .map(|(k, _)| *k)
         .collect();
     report.check(check::OVERLAP_SAMPLED, interior.len() <= 1, || {
@@ -355,6 +406,7 @@ fn check_region_facets(
     partition: &Partition,
     solver: &mut ReferenceSolver<'_>,
     tol: &Tolerances,
+    min_radius: f64,
     options: &SampleOptions,
     k: usize,
     report: &mut Report,
@@ -374,13 +426,13 @@ fn check_region_facets(
             );
             continue;
         };
-        if !tol.is_full_dimensional(radius) {
+        if radius <= min_radius {
             report.fail(
                 check::NEIGHBORS,
                 &location,
                 "the row is not a facet: its face is lower-dimensional",
                 format!("inscribed radius {radius:.3e}"),
-                format!("> {:.1e}", tol.min_radius),
+                format!("> {min_radius:.1e}"),
             );
             continue;
         }
@@ -393,68 +445,59 @@ fn check_region_facets(
         let holder = partition
             .regions
             .iter()
-            .find(|x| x.id != k && x.polytope.interior_distance(&probe) > 0.0)
+            .find(|x| x.id != k && interior_distance(&x.polytope, &probe) > 0.0)
             .map(|x| x.id);
         match region.neighbors[row] {
             Some(j) if !usable_link(partition, k, j) => {}
             Some(j) => {
                 let neighbor = &partition.regions[j];
-                let inside = neighbor.polytope.contains(&probe, tol)
-                    && neighbor.polytope.interior_distance(&probe) > 0.0;
+                let inside = interior_distance(&neighbor.polytope, &probe) > 0.0;
                 // Without the facet-to-facet property a facet is shared by
                 // several neighbours and one link cannot name them all; the
                 // link is then right when the recorded neighbour holds a
                 // (p-1)-dimensional piece of the facet and the point across
                 // lies in some region.
-                let shares_piece = || {
-                    let a = DMatrix::from_fn(
-                        poly.len() + neighbor.polytope.len(),
-                        poly.dim(),
-                        |i, c| {
-                            if i < poly.len() {
-                                poly.a[(i, c)]
-                            } else {
-                                neighbor.polytope.a[(i - poly.len(), c)]
-                            }
-                        },
-                    );
-                    let b = DVector::from_fn(a.nrows(), |i, _| {
-                        if i < poly.len() {
-                            poly.b[i]
-                        } else {
-                            neighbor.polytope.b[i - poly.len()]
-                        }
-                    });
-                    facet_point(&a, &b, row, options.radius_cap, tol)
-                        .is_some_and(|(_, r)| tol.is_full_dimensional(r))
-                };
-                let linked = inside || (holder.is_some() && shares_piece());
+                let piece_with_link = shared_piece(region, neighbor, row, options, tol, min_radius);
+                let linked = inside || (holder.is_some() && piece_with_link.is_some());
                 report.check(check::NEIGHBORS, linked, || {
-                    FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", neighbor.polytope.interior_distance(&probe)), "> 0")
+                    FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
                 });
                 // Compare with the region actually across the facet here
-                // (the recorded one unless facet-to-facet fails).
+                // (the recorded one unless facet-to-facet fails), at a point
+                // of the piece of the facet the two regions share.
                 let across = if inside { Some(j) } else { holder };
                 let Some(across) = across else { continue };
-                let z_here = region.law.primal(&point);
-                let z_there = partition.regions[across].law.primal(&point);
-                let distance =
-                    crate::point::inf_norm(&(&z_here - &z_there)) / z_here.amax().max(1.0);
+                let piece = if across == j {
+                    piece_with_link
+                } else {
+                    shared_piece(
+                        region,
+                        &partition.regions[across],
+                        row,
+                        options,
+                        tol,
+                        min_radius,
+                    )
+                };
+                let Some(piece_point) = piece else { continue };
+                let other = &partition.regions[across];
+                let distance = law_jump(region, other, &piece_point);
                 report.observe("partition.law_jump", distance, || location.clone());
                 report.check(check::CONTINUITY, distance <= tol.agreement, || {
                     FailureDetail::new(
                         &location,
                         format!(
-                            "the laws of regions {k} and {across} differ on their shared facet"
+                            "the laws of regions {k} and {across} differ on their shared facet piece at {}",
+                            fmt_vector(&piece_point)
                         ),
-                        format!("relative jump {distance:.3e}"),
+                        format!("jump {distance:.3e} relative to the laws' magnitude"),
                         format!("<= {:.1e}", tol.agreement),
                     )
                 });
             }
             None => {
                 let qp = &partition.problem.problem;
-                if !qp.in_parameter_set(&probe, tol) {
+                if on_parameter_set_boundary(qp, &point, &outward, &probe, tol) {
                     report.pass(check::BOUNDARY);
                     continue;
                 }
@@ -478,6 +521,101 @@ fn check_region_facets(
         }
     }
     Ok(())
+}
+
+/// A relative-interior point of the piece of facet `row` of `region` that
+/// `other` also holds (the facet LP of [`facet_point`] on the stacked
+/// rows of both polytopes), when that piece is (p-1)-dimensional.
+fn shared_piece(
+    region: &CriticalRegion,
+    other: &CriticalRegion,
+    row: usize,
+    options: &SampleOptions,
+    tol: &Tolerances,
+    min_radius: f64,
+) -> Option<DVector<f64>> {
+    let (pa, pb) = (&region.polytope.a, &region.polytope.b);
+    let (qa, qb) = (&other.polytope.a, &other.polytope.b);
+    let rows = pa.nrows() + qa.nrows();
+    let a = DMatrix::from_fn(rows, pa.ncols(), |i, c| {
+        if i < pa.nrows() {
+            pa[(i, c)]
+        } else {
+            qa[(i - pa.nrows(), c)]
+        }
+    });
+    let b = DVector::from_fn(rows, |i, _| {
+        if i < pb.len() {
+            pb[i]
+        } else {
+            qb[i - pb.len()]
+        }
+    });
+    facet_point(&a, &b, row, options.radius_cap, tol)
+        .filter(|(_, r)| *r > min_radius)
+        .map(|(x, _)| x)
+}
+
+/// `|z_a(theta) - z_b(theta)|_inf` over the laws' magnitude at theta,
+/// `max_i (|K| |theta| + |k|)_i` of the two laws: the size of the numbers
+/// whose difference is taken, so that the measure does not change when a
+/// variable or the parameter is rescaled (docs/verify.md, "Tolerances").
+pub fn law_jump(a: &CriticalRegion, b: &CriticalRegion, theta: &DVector<f64>) -> f64 {
+    let za = a.law.primal(theta);
+    let zb = b.law.primal(theta);
+    if za.len() != zb.len() {
+        return f64::INFINITY;
+    }
+    let magnitude = |r: &CriticalRegion| {
+        (0..r.law.offset.len())
+            .map(|i| {
+                r.law
+                    .gain
+                    .row(i)
+                    .iter()
+                    .zip(theta.iter())
+                    .map(|(g, t)| (g * t).abs())
+                    .sum::<f64>()
+                    + r.law.offset[i].abs()
+            })
+            .fold(0.0_f64, f64::max)
+    };
+    let scale = magnitude(a).max(magnitude(b));
+    let difference = crate::point::inf_norm(&(&za - &zb));
+    if difference == 0.0 {
+        0.0
+    } else {
+        difference / scale.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// True when the facet through `point` with unit outward normal `outward`
+/// lies on the boundary of the parameter set Theta: a row of Theta is
+/// tight at the point (`Tolerances::active`, relative to the row's terms)
+/// and points the same way, or the probe across it violates a row of
+/// Theta at all. Probes must stay inside Theta: QP(theta) is defined, and
+/// may be feasible, outside it.
+fn on_parameter_set_boundary(
+    qp: &Mpqp,
+    point: &DVector<f64>,
+    outward: &DVector<f64>,
+    probe: &DVector<f64>,
+    tol: &Tolerances,
+) -> bool {
+    let (ta, tb) = (qp.theta_a(), qp.theta_b());
+    (0..ta.nrows()).any(|i| {
+        let row = ta.row(i);
+        let terms = row
+            .iter()
+            .zip(point.iter())
+            .map(|(a, x)| (a * x).abs())
+            .sum::<f64>()
+            + tb[i].abs();
+        let slack = tb[i] - (row * point)[0];
+        let tight = slack.abs() <= tol.active * terms.max(f64::MIN_POSITIVE);
+        let aligned = (row * outward)[0] > 0.0;
+        (tight && aligned) || (row * probe)[0] > tb[i]
+    })
 }
 
 /// Region transitions of a trace (module docs).
@@ -519,7 +657,7 @@ pub fn check_trace_regions(
         let found = by_set.get(&step.active_set).and_then(|ids| {
             ids.iter()
                 .copied()
-                .find(|&j| partition.regions[j].polytope.contains(&theta_mid, tol))
+                .find(|&j| holds(&partition.regions[j].polytope, &theta_mid, tol))
         });
         step_region[k] = found;
         // Degenerate problems have several optimal active sets on a step
@@ -534,7 +672,7 @@ pub fn check_trace_regions(
             };
             let z_mid = (z_from + &step.z) * 0.5;
             partition.regions.iter().any(|x| {
-                x.polytope.contains(&theta_mid, tol)
+                holds(&x.polytope, &theta_mid, tol)
                     && crate::point::inf_norm(&(x.law.primal(&theta_mid) - &z_mid))
                         <= tol.agreement * z_mid.amax().max(1.0)
             })

@@ -1,16 +1,14 @@
 //! Point checks: is a candidate `(z, lambda, A)` optimal for QP(theta)?
 //!
 //! Two independent tests. (1) The KKT conditions of the mpQP (notation of
-//! the `empc` crate docs), with the scaled residuals of
-//! `empc::kkt::kkt_residuals`: stationarity relative to `max(1, |f + F
-//! theta|_inf)`, primal feasibility and complementarity relative to each
-//! row's scale `max(1, |g_i|, |b_i|)`, dual feasibility absolute; each must
-//! be at most `Tolerances::kkt`. (2) Agreement with the Clarabel reference
-//! (see [`crate::reference`]): `|z - z_ref|_inf / max(1, |z_ref|_inf)` and
-//! `|J(z) - J(z_ref)| / max(1, |J(z_ref)|)` at most `Tolerances::agreement`.
+//! the `empc` crate docs), with the judge's own scale-relative residuals
+//! ([`crate::kkt::kkt_residuals`]: each violation over the magnitude of the
+//! terms that produce it); each must be at most `Tolerances::kkt`. (2) Agreement with the Clarabel reference
+//! (see [`crate::reference`]): the distances of [`agreement`] in z and in
+//! the objective, each at most `Tolerances::agreement`.
 //! Active sets are not compared: in degenerate problems several are optimal.
 
-use empc::kkt::{kkt_residuals, KktResiduals};
+use crate::kkt::{gradient, kkt_residuals, nan_max, objective, HessianFactor, KktResiduals};
 use empc::{ActiveSet, Mpqp, Tolerances};
 use nalgebra::DVector;
 
@@ -77,12 +75,7 @@ pub fn check_kkt(
                 qp.m()
             ),
         );
-        return KktResiduals {
-            stationarity: f64::INFINITY,
-            primal: f64::INFINITY,
-            dual: f64::INFINITY,
-            complementarity: f64::INFINITY,
-        };
+        return KktResiduals::infinite();
     }
     let r = kkt_residuals(
         qp,
@@ -100,15 +93,7 @@ pub fn check_kkt(
         report.observe(measure, value, || location.to_string());
     }
     // NaN fails: `max` would hide it.
-    let worst = [r.stationarity, r.primal, r.dual, r.complementarity]
-        .into_iter()
-        .fold(0.0_f64, |a, b| {
-            if b.is_nan() || a.is_nan() {
-                f64::NAN
-            } else {
-                a.max(b)
-            }
-        });
+    let worst = r.max();
     report.check(&check, worst <= tol.kkt, || {
         FailureDetail::new(
             location,
@@ -140,10 +125,10 @@ pub fn check_against_reference(
     let objective_check = format!("{context}.reference_objective");
     match reference {
         ReferenceOutcome::Solved(s) => {
-            let z_distance = if z.len() == s.z.len() {
-                inf_norm(&(z - &s.z)) / s.z.amax().max(1.0)
+            let (z_distance, distance) = if z.len() == qp.n() && s.z.len() == qp.n() {
+                agreement(qp, theta, z, &s.z)
             } else {
-                f64::INFINITY
+                (f64::INFINITY, f64::INFINITY)
             };
             report.observe(measure::Z_DISTANCE, z_distance, || location.to_string());
             // `<=` is false for NaN, so a NaN distance fails.
@@ -156,11 +141,10 @@ pub fn check_against_reference(
                 )
             });
             let objective = if z.len() == qp.n() {
-                qp.objective(z, theta)
+                objective(qp, z, theta)
             } else {
                 f64::NAN
             };
-            let distance = (objective - s.objective).abs() / s.objective.abs().max(1.0);
             report.observe(measure::OBJECTIVE_DISTANCE, distance, || {
                 location.to_string()
             });
@@ -194,6 +178,89 @@ pub fn check_against_reference(
     }
 }
 
+/// The floor of the z scale in [`agreement`], relative to the problem's
+/// natural size of z at theta: small enough that a wrong z of ordinary
+/// size is never excused (the floor is 1e-6 of the data's size, the
+/// tolerance 1e-5 of that), large enough to cover the rounding of laws
+/// whose terms cancel.
+pub const AGREEMENT_FLOOR: f64 = 1e-6;
+
+/// Distances of a candidate z from the reference z_ref, in z and in the
+/// objective, each relative to the data's own scale (docs/verify.md,
+/// "Tolerances"). Both are measured in the equilibrated variables
+/// `z_hat = D^-1 z` of [`crate::kkt::HessianFactor`] (unit diagonal of the
+/// Hessian), so that rescaling a variable changes neither:
+///
+/// - z: `|z_hat - z_hat_ref|_inf / s` with `s` the larger of
+///   `|z_hat_ref|_inf` and `|z_hat|_inf`, but at least [`AGREEMENT_FLOOR`]
+///   times the natural size of z_hat in this problem (the larger of the
+///   gradient terms `|D| (|f| + |F| |theta|)` and the rows' reach
+///   `(|w_i| + |s_i|'|theta|) / |g_i D|`), so that an optimum at z = 0 is
+///   judged against rounding of that size, not against zero;
+/// - objective: `|J(z) - J(z_ref)|` over the larger of the objective's
+///   terms at either point (`1/2 |z|'|H||z| + |f + F theta|'|z|`) and the
+///   square of that floor.
+pub fn agreement(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    z: &DVector<f64>,
+    z_ref: &DVector<f64>,
+) -> (f64, f64) {
+    let hf = HessianFactor::new(qp);
+    let d = hf.variable_scaling();
+    let unscale = |v: &DVector<f64>| DVector::from_fn(v.len(), |j, _| v[j] / d[j]);
+    let (zh, zh_ref) = (unscale(z), unscale(z_ref));
+    let grad = gradient(qp, theta);
+    let grad_terms = (0..qp.n())
+        .map(|j| {
+            d[j] * (qp.f()[j].abs()
+                + (0..qp.p())
+                    .map(|c| (qp.f_theta()[(j, c)] * theta[c]).abs())
+                    .sum::<f64>())
+        })
+        .fold(0.0_f64, f64::max);
+    let row_reach = qp
+        .qp_rows()
+        .map(|i| {
+            let norm = (0..qp.n())
+                .map(|j| (qp.g()[(i, j)] * d[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let terms = qp.w()[i].abs()
+                + (0..qp.p())
+                    .map(|c| (qp.s_theta()[(i, c)] * theta[c]).abs())
+                    .sum::<f64>();
+            if norm > 0.0 {
+                terms / norm
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0_f64, f64::max);
+    let floor = AGREEMENT_FLOOR * grad_terms.max(row_reach);
+    let scale = zh_ref
+        .amax()
+        .max(zh.amax())
+        .max(floor)
+        .max(f64::MIN_POSITIVE);
+    let z_distance = inf_norm(&(&zh - &zh_ref)) / scale;
+    let terms = |v: &DVector<f64>| {
+        let hv = qp.h().abs() * v.abs();
+        0.5 * v.abs().dot(&hv) + grad.abs().dot(&v.abs())
+    };
+    let objective_scale = terms(z)
+        .max(terms(z_ref))
+        .max(floor * floor)
+        .max(f64::MIN_POSITIVE);
+    let difference = (objective(qp, z, theta) - objective(qp, z_ref, theta)).abs();
+    let objective_distance = if difference == 0.0 {
+        0.0
+    } else {
+        difference / objective_scale
+    };
+    (z_distance, objective_distance)
+}
+
 /// KKT and reference checks of one candidate.
 pub fn check_point(
     qp: &Mpqp,
@@ -220,13 +287,7 @@ pub fn check_point(
 
 /// `|v|_inf`, NaN when any entry is NaN (nalgebra's `amax` skips NaN).
 pub fn inf_norm(v: &DVector<f64>) -> f64 {
-    v.iter().fold(0.0_f64, |a, x| {
-        if a.is_nan() || x.is_nan() {
-            f64::NAN
-        } else {
-            a.max(x.abs())
-        }
-    })
+    v.iter().fold(0.0_f64, |a, x| nan_max(a, x.abs()))
 }
 
 /// `[a, b, c]` with 6 significant digits, for messages.
@@ -289,6 +350,7 @@ mod tests {
         // The objective is flat at the optimum: a 1e-3 error in z moves it
         // by 5e-7, inside the agreement tolerance; z and KKT catch it.
         assert_eq!(report.count("point.reference_objective").failed, 0);
+        // |z_hat| = 1 at z_ref = (0.5, 1): the distance is the error itself.
         assert!(report.worst(measure::Z_DISTANCE).unwrap().value > 9e-4);
 
         // A negative multiplier: the wrong active set at this theta.
@@ -303,7 +365,8 @@ mod tests {
         };
         let mut report = Report::new();
         let r = check_kkt(&qp, &tol, c, "point", "x", &mut report);
-        assert!((r.dual - 0.5).abs() < 1e-12);
+        // Stationarity of z2: 1 - 0.5 + lambda = 0 with terms 1 + 0.5 + 0.5.
+        assert!((r.dual - 0.25).abs() < 1e-12, "{r:?}");
         assert_eq!(report.count("point.kkt").failed, 1);
     }
 

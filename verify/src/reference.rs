@@ -8,7 +8,7 @@
 //! `P = H` (passed upper-triangular, as Clarabel reads only that triangle),
 //! `q = f + F theta`, `A` = the QP rows of G, `b = w + S theta` on those rows,
 //! and the dual `y` is our multiplier lambda with the sign convention of
-//! `empc::kkt` (`H z + q + G_A' lambda = 0`, `lambda >= 0`). Equality rows go
+//! `crate::kkt` (`H z + q + G_A' lambda = 0`, `lambda >= 0`). Equality rows go
 //! to the zero cone, inequality rows to the nonnegative cone. Rows of kind
 //! `AlwaysTrue` are not passed; a `ParameterOnly` row `0 <= w_i + s_i'theta`
 //! is tested directly, and a violated one makes QP(theta) infeasible without
@@ -66,12 +66,15 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use empc::kkt::{full_multipliers, kkt_residuals};
 use empc::{ActiveSet, Mpqp, RowKind, Tolerances};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::error::VerifyError;
+use crate::kkt::{
+    self, full_multipliers, gradient, kkt_residuals, objective, rhs, row_terms, stationarity_terms,
+    HessianFactor, KktResiduals,
+};
 
 /// How a reference solve ended, in Clarabel's terms plus the one verdict
 /// taken before any solve (a violated parameter-only row).
@@ -106,6 +109,11 @@ pub enum ReferenceStatus {
     /// Row `row` has `G_i = 0` and `w_i + S_i theta = value < 0`: no z can
     /// satisfy it, so QP(theta) is infeasible; Clarabel was not called.
     ParameterRowViolated { row: usize, value: f64 },
+    /// Clarabel ended (solved or not) but neither its iterate nor a
+    /// polished point passes the KKT test in the user's scaling, also after
+    /// the retry with tighter settings: never reported as solved. The
+    /// residuals are those of the better attempt.
+    Inaccurate { residuals: KktResiduals },
 }
 
 impl ReferenceStatus {
@@ -133,6 +141,11 @@ impl std::fmt::Display for ReferenceStatus {
             Self::ParameterRowViolated { row, value } => write!(
                 f,
                 "row {row} of G is zero and its right-hand side w + S theta = {value:.6e} is negative"
+            ),
+            Self::Inaccurate { residuals: r } => write!(
+                f,
+                "inaccurate: Clarabel's answer fails the KKT test after a retry (stationarity {:.2e}, primal {:.2e}, dual {:.2e}, complementarity {:.2e})",
+                r.stationarity, r.primal, r.dual, r.complementarity
             ),
             other => write!(f, "Clarabel status {other:?}"),
         }
@@ -167,7 +180,7 @@ pub struct ReferenceSolution {
 
 impl ReferenceSolution {
     /// The multipliers of the rows of `active`, ordered like the set (the
-    /// layout `empc::kkt::kkt_residuals` expects).
+    /// layout `crate::kkt::kkt_residuals` expects).
     pub fn lambda_of(&self, active: &ActiveSet) -> DVector<f64> {
         DVector::from_iterator(
             active.len(),
@@ -201,7 +214,43 @@ impl ReferenceOutcome {
     }
 }
 
+/// Clarabel's settings of the first attempt and of the retry.
+fn settings(tight: bool) -> DefaultSettings<f64> {
+    let base = DefaultSettings {
+        verbose: false,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        // Clarabel's own Ruiz equilibration runs on top of ours (module
+        // docs); on the retry it may iterate longer and scale further.
+        equilibrate_enable: true,
+        ..DefaultSettings::default()
+    };
+    if !tight {
+        return base;
+    }
+    DefaultSettings {
+        tol_gap_abs: RETRY_TOLERANCE,
+        tol_gap_rel: RETRY_TOLERANCE,
+        tol_feas: RETRY_TOLERANCE,
+        tol_ktratio: RETRY_TOLERANCE.sqrt(),
+        max_iter: 4 * base.max_iter,
+        equilibrate_max_iter: 4 * base.equilibrate_max_iter,
+        iterative_refinement_reltol: 1e-15,
+        iterative_refinement_abstol: 1e-15,
+        iterative_refinement_max_iter: 4 * base.iterative_refinement_max_iter,
+        ..base
+    }
+}
+
+/// Gap and feasibility tolerance of the retry (Clarabel's defaults are
+/// 1e-8): four orders tighter, still above rounding on equilibrated data.
+const RETRY_TOLERANCE: f64 = 1e-12;
+
 /// A Clarabel solver set up once for one mpQP and re-solved at many theta.
+///
+/// Clarabel sees the equilibrated problem (module docs): `z = D z_hat`,
+/// each passed row multiplied by `e_i`. A second solver with tighter
+/// settings is built on the first retry and kept.
 ///
 /// Not `Sync` by design of its use: run one per thread (rayon's
 /// `map_init`) when solving in parallel.
@@ -211,23 +260,74 @@ pub struct ReferenceSolver<'a> {
     /// User row of each Clarabel row: equality rows first, then inequalities.
     rows: Vec<usize>,
     equality_count: usize,
+    /// Variable scaling D (diagonal).
+    d: DVector<f64>,
+    /// Row scaling e of each Clarabel row.
+    e: Vec<f64>,
     solver: DefaultSolver<f64>,
+    /// The retry solver (tighter settings), built when first needed.
+    retry: Option<DefaultSolver<f64>>,
     /// Solves done so far (for checks-per-second figures).
     solves: usize,
+    /// Solves that needed the retry.
+    retries: usize,
 }
 
 impl<'a> ReferenceSolver<'a> {
-    /// Builds Clarabel's problem for `qp` (at theta = 0; every solve
-    /// overwrites q and b).
+    /// Builds Clarabel's (equilibrated) problem for `qp` (at theta = 0;
+    /// every solve overwrites q and b).
     pub fn new(qp: &'a Mpqp, tol: &Tolerances) -> Result<Self, VerifyError> {
         tol.validate()?;
         let mut rows: Vec<usize> = qp.equality_rows().collect();
         let equality_count = rows.len();
         rows.extend((0..qp.m()).filter(|&i| qp.row_kind(i) == RowKind::Inequality));
-        let p = upper_triangle_csc(qp.h());
-        let a = rows_csc(qp.g(), &rows);
-        let q: Vec<f64> = qp.f().iter().copied().collect();
-        let b: Vec<f64> = rows.iter().map(|&i| qp.w()[i]).collect();
+        let d = HessianFactor::new(qp).variable_scaling().clone();
+        let e: Vec<f64> = rows
+            .iter()
+            .map(|&i| {
+                let norm = (0..qp.n())
+                    .map(|j| (qp.g()[(i, j)] * d[j]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                // QP rows have a nonzero G row (`RowKind`).
+                if norm > 0.0 {
+                    1.0 / norm
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let solver = Self::build(qp, &rows, equality_count, &d, &e, settings(false))?;
+        Ok(Self {
+            qp,
+            tol: *tol,
+            rows,
+            equality_count,
+            d,
+            e,
+            solver,
+            retry: None,
+            solves: 0,
+            retries: 0,
+        })
+    }
+
+    fn build(
+        qp: &Mpqp,
+        rows: &[usize],
+        equality_count: usize,
+        d: &DVector<f64>,
+        e: &[f64],
+        settings: DefaultSettings<f64>,
+    ) -> Result<DefaultSolver<f64>, VerifyError> {
+        let n = qp.n();
+        let h_scaled = DMatrix::from_fn(n, n, |i, j| d[i] * qp.h()[(i, j)] * d[j]);
+        let g_scaled = DMatrix::from_fn(rows.len(), n, |k, j| e[k] * qp.g()[(rows[k], j)] * d[j]);
+        let all: Vec<usize> = (0..rows.len()).collect();
+        let p = upper_triangle_csc(&h_scaled);
+        let a = rows_csc(&g_scaled, &all);
+        let q: Vec<f64> = (0..n).map(|j| d[j] * qp.f()[j]).collect();
+        let b: Vec<f64> = rows.iter().zip(e).map(|(&i, &s)| s * qp.w()[i]).collect();
         let mut cones = Vec::new();
         if equality_count > 0 {
             cones.push(SupportedConeT::ZeroConeT(equality_count));
@@ -237,24 +337,10 @@ impl<'a> ReferenceSolver<'a> {
                 rows.len() - equality_count,
             ));
         }
-        let settings = DefaultSettings {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            ..DefaultSettings::default()
-        };
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| {
+        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| {
             VerifyError::ReferenceSetup {
                 reason: e.to_string(),
             }
-        })?;
-        Ok(Self {
-            qp,
-            tol: *tol,
-            rows,
-            equality_count,
-            solver,
-            solves: 0,
         })
     }
 
@@ -268,12 +354,17 @@ impl<'a> ReferenceSolver<'a> {
         self.solves
     }
 
+    /// Number of solves that needed the retry with tighter settings.
+    pub fn retries(&self) -> usize {
+        self.retries
+    }
+
     /// Solves QP(theta). Errors only on a malformed theta or a refused data
     /// update; every solver ending is an outcome.
     pub fn solve(&mut self, theta: &DVector<f64>) -> Result<ReferenceOutcome, VerifyError> {
         let qp = self.qp;
         qp.check_theta(theta)?;
-        let rhs = qp.rhs(theta);
+        let rhs = rhs(qp, theta);
         // 1. Parameter-only rows decide feasibility without z.
         for i in qp.parameter_only_rows() {
             let scale = Tolerances::row_scale(0.0, qp.w()[i]);
@@ -286,48 +377,96 @@ impl<'a> ReferenceSolver<'a> {
                 });
             }
         }
-        // 2. Overwrite q and b, keeping Clarabel's factorization structure.
-        let q: Vec<f64> = qp.gradient(theta).iter().copied().collect();
-        let b: Vec<f64> = self.rows.iter().map(|&i| rhs[i]).collect();
-        self.solver
+        // 2. The first attempt; when its answer does not pass the KKT test
+        //    in the user's scaling, the retry with tighter settings.
+        let first = self.attempt(theta, &rhs, false)?;
+        if !matches!(first, Attempt::Unaccepted { .. }) {
+            return Ok(first.into_outcome());
+        }
+        self.retries += 1;
+        if self.retry.is_none() {
+            self.retry = Some(Self::build(
+                qp,
+                &self.rows,
+                self.equality_count,
+                &self.d,
+                &self.e,
+                settings(true),
+            )?);
+        }
+        let second = self.attempt(theta, &rhs, true)?;
+        Ok(match (second, first) {
+            (
+                Attempt::Unaccepted { residuals: r2, .. },
+                Attempt::Unaccepted { residuals: r1, .. },
+            ) => ReferenceOutcome::Inconclusive {
+                status: ReferenceStatus::Inaccurate {
+                    residuals: if r2.max() <= r1.max() || r1.max().is_nan() {
+                        r2
+                    } else {
+                        r1
+                    },
+                },
+            },
+            (second, _) => second.into_outcome(),
+        })
+    }
+
+    /// One Clarabel solve of QP(theta) (first or retry solver), the
+    /// active-set rule, the polish, and the KKT test of the result in the
+    /// user's scaling.
+    fn attempt(
+        &mut self,
+        theta: &DVector<f64>,
+        rhs: &DVector<f64>,
+        tight: bool,
+    ) -> Result<Attempt, VerifyError> {
+        let qp = self.qp;
+        let n = qp.n();
+        // 1. Overwrite q and b (scaled), keeping the factorization structure.
+        let grad = gradient(qp, theta);
+        let q: Vec<f64> = (0..n).map(|j| self.d[j] * grad[j]).collect();
+        let b: Vec<f64> = self
+            .rows
+            .iter()
+            .zip(&self.e)
+            .map(|(&i, &s)| s * rhs[i])
+            .collect();
+        let solver = match (tight, self.retry.as_mut()) {
+            (true, Some(s)) => s,
+            _ => &mut self.solver,
+        };
+        solver
             .update_q(&q)
-            .and_then(|_| self.solver.update_b(&b))
+            .and_then(|_| solver.update_b(&b))
             .map_err(|e| VerifyError::ReferenceUpdate {
                 reason: e.to_string(),
             })?;
-        // 3. Solve and map the status: only Solved is a success.
-        self.solver.solve();
+        // 2. Solve and map the status.
+        solver.solve();
         self.solves += 1;
-        let sol = &self.solver.solution;
+        let sol = &solver.solution;
         let status = ReferenceStatus::from_clarabel(sol.status);
-        // A reduced-accuracy ending may still be polished into a point that
-        // satisfies every KKT condition, which certifies the unique optimum
-        // of the strictly convex QP; only then does it count as solved.
-        let needs_certificate = match status {
-            ReferenceStatus::Solved => false,
-            ReferenceStatus::AlmostSolved => true,
+        match status {
+            ReferenceStatus::Solved | ReferenceStatus::AlmostSolved => {}
             ReferenceStatus::PrimalInfeasible | ReferenceStatus::AlmostPrimalInfeasible => {
-                return Ok(ReferenceOutcome::Infeasible { status })
+                return Ok(Attempt::Final(ReferenceOutcome::Infeasible { status }))
             }
-            ReferenceStatus::DualInfeasible
-            | ReferenceStatus::AlmostDualInfeasible
-            | ReferenceStatus::MaxIterations
-            | ReferenceStatus::MaxTime
-            | ReferenceStatus::NumericalError
-            | ReferenceStatus::InsufficientProgress
-            | ReferenceStatus::CallbackTerminated
-            | ReferenceStatus::Unsolved
-            | ReferenceStatus::ParameterRowViolated { .. } => {
-                return Ok(ReferenceOutcome::Inconclusive { status })
+            _ => {
+                return Ok(Attempt::Unaccepted {
+                    status,
+                    residuals: KktResiduals::infinite(),
+                })
             }
-        };
-        // 4. Multipliers back in user row order, and the active-set rule.
-        let mut z = DVector::from_column_slice(&sol.x);
+        }
+        // 3. Back to the user's scaling: z = D z_hat, lambda_i = e_i y_i.
+        let z = DVector::from_fn(n, |j, _| self.d[j] * sol.x[j]);
         let mut lambda_full = DVector::zeros(qp.m());
         for (k, &i) in self.rows.iter().enumerate() {
-            lambda_full[i] = sol.z[k];
+            lambda_full[i] = self.e[k] * sol.z[k];
         }
         let iterations = sol.iterations;
+        // 4. The active-set rule on the raw iterate.
         let gz = qp.g() * &z;
         let mut active = Vec::new();
         let mut weak = Vec::new();
@@ -336,49 +475,110 @@ impl<'a> ReferenceSolver<'a> {
                 active.push(i);
                 continue;
             }
-            let scale = Tolerances::row_scale(qp.row_norm(i), rhs[i]);
-            let slack = (rhs[i] - gz[i]) / scale;
-            let lambda = lambda_full[i];
-            if slack <= self.tol.weak_activity && lambda <= self.tol.weak_activity {
+            let slack = (rhs[i] - gz[i]) / row_terms(qp, i, &z, theta).max(f64::MIN_POSITIVE);
+            let force = multiplier_share(qp, i, lambda_full[i], &z, theta, &lambda_full);
+            if slack <= self.tol.weak_activity && force <= self.tol.weak_activity {
                 weak.push(i);
-            } else if lambda > slack {
+            } else if force > slack {
                 active.push(i);
             }
         }
-        let mut active_set = ActiveSet::from_rows(active);
-        let mut weakly_active = ActiveSet::from_rows(weak);
+        let active_set = ActiveSet::from_rows(active);
+        let weakly_active = ActiveSet::from_rows(weak);
         // 5. Polish: the exact KKT point of the identified active set, kept
-        // only when it satisfies every KKT condition.
-        let polished = polish(
+        //    only when it satisfies every KKT condition (scale-relative).
+        if let Some(p) = polish(
             qp,
             theta,
             &lambda_full,
             &active_set,
             &weakly_active,
             &self.tol,
-        );
-        let is_polished = polished.is_some();
-        if needs_certificate && !is_polished {
-            return Ok(ReferenceOutcome::Inconclusive { status });
+        ) {
+            let objective = objective(qp, &p.z, theta);
+            return Ok(Attempt::Final(ReferenceOutcome::Solved(
+                ReferenceSolution {
+                    z: p.z,
+                    lambda_full: p.lambda_full,
+                    active_set: p.active_set,
+                    weakly_active: p.weakly_active,
+                    objective,
+                    iterations,
+                    polished: true,
+                    status,
+                },
+            )));
         }
-        if let Some(p) = polished {
-            z = p.z;
-            lambda_full = p.lambda_full;
-            active_set = p.active_set;
-            weakly_active = p.weakly_active;
+        // 6. Without a polished point the raw iterate must pass the KKT test
+        //    itself, with every passed row and its multiplier; its
+        //    complementarity pairs may reach `agreement` (module docs).
+        let all = ActiveSet::from_rows(self.rows.iter().copied());
+        let lambda_all =
+            DVector::from_iterator(all.len(), all.rows().iter().map(|&r| lambda_full[r]));
+        let residuals = kkt_residuals(qp, theta, &z, &all, &lambda_all);
+        let accepted = status == ReferenceStatus::Solved
+            && residuals.stationarity <= self.tol.kkt
+            && residuals.primal <= self.tol.kkt
+            && residuals.dual <= self.tol.kkt
+            && residuals.complementarity <= self.tol.agreement;
+        if !accepted {
+            return Ok(Attempt::Unaccepted { status, residuals });
         }
-        let objective = qp.objective(&z, theta);
-        Ok(ReferenceOutcome::Solved(ReferenceSolution {
-            z,
-            lambda_full,
-            active_set,
-            weakly_active,
-            objective,
-            iterations,
-            polished: is_polished,
-            status,
-        }))
+        let objective = objective(qp, &z, theta);
+        Ok(Attempt::Final(ReferenceOutcome::Solved(
+            ReferenceSolution {
+                z,
+                lambda_full,
+                active_set,
+                weakly_active,
+                objective,
+                iterations,
+                polished: false,
+                status,
+            },
+        )))
     }
+}
+
+/// The result of one attempt: final, or not accepted (retry, then
+/// `Inaccurate`).
+enum Attempt {
+    Final(ReferenceOutcome),
+    Unaccepted {
+        status: ReferenceStatus,
+        residuals: KktResiduals,
+    },
+}
+
+impl Attempt {
+    fn into_outcome(self) -> ReferenceOutcome {
+        match self {
+            Attempt::Final(o) => o,
+            Attempt::Unaccepted { status, residuals } => ReferenceOutcome::Inconclusive {
+                status: if residuals.max().is_finite() {
+                    ReferenceStatus::Inaccurate { residuals }
+                } else {
+                    status
+                },
+            },
+        }
+    }
+}
+
+/// The scale-free size of row `row`'s multiplier at an iterate with
+/// multipliers `lambda_full` on every row ([`crate::kkt::multiplier_share`]).
+fn multiplier_share(
+    qp: &Mpqp,
+    row: usize,
+    lambda: f64,
+    z: &DVector<f64>,
+    theta: &DVector<f64>,
+    lambda_full: &DVector<f64>,
+) -> f64 {
+    let all = ActiveSet::from_rows(qp.qp_rows());
+    let lambda_all = DVector::from_iterator(all.len(), all.rows().iter().map(|&r| lambda_full[r]));
+    let terms = stationarity_terms(qp, theta, z, &all, &lambda_all);
+    kkt::multiplier_share(qp, row, lambda, &terms)
 }
 
 struct Polished {
@@ -410,7 +610,7 @@ fn polish(
     weak: &ActiveSet,
     tol: &Tolerances,
 ) -> Option<Polished> {
-    let rhs = qp.rhs(theta);
+    let rhs = rhs(qp, theta);
     let mut starts = vec![active.clone()];
     if !weak.is_empty() {
         starts.push(ActiveSet::from_rows(
@@ -424,26 +624,28 @@ fn polish(
                 break;
             };
             if kkt_residuals(qp, theta, &z, &set, &lambda).max() <= tol.kkt {
-                return Some(classify(qp, &rhs, z, &set, &lambda, tol));
+                return Some(classify(qp, theta, &rhs, z, &set, &lambda, tol));
             }
-            // Correct the set: negative multipliers out, violated rows in.
+            // Correct the set: negative multipliers out, violated rows in
+            // (both measured relative to their terms, as in `crate::kkt`).
             let gz = qp.g() * &z;
+            let full = full_multipliers(qp.m(), &set, &lambda);
             let mut next: Vec<usize> = set
                 .rows()
                 .iter()
                 .enumerate()
                 .filter(|&(k, &row)| {
-                    qp.row_kind(row) == RowKind::Equality || !tol.is_dual_infeasible(lambda[k])
+                    qp.row_kind(row) == RowKind::Equality
+                        || lambda[k] >= 0.0
+                        || multiplier_share(qp, row, lambda[k], &z, theta, &full)
+                            <= tol.dual_feasibility
                 })
                 .map(|(_, &row)| row)
                 .collect();
             next.extend((0..qp.m()).filter(|&i| {
                 qp.row_kind(i) == RowKind::Inequality
                     && !set.contains(i)
-                    && tol.is_violated(
-                        rhs[i] - gz[i],
-                        Tolerances::row_scale(qp.row_norm(i), rhs[i]),
-                    )
+                    && gz[i] - rhs[i] > tol.primal_feasibility * row_terms(qp, i, &z, theta)
             }));
             let next = ActiveSet::from_rows(next);
             if next == set {
@@ -467,8 +669,8 @@ fn kkt_point(
 ) -> Option<(DVector<f64>, DVector<f64>)> {
     let n = qp.n();
     let k = set.len();
-    let grad = qp.gradient(theta);
-    let rhs = qp.rhs(theta);
+    let grad = gradient(qp, theta);
+    let rhs = rhs(qp, theta);
     let mut kkt = DMatrix::zeros(n + k, n + k);
     kkt.view_mut((0, 0), (n, n)).copy_from(qp.h());
     let mut b = DVector::zeros(n + k);
@@ -513,6 +715,7 @@ fn kkt_point(
 /// Active and weakly active rows at an exact KKT point (see [`polish`]).
 fn classify(
     qp: &Mpqp,
+    theta: &DVector<f64>,
     rhs: &DVector<f64>,
     z: DVector<f64>,
     set: &ActiveSet,
@@ -524,13 +727,11 @@ fn classify(
     let mut active_rows = Vec::new();
     let mut weak_rows = Vec::new();
     for i in qp.qp_rows() {
-        let on_bound = tol.is_active(
-            rhs[i] - gz[i],
-            Tolerances::row_scale(qp.row_norm(i), rhs[i]),
-        );
-        if qp.row_kind(i) == RowKind::Equality
-            || (set.contains(i) && lambda_full[i] > tol.dual_feasibility)
-        {
+        let on_bound = (rhs[i] - gz[i]).abs() <= tol.active * row_terms(qp, i, &z, theta);
+        let pushes = lambda_full[i] > 0.0
+            && multiplier_share(qp, i, lambda_full[i], &z, theta, &lambda_full)
+                > tol.dual_feasibility;
+        if qp.row_kind(i) == RowKind::Equality || (set.contains(i) && pushes) {
             active_rows.push(i);
         } else if on_bound {
             weak_rows.push(i);

@@ -6,9 +6,13 @@
 //! [`Report::MAX_FAILURES`] per check so that a broken input cannot flood
 //! the output.
 //!
-//! JSON shape (stable, documented in README.md):
+//! A warning is a finding that does not fail the run (a trace that names
+//! another problem than the file, say); it is printed and kept in the JSON.
+//!
+//! JSON shape (stable, documented in docs/verify.md):
 //! `{"ok": bool, "checks": {name: {"checked": n, "failed": k}},
 //!   "failures": [{check, location, message, found, expected}],
+//!   "warnings": [{check, location, message}],
 //!   "worst": {measure: {value, location}}}`.
 
 use std::collections::BTreeMap;
@@ -38,6 +42,14 @@ pub struct Failure {
     pub expected: String,
 }
 
+/// A finding that does not fail the run.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Warning {
+    pub check: String,
+    pub location: String,
+    pub message: String,
+}
+
 /// The largest value of one measure and where it occurred.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Worst {
@@ -51,6 +63,7 @@ pub struct Worst {
 pub struct Report {
     checks: BTreeMap<String, CheckCount>,
     failures: Vec<Failure>,
+    warnings: Vec<Warning>,
     worst: BTreeMap<String, Worst>,
 }
 
@@ -85,6 +98,22 @@ impl Report {
     /// Failures of one check.
     pub fn failures_of<'a>(&'a self, check: &'a str) -> impl Iterator<Item = &'a Failure> + 'a {
         self.failures.iter().filter(move |f| f.check == check)
+    }
+
+    /// Recorded warnings (capped at [`Report::MAX_FAILURES`] per check).
+    pub fn warnings(&self) -> &[Warning] {
+        &self.warnings
+    }
+
+    /// Records a warning: kept and printed, but `ok()` stays true.
+    pub fn warn(&mut self, check: &str, location: impl Into<String>, message: impl Into<String>) {
+        if self.warnings.iter().filter(|w| w.check == check).count() < Self::MAX_FAILURES {
+            self.warnings.push(Warning {
+                check: check.to_string(),
+                location: location.into(),
+                message: message.into(),
+            });
+        }
     }
 
     /// The worst value of one measure.
@@ -164,6 +193,9 @@ impl Report {
                     .cloned(),
             );
         }
+        for w in other.warnings {
+            self.warn(&w.check, w.location, w.message);
+        }
         for (measure, w) in other.worst {
             let location = w.location;
             self.observe(&measure, w.value, || location);
@@ -238,6 +270,13 @@ impl fmt::Display for Report {
                 )?;
             }
         }
+        if !self.warnings.is_empty() {
+            writeln!(f)?;
+            writeln!(f, "warnings")?;
+            for w in &self.warnings {
+                writeln!(f, "  [{}] {}: {}", w.check, w.location, w.message)?;
+            }
+        }
         let total: usize = self.checks.values().map(|c| c.checked).sum();
         let failed: usize = self.checks.values().map(|c| c.failed).sum();
         write!(
@@ -303,7 +342,10 @@ mod tests {
         assert!(a.worst("w").unwrap().value.is_nan());
         let mut clean = Report::new();
         clean.pass("x");
+        clean.warn("x", "trace t", "names another problem");
         assert!(clean.ok());
+        assert_eq!(clean.to_json()["warnings"][0]["location"], "trace t");
+        assert!(clean.to_string().contains("names another problem"));
         assert_eq!(clean.to_json()["ok"], true);
     }
 }

@@ -20,7 +20,7 @@ use empc::lp::{minimize, LpOutcome};
 use empc::{Mpqp, Tolerances};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
-use rand_distr_free::standard_normal;
+pub(crate) use rand_distr_free::standard_normal;
 
 /// How a sample was drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

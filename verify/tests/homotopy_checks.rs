@@ -85,9 +85,10 @@ fn wrong_breakpoint_tau_is_caught() {
     // The same shift with z and lambda recomputed from the step's own law:
     // now the point is the law's, but the added row is past its bound.
     let qp = &file.problem;
-    let hf = empc::kkt::HessianFactor::new(qp);
+    let hf = empc_verify::kkt::HessianFactor::new(qp);
     let law =
-        empc::kkt::affine_law(qp, &hf, &bad.steps[k].active_set, &Tolerances::default()).unwrap();
+        empc_verify::kkt::affine_law(qp, &hf, &bad.steps[k].active_set, &Tolerances::default())
+            .unwrap();
     let theta = bad.theta_at(bad.steps[k].tau_to);
     bad.steps[k].z = law.primal(&theta);
     bad.steps[k].lambda = law.dual(&theta);
@@ -277,5 +278,48 @@ mod oass_traces {
             r.count(check::CONTINUITY).failed + r.count(check::EVENT).failed > 0,
             "{r}"
         );
+    }
+}
+
+#[test]
+fn trace_of_another_problem_is_a_warning() {
+    use empc_verify::{check_trace_origin, TraceOrigin};
+    let (file, mut trace) = traffic_trace();
+    let origin = TraceOrigin {
+        problem: &file.name,
+        allow_interrupted: false,
+    };
+    trace.problem = file.name.clone();
+    let mut report = Report::new();
+    check_trace_origin(&trace, &origin, "t", &mut report);
+    assert!(report.warnings().is_empty(), "{report}");
+    trace.problem = "dblint-N5".into();
+    let mut report = Report::new();
+    check_trace_origin(&trace, &origin, "t", &mut report);
+    assert!(report.ok(), "a name mismatch is not a failure");
+    let w = &report.warnings()[0];
+    assert_eq!(w.check, check::PROBLEM);
+    assert!(w.message.contains("dblint-N5"), "{}", w.message);
+}
+
+#[test]
+fn interrupted_trace_fails_without_a_budget() {
+    use empc_verify::{check_trace_origin, TraceOrigin};
+    let (file, mut trace) = traffic_trace();
+    // Cut the trace after its first step and mark it interrupted: the
+    // points stay optimal, so only the origin check can object.
+    trace.steps.truncate(1);
+    trace.steps[0].event = TraceEvent::Interrupted;
+    let report = verify(&file, &trace);
+    assert!(report.ok(), "{report}");
+    for (allow, failed) in [(false, 1), (true, 0)] {
+        let origin = TraceOrigin {
+            problem: &file.name,
+            allow_interrupted: allow,
+        };
+        let mut report = Report::new();
+        check_trace_origin(&trace, &origin, "t", &mut report);
+        assert_eq!(report.count(check::INTERRUPTED).failed, failed, "{report}");
+        assert_eq!(report.count(check::INTERRUPTED).checked, 1);
     }
 }

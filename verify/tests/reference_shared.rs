@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use empc::kkt::kkt_residuals;
 use empc::{MpqpFile, Tolerances};
+use empc_verify::kkt::kkt_residuals;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
 
 fn shared(dir: &str) -> Vec<PathBuf> {

@@ -22,7 +22,9 @@ use empc_regions::{explore_file, ExploreOptions, Partition};
 use empc_verify::certified::check_partition_certified;
 use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
 use empc_verify::paths::random_oass_traces;
-use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
+use empc_verify::{
+    check_trace, check_trace_origin, ReferenceSolver, Report, TraceOrigin, VerifyError,
+};
 use rayon::prelude::*;
 
 use crate::output::{bad_input, failed, print_json, CliError, EXIT_CHECK_FAILED};
@@ -53,6 +55,10 @@ pub struct VerifyArgs {
     /// Print the report as JSON on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Accept traces that end with an `interrupted` event (produced under a
+    /// change budget); without it such a trace fails.
+    #[arg(long)]
+    pub allow_interrupted: bool,
 }
 
 /// Paths traced when neither --trace nor --paths is given.
@@ -141,6 +147,11 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
                 })?;
                 let mut r = Report::new();
                 check_trace(qp, trace, &tol, solver, label, &mut r)?;
+                let origin = TraceOrigin {
+                    problem: &file.name,
+                    allow_interrupted: args.allow_interrupted,
+                };
+                check_trace_origin(trace, &origin, label, &mut r);
                 if let Some(p) = &partition {
                     check_trace_regions(p, trace, &tol, label, &mut r);
                 }

@@ -1,5 +1,5 @@
 //! Test support: a homotopy tracer built from region laws alone
-//! (`empc::kkt::affine_law`), independent of the online solver, and the
+//! (`empc_verify::kkt::affine_law`), independent of the online solver, and the
 //! shared problem files.
 //!
 //! On a fixed active set A the optimum is affine in tau; the next
@@ -14,9 +14,9 @@
 
 use std::path::PathBuf;
 
-use empc::kkt::{affine_law, HessianFactor};
 use empc::trace::{Trace, TraceEvent, TracePoint, TraceStep, TRACE_FORMAT};
 use empc::{ActiveSet, Mpqp, MpqpFile, RowKind, Tolerances};
+use empc_verify::kkt::{affine_law, HessianFactor};
 use empc_verify::sampling::FeasibleSet;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
 use nalgebra::DVector;
