@@ -21,7 +21,9 @@ use empc_regions::{explore_file, ExploreOptions};
 use empc_verify::certified::check_partition_certified;
 use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
 use empc_verify::paths::random_oass_traces;
-use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
+use empc_verify::{
+    check_trace, check_trace_origin, ReferenceSolver, Report, TraceOrigin, VerifyError,
+};
 use rayon::prelude::*;
 
 use crate::commands::oass::compare_z_ref;
@@ -55,6 +57,10 @@ pub struct VerifyArgs {
     /// Print the report as JSON on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Accept traces that end with an `interrupted` event (produced under a
+    /// change budget); without it such a trace fails.
+    #[arg(long)]
+    pub allow_interrupted: bool,
 }
 
 /// Bounds of --paths and --samples (each path and sample is kept in memory).
@@ -154,6 +160,11 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
                 })?;
                 let mut r = Report::new();
                 check_trace(qp, trace, &tol, solver, label, &mut r)?;
+                let origin = TraceOrigin {
+                    problem: &file.name,
+                    allow_interrupted: args.allow_interrupted,
+                };
+                check_trace_origin(trace, &origin, label, &mut r);
                 if let Some(p) = &partition {
                     check_trace_regions(p, trace, &tol, label, &mut r);
                 }
