@@ -250,38 +250,47 @@ impl PyMpqp {
     fn q(&self) -> usize {
         self.problem().q()
     }
+    /// Hessian H, shape (n, n).
     #[getter(H)]
     fn h<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(arrays::to_py_matrix(py, self.problem().h())?.into_any())
     }
+    /// Linear cost f, shape (n,).
     #[getter]
     fn f<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         arrays::to_py_vector(py, self.problem().f()).into_any()
     }
+    /// Parameter map of the cost F, shape (n, p).
     #[getter(F)]
     fn f_theta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(arrays::to_py_matrix(py, self.problem().f_theta())?.into_any())
     }
+    /// Constraint rows G, shape (m, n).
     #[getter(G)]
     fn g<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(arrays::to_py_matrix(py, self.problem().g())?.into_any())
     }
+    /// Right-hand side w, shape (m,).
     #[getter]
     fn w<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         arrays::to_py_vector(py, self.problem().w()).into_any()
     }
+    /// Parameter map of the right-hand side S, shape (m, p).
     #[getter(S)]
     fn s_theta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(arrays::to_py_matrix(py, self.problem().s_theta())?.into_any())
     }
+    /// Rows of the parameter set theta_A, shape (q, p).
     #[getter(theta_A)]
     fn theta_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(arrays::to_py_matrix(py, self.problem().theta_a())?.into_any())
     }
+    /// Offsets of the parameter set theta_b, shape (q,).
     #[getter]
     fn theta_b<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         arrays::to_py_vector(py, self.problem().theta_b()).into_any()
     }
+    /// Rows of G that hold with equality.
     #[getter]
     fn equalities(&self) -> Vec<usize> {
         self.problem().equalities().to_vec()
