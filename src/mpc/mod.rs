@@ -39,6 +39,7 @@ use crate::error::ProblemError;
 use crate::mpqp::{Mpqp, MpqpData};
 use crate::tolerances::Tolerances;
 
+pub mod dare;
 mod feasible;
 mod fields;
 

@@ -71,7 +71,7 @@ impl OnlineSolver {
             };
         }
         // 3. The auxiliary homotopy in the right-hand side.
-        let (status, changes) = self.run(Budget::unlimited(), None, &mut counters)?;
+        let (status, changes) = self.run(Budget::unlimited(), None, &mut counters, None)?;
         match status {
             Status::Reached => {
                 self.initialized = true;
@@ -79,7 +79,9 @@ impl OnlineSolver {
                 Ok(ColdStart { changes, counters })
             }
             Status::Infeasible { rows, .. } => Err(OassError::Infeasible { rows }),
-            Status::BudgetSpent { .. } => unreachable!("an unlimited budget is never spent"),
+            Status::BudgetSpent { .. } | Status::DeadlinePassed { .. } => {
+                unreachable!("an unlimited budget is never spent")
+            }
         }
     }
 }

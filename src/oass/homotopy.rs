@@ -12,6 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::clock::{Clock, MonotonicClock};
 use super::factorization::KktFactor;
 use super::records::record;
 use super::{
@@ -156,16 +157,42 @@ impl OnlineSolver {
     }
 
     /// Follows the straight line from the current theta to `theta_target`,
-    /// recording every step.
+    /// recording every step. A time limit in `budget` is measured by the
+    /// machine's monotonic clock.
     pub fn homotopy(
         &mut self,
         theta_target: &DVector<f64>,
         budget: Budget,
     ) -> Result<Homotopy, OassError> {
+        let mut clock = budget.max_time.map(|_| MonotonicClock::start());
+        self.homotopy_impl(
+            theta_target,
+            budget,
+            clock.as_mut().map(|c| c as &mut dyn Clock),
+        )
+    }
+
+    /// [`OnlineSolver::homotopy`] with the time limit measured by `clock`
+    /// (read only when `budget.max_time` is set).
+    pub fn homotopy_with_clock(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+        clock: &mut dyn Clock,
+    ) -> Result<Homotopy, OassError> {
+        self.homotopy_impl(theta_target, budget, Some(clock))
+    }
+
+    fn homotopy_impl(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+        clock: Option<&mut dyn Clock>,
+    ) -> Result<Homotopy, OassError> {
         self.begin(theta_target)?;
         let mut steps = Vec::new();
         let mut counters = Counters::default();
-        let (status, changes) = self.run(budget, Some(&mut steps), &mut counters)?;
+        let (status, changes) = self.run(budget, Some(&mut steps), &mut counters, clock)?;
         self.sync_solution();
         Ok(Homotopy {
             steps,
@@ -182,9 +209,34 @@ impl OnlineSolver {
         theta_target: &DVector<f64>,
         budget: Budget,
     ) -> Result<Advance, OassError> {
+        let mut clock = budget.max_time.map(|_| MonotonicClock::start());
+        self.advance_impl(
+            theta_target,
+            budget,
+            clock.as_mut().map(|c| c as &mut dyn Clock),
+        )
+    }
+
+    /// [`OnlineSolver::advance`] with the time limit measured by `clock`
+    /// (read only when `budget.max_time` is set).
+    pub fn advance_with_clock(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+        clock: &mut dyn Clock,
+    ) -> Result<Advance, OassError> {
+        self.advance_impl(theta_target, budget, Some(clock))
+    }
+
+    fn advance_impl(
+        &mut self,
+        theta_target: &DVector<f64>,
+        budget: Budget,
+        clock: Option<&mut dyn Clock>,
+    ) -> Result<Advance, OassError> {
         self.begin(theta_target)?;
         let mut counters = Counters::default();
-        let (status, changes) = self.run(budget, None, &mut counters)?;
+        let (status, changes) = self.run(budget, None, &mut counters, clock)?;
         self.sync_solution();
         Ok(Advance {
             status,
@@ -336,19 +388,43 @@ impl OnlineSolver {
 
     /// The homotopy loop from tau = 0 (the current point) toward the target
     /// data `g1`, `b1`. Returns the status and the number of changes.
+    /// `clock` measures `budget.max_time` (no limit without one).
     pub(super) fn run(
         &mut self,
         budget: Budget,
         mut steps: Option<&mut Vec<Step>>,
         counters: &mut Counters,
+        clock: Option<&mut dyn Clock>,
     ) -> Result<(Status, usize), OassError> {
         let (n, m) = (self.qp.n(), self.qp.m());
         let max_steps = self.options.max_steps.unwrap_or(10 * (m + n) + 10);
         let rotations_before = self.factor.rotations();
         self.clear_chain();
+        // The deadline: the clock is read at the start and between steps.
+        let mut deadline = match (budget.max_time, clock) {
+            (Some(limit), Some(clock)) => {
+                let start = clock.elapsed();
+                Some((clock, start, limit))
+            }
+            _ => None,
+        };
         let mut tau = 0.0_f64;
         let mut changes = 0usize;
+        let mut iterations = 0usize;
         let status = loop {
+            // 0. Time budget, between steps: stop where the last step ended
+            //    (optimal there for the active set in force).
+            if iterations > 0 {
+                if let Some((clock, start, limit)) = deadline.as_mut() {
+                    if clock.elapsed().saturating_sub(*start) >= *limit {
+                        record(&mut steps, || {
+                            self.step_record(tau, tau, Event::Interrupted, None, None)
+                        });
+                        break Status::DeadlinePassed { at_tau: tau };
+                    }
+                }
+            }
+            iterations += 1;
             counters.steps += 1;
             if counters.steps > max_steps {
                 return Err(OassError::StepLimit { steps: max_steps });

@@ -25,16 +25,24 @@
 //!   principal pivoting, which is finite for the positive definite
 //!   `G_D H^-1 G_D'` of linearly independent degenerate rows D). A step cap
 //!   ends any remaining cycle with an error instead of a hang.
-//! - Interruption: [`Budget`] caps the active-set changes of one call; the
-//!   point reached is optimal for theta(tau) and the next call may aim
-//!   anywhere.
+//! - Interruption: [`Budget`] caps the active-set changes of one call and,
+//!   optionally, its wall-clock time (a deadline per call, such as the
+//!   real-time driver's sample interval), read from a [`clock::Clock`]
+//!   between steps; the point reached is optimal for theta(tau) and the
+//!   next call may aim anywhere.
 //! - Cold start: a homotopy from an auxiliary QP (see [`cold_start`]).
+//! - Baseline: the paper's "traditional" primal active-set method, started
+//!   cold from a phase-1 point for every QP ([`primal`]).
 
+pub mod clock;
 pub mod cold_start;
 pub mod factorization;
 pub mod homotopy;
+pub mod primal;
 mod records;
 pub mod sequence;
+
+use std::time::Duration;
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -44,6 +52,7 @@ use crate::active_set::ActiveSet;
 use crate::error::ProblemError;
 use crate::trace::{Trace, TraceEvent, TracePoint, TraceStep, TRACE_FORMAT};
 
+pub use clock::{Clock, MonotonicClock, TickClock};
 pub use cold_start::{cold_solve, ColdStart};
 pub use homotopy::OnlineSolver;
 
@@ -74,17 +83,40 @@ impl Solution {
 /// What one call may spend: an input, never mixed with the count used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Budget {
-    /// Largest number of active-set changes; `None` for no limit.
+    /// Largest number of active-set changes; `None` for no limit. Checked
+    /// before each change: the call stops at the blocking point.
     pub max_changes: Option<usize>,
+    /// Wall-clock time of one call; `None` for no limit. Checked between
+    /// steps (after the first, so that every call makes progress): the call
+    /// stops at the point the last step reached.
+    pub max_time: Option<Duration>,
 }
 
 impl Budget {
     pub fn unlimited() -> Self {
-        Self { max_changes: None }
+        Self {
+            max_changes: None,
+            max_time: None,
+        }
     }
     pub fn changes(k: usize) -> Self {
         Self {
             max_changes: Some(k),
+            max_time: None,
+        }
+    }
+    /// A deadline only.
+    pub fn time(limit: Duration) -> Self {
+        Self {
+            max_changes: None,
+            max_time: Some(limit),
+        }
+    }
+    /// This budget with a deadline as well.
+    pub fn with_time(self, limit: Duration) -> Self {
+        Self {
+            max_time: Some(limit),
+            ..self
         }
     }
 }
@@ -101,6 +133,8 @@ pub enum Status {
     Infeasible { at_tau: f64, rows: Vec<usize> },
     /// The change budget ran out at `at_tau`.
     BudgetSpent { at_tau: f64 },
+    /// The time budget ran out; the last step ended at `at_tau`.
+    DeadlinePassed { at_tau: f64 },
 }
 
 /// What ends a step.

@@ -4,7 +4,9 @@
 //! ([`scenario`]) and the closed loop of plant and MPC controller
 //! ([`closed_loop`]).
 
+pub mod baselines;
 pub mod closed_loop;
+pub mod formulations;
 pub mod network;
 pub mod paper;
 pub mod plant;

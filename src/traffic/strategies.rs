@@ -212,7 +212,7 @@ impl MpcController {
             .map_err(|e| Self::map_err(cycle, e))?;
         match adv.status {
             Status::Reached => Ok((adv.changes, true)),
-            Status::BudgetSpent { .. } => Ok((adv.changes, false)),
+            Status::BudgetSpent { .. } | Status::DeadlinePassed { .. } => Ok((adv.changes, false)),
             Status::Infeasible { .. } => Err(TrafficError::Infeasible { cycle }),
         }
     }
