@@ -53,7 +53,7 @@ fn a_disk_full_run_leaves_the_previous_partition_intact() {
         before,
         "the old partition changed"
     );
-    let located = empc(&["locate", partition.to_str().unwrap(), "--theta", "0"]);
+    let located = empc(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(
         located.code, 0,
         "the old partition no longer parses: {}",
@@ -86,8 +86,8 @@ fn an_output_equal_to_an_input_is_refused() {
     let t = trace.to_str().unwrap();
     for args in [
         vec!["regions", p, "-o", p],
-        vec!["oass", p, "--from", "0", "--to", "0.5", "--trace", p],
-        vec!["plot", part, "--trace", t, "-o", t],
+        vec!["oass", p, "--from", "0,0", "--to", "0.5,0", "--trace", p],
+        vec!["html", part, "--trace", t, "-o", t],
         vec!["html", part, "-o", part],
     ] {
         let run = empc(&args);
@@ -115,7 +115,6 @@ fn every_command_creates_missing_parent_directories() {
     let new = |name: &str| dir.join("new").join(name).join("out");
     let outputs = [
         ("regions", new("regions").with_extension("json")),
-        ("plot", new("plot").with_extension("png")),
         ("html", new("html").with_extension("html")),
         ("oass", new("oass").with_extension("json")),
         ("example", new("example").with_extension("json")),
@@ -125,9 +124,8 @@ fn every_command_creates_missing_parent_directories() {
         let o = out.to_str().unwrap();
         let args: Vec<&str> = match *command {
             "regions" => vec!["regions", p, "-o", o],
-            "plot" => vec!["plot", part, "-o", o],
             "html" => vec!["html", part, "-o", o],
-            "oass" => vec!["oass", p, "--from", "0", "--to", "0.5", "--trace", o],
+            "oass" => vec!["oass", p, "--from", "0,0", "--to", "0.5,0", "--trace", o],
             "example" => vec![
                 "example",
                 "traffic2d",

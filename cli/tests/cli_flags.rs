@@ -126,7 +126,7 @@ fn cases(dir: &Path) -> Vec<Case> {
         },
         Case {
             command: vec!["oass"],
-            base: vec![pair("--from", "-0.9"), pair("--to", "0.9")],
+            base: vec![pair("--from", "-0.9,0"), pair("--to", "0.9,0")],
             positional: vec![problem.clone()],
             numeric: vec!["--max-changes"],
             other: vec![
@@ -235,14 +235,14 @@ fn cases(dir: &Path) -> Vec<Case> {
         },
         Case {
             command: vec!["solve"],
-            base: vec![pair("--theta", "0")],
+            base: vec![pair("--theta", "0,0")],
             positional: vec![problem.clone()],
             numeric: vec![],
             other: vec!["--theta"],
         },
         Case {
             command: vec!["locate"],
-            base: vec![pair("--theta", "0")],
+            base: vec![pair("--theta", "0,0")],
             positional: vec![partition.clone()],
             numeric: vec![],
             other: vec!["--theta"],

@@ -93,7 +93,7 @@ fn a_partition_given_as_a_problem_or_a_trace_gets_a_hint() {
     assert!(!line.contains("invalid type"), "{line}");
     assert!(hint(&run).unwrap().contains("`--partition`"));
     // And a problem where a partition is expected.
-    let run = empc(&["locate", problem.to_str().unwrap(), "--theta", "0"]);
+    let run = empc(&["locate", problem.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(run.code, 2);
     assert!(
         hint(&run).unwrap().contains("a problem file"),
@@ -125,7 +125,7 @@ fn nan_in_a_partition_is_named_as_written() {
         .unwrap()
         .replace("\"NAN_HERE\"", "NaN");
     let path = write(&dir, "nan-partition.json", &bad);
-    let run = empc(&["locate", path.to_str().unwrap(), "--theta", "0"]);
+    let run = empc(&["locate", path.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(line.contains("nan-partition.json"), "{line}");
@@ -159,12 +159,12 @@ fn a_wrong_parameter_length_reads_the_same_in_solve_locate_and_oass() {
     let dir = work_dir("msg_theta_len");
     let (problem, partition) = tiny_with_partition(&dir);
     let (problem, partition) = (problem.to_str().unwrap(), partition.to_str().unwrap());
-    let wording = "wrong length (expected 1 entry, the problem's parameter count p, found 2)";
+    let wording = "wrong length (expected 2 entries, the problem's parameter count p, found 3)";
     for (args, flag) in [
-        (vec!["solve", problem, "--theta", "0,0"], "--theta"),
-        (vec!["locate", partition, "--theta", "0,0"], "--theta"),
+        (vec!["solve", problem, "--theta", "0,0,0"], "--theta"),
+        (vec!["locate", partition, "--theta", "0,0,0"], "--theta"),
         (
-            vec!["oass", problem, "--from", "0,0", "--to", "0.5"],
+            vec!["oass", problem, "--from", "0,0,0", "--to", "0.5,0"],
             "--from",
         ),
     ] {
@@ -185,7 +185,7 @@ fn unknown_keys_warn_everywhere_and_a_near_miss_gets_did_you_mean() {
     for args in [
         vec!["info", p],
         vec!["regions", p],
-        vec!["solve", p, "--theta", "0"],
+        vec!["solve", p, "--theta", "0,0"],
         vec!["verify", p, "--paths", "1", "--samples", "10"],
     ] {
         let run = empc(&args);
@@ -285,7 +285,7 @@ fn a_problem_infeasible_everywhere_exits_2_from_every_command() {
         vec!["info", p],
         vec!["regions", p],
         vec!["verify", p],
-        vec!["oass", p, "--from", "0", "--to", "0.5"],
+        vec!["oass", p, "--from", "0,0", "--to", "0.5,0"],
     ] {
         let run = empc(&args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
@@ -309,15 +309,15 @@ fn an_incomplete_path_exits_1() {
     let dir = work_dir("exit_incomplete_path");
     let path = write(&dir, "tiny.json", &tiny().to_string());
     let p = path.to_str().unwrap();
-    let run = empc(&["oass", p, "--from", "-0.9", "--to", "0.9"]);
+    let run = empc(&["oass", p, "--from", "-0.9,0", "--to", "0.9,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let run = empc(&[
         "oass",
         p,
         "--from",
-        "-0.9",
+        "-0.9,0",
         "--to",
-        "0.9",
+        "0.9,0",
         "--max-changes",
         "1",
     ]);
@@ -348,7 +348,7 @@ fn html_trace_takes_one_value_per_flag() {
 fn sequence(dir: &std::path::Path, z_shift: f64) -> std::path::PathBuf {
     let mut v = tiny();
     let thetas = [-0.9, -0.3, 0.2, 0.8];
-    v["thetas"] = json!(thetas.iter().map(|t| vec![*t]).collect::<Vec<_>>());
+    v["thetas"] = json!(thetas.iter().map(|t| vec![*t, 0.0]).collect::<Vec<_>>());
     // The exact optimum of `tiny`: z = clip(-2 theta, 2 theta) at 1.
     v["z_ref"] = json!(thetas
         .iter()
@@ -410,7 +410,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
     let dir = work_dir("flags_solve_all");
     let path = write(&dir, "tiny.json", &tiny().to_string());
     let p = path.to_str().unwrap();
-    let run = empc(&["solve", p, "--theta", "-0.9"]);
+    let run = empc(&["solve", p, "--theta", "-0.9,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let lambda = run
         .stdout
@@ -421,7 +421,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
         lambda.contains("{0: 0.8}") && lambda.contains("--all"),
         "{lambda}"
     );
-    let run = empc(&["solve", p, "--theta", "-0.9", "--all"]);
+    let run = empc(&["solve", p, "--theta", "-0.9,0", "--all"]);
     let lambda = run
         .stdout
         .lines()
@@ -434,7 +434,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
 fn locate_prints_readable_numbers() {
     let dir = work_dir("flags_locate");
     let (_, partition) = tiny_with_partition(&dir);
-    let run = empc(&["locate", partition.to_str().unwrap(), "--theta", "0.1"]);
+    let run = empc(&["locate", partition.to_str().unwrap(), "--theta", "0.1,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let z = run.stdout.lines().find(|l| l.starts_with("z ")).unwrap();
     assert!(z.ends_with("[-0.2, 0.2]"), "{z}");
@@ -451,7 +451,8 @@ fn every_flag_has_help_text() {
         let lines: Vec<&str> = run.stdout.lines().collect();
         for (k, line) in lines.iter().enumerate() {
             let t = line.trim();
-            if !t.starts_with('-') {
+            // Flags only, not the `- value: meaning` lines of possible values.
+            if !t.starts_with('-') || t.starts_with("- ") {
                 continue;
             }
             // `--flag <V>  help [default: x]`, or the help on the next line.

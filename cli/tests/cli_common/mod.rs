@@ -47,8 +47,9 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
-/// min 1/2|z|^2 + theta (z1 - z2) s.t. z <= 1, theta in [-1, 1]: two
-/// variables, one parameter, three regions.
+/// min 1/2|z|^2 + 2 theta1 (z1 - z2) s.t. z <= 1, theta in [-1, 1]^2:
+/// two variables, two parameters (the second has no effect, so that the
+/// pictures have a plane), three regions.
 pub fn tiny() -> Value {
     json!({
         "format": "mpqp-v1",
@@ -56,12 +57,12 @@ pub fn tiny() -> Value {
         "description": "test problem",
         "H": [[1.0, 0.0], [0.0, 1.0]],
         "f": [0.0, 0.0],
-        "F": [[2.0], [-2.0]],
+        "F": [[2.0, 0.0], [-2.0, 0.0]],
         "G": [[1.0, 0.0], [0.0, 1.0]],
         "w": [1.0, 1.0],
-        "S": [[0.0], [0.0]],
-        "theta_A": [[1.0], [-1.0]],
-        "theta_b": [1.0, 1.0]
+        "S": [[0.0, 0.0], [0.0, 0.0]],
+        "theta_A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+        "theta_b": [1.0, 1.0, 1.0, 1.0]
     })
 }
 
@@ -70,7 +71,7 @@ pub fn contradictory() -> Value {
     let mut v = tiny();
     v["G"] = json!([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]]);
     v["w"] = json!([1.0, 1.0, -1.0, -1.0]);
-    v["S"] = json!([[0.0], [0.0], [0.0], [0.0]]);
+    v["S"] = json!([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]);
     v
 }
 
@@ -88,16 +89,16 @@ pub fn tiny_with_partition(dir: &Path) -> (PathBuf, PathBuf) {
     (problem, partition)
 }
 
-/// An OASS trace of `tiny` from theta = -0.9 to 0.9 in `dir`.
+/// An OASS trace of `tiny` from theta = (-0.9, 0) to (0.9, 0) in `dir`.
 pub fn tiny_trace(dir: &Path, problem: &Path) -> PathBuf {
     let trace = dir.join("tiny-trace.json");
     let run = empc(&[
         "oass".as_ref(),
         problem.as_os_str(),
         "--from".as_ref(),
-        "-0.9".as_ref(),
+        "-0.9,0".as_ref(),
         "--to".as_ref(),
-        "0.9".as_ref(),
+        "0.9,0".as_ref(),
         "--trace".as_ref(),
         trace.as_os_str(),
     ]);
