@@ -26,6 +26,8 @@
 pub mod active_set;
 pub mod error;
 pub mod examples;
+#[cfg(feature = "generators")]
+pub mod generators;
 pub mod kkt;
 pub mod lp;
 pub mod mpc;
