@@ -63,10 +63,20 @@ fn regions_json_then_locate() {
         .keys()
         .map(|k| k.as_str())
         .collect();
-    assert_eq!(keys.len(), 5, "{keys:?}");
-    for key in ["regions", "seconds", "lps", "qps", "threads"] {
+    assert_eq!(keys.len(), 7, "{keys:?}");
+    for key in [
+        "regions",
+        "seconds",
+        "lps",
+        "qps",
+        "threads",
+        "unresolved",
+        "complete",
+    ] {
         assert!(summary.get(key).is_some(), "{key}");
     }
+    assert_eq!(summary["unresolved"], 0);
+    assert_eq!(summary["complete"], true);
     // theta = (2, 0): row 0 active, z = (1, 0), lambda_0 = theta_1 - 1 = 1.
     let out = empc(&[
         "locate",
@@ -102,5 +112,160 @@ fn bad_input_exits_2_naming_the_field() {
     let out = empc(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("format"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
+    // z = min(theta, 0.1) on [-0.3, 0.3]^2: with --min-radius 0.15 only the
+    // quadrant of radius 0.2 counts; the probes beyond its facets find the
+    // radius-0.1 quadrants, which do not, so those facets stay unresolved.
+    // Before: exit 0, "unresolved 2" in the text only.
+    let dir = scratch("incomplete");
+    let problem_path = dir.join("clip.json");
+    let mut small = problem();
+    small["w"] = json!([0.1, 0.1]);
+    small["theta_b"] = json!([0.3, 0.3, 0.3, 0.3]);
+    std::fs::write(&problem_path, small.to_string()).unwrap();
+    let partition_path = dir.join("partition.json");
+    let (problem_arg, partition_arg) = (
+        problem_path.to_str().unwrap(),
+        partition_path.to_str().unwrap(),
+    );
+    let args = [
+        "regions",
+        problem_arg,
+        "--min-radius",
+        "0.15",
+        "-o",
+        partition_arg,
+    ];
+    let out = empc(&args);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("unresolved facet") && stderr.contains("region 0 facet"),
+        "{stderr}"
+    );
+    assert!(
+        !partition_path.exists(),
+        "no file without --allow-incomplete"
+    );
+    let mut allowed = args.to_vec();
+    allowed.extend(["--allow-incomplete", "--json"]);
+    let out = empc(&allowed);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["complete"], false);
+    assert!(summary["unresolved"].as_u64().unwrap() > 0);
+    let written: Value =
+        serde_json::from_str(&std::fs::read_to_string(&partition_path).unwrap()).unwrap();
+    assert!(!written["incomplete"]["unresolved"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    let out = empc(&["locate", partition_arg, "--theta", "0,0"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("INCOMPLETE"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn ill_conditioned_h_exits_2_with_the_reason() {
+    // H = R diag(1, 1e-12) R' for a rotation R: positive definite, but the
+    // laws would lose 12 digits. Before: 2 regions, 4 unresolved facets, exit 0.
+    let (c, s) = (0.6_f64, 0.8_f64);
+    let (l1, l2) = (1.0, 1e-12);
+    let h = [
+        [c * c * l1 + s * s * l2, c * s * (l1 - l2)],
+        [c * s * (l1 - l2), s * s * l1 + c * c * l2],
+    ];
+    let dir = scratch("cond");
+    let mut bad = problem();
+    bad["H"] = json!(h);
+    let path = dir.join("cond.json");
+    std::fs::write(&path, bad.to_string()).unwrap();
+    let out = empc(&["regions", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("condition number") && stderr.contains("`H`"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn generators_are_seeded_and_deterministic() {
+    let dir = scratch("gen");
+    let write = |args: &[&str], name: &str| -> String {
+        let path = dir.join(name);
+        let mut all = args.to_vec();
+        all.extend(["-o", path.to_str().unwrap()]);
+        let out = empc(&all);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(&path).unwrap()
+    };
+    let random = [
+        "example",
+        "random",
+        "--variables",
+        "5",
+        "--rows",
+        "12",
+        "--parameters",
+        "3",
+    ];
+    let a = write(&[&random[..], &["--seed", "3"]].concat(), "a.json");
+    let b = write(&[&random[..], &["--seed", "3"]].concat(), "b.json");
+    let c = write(&[&random[..], &["--seed", "4"]].concat(), "c.json");
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let doc: Value = serde_json::from_str(&a).unwrap();
+    assert_eq!(doc["G"].as_array().unwrap().len(), 12 + 10);
+    assert_eq!(doc["meta"]["seed"], 3);
+    let mpc = [
+        "example",
+        "mpc",
+        "--states",
+        "3",
+        "--inputs",
+        "2",
+        "--horizon",
+        "2",
+        "--seed",
+        "9",
+    ];
+    let m1 = write(&mpc, "m1.json");
+    assert_eq!(m1, write(&mpc, "m2.json"));
+    let doc: Value = serde_json::from_str(&m1).unwrap();
+    assert_eq!(doc["meta"]["A"].as_array().unwrap().len(), 3);
+    // Both enumerate cleanly.
+    for name in ["a.json", "m1.json"] {
+        let path = dir.join(name);
+        let out = empc(&["regions", path.to_str().unwrap(), "--json"]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = empc(&[
+        "example",
+        "random",
+        "--variables",
+        "0",
+        "-o",
+        dir.join("z.json").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("variables"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -21,7 +21,7 @@ use empc::kkt::HessianFactor;
 use empc::{ActiveSet, Mpqp, RowKind};
 
 use crate::error::RegionsError;
-use crate::explore::{map_all, probe_point, Collector, ExploreOptions, Progress};
+use crate::explore::{map_all, probe_point, Collector, ExploreOptions, Explored, Progress};
 use crate::lp::{self, LpOutcome};
 use crate::partition::ExploreStats;
 use crate::polytope::RowOrigin;
@@ -39,7 +39,7 @@ pub(crate) fn enumerate(
     options: &ExploreOptions,
     start: &Instant,
     progress: &mut (dyn FnMut(Progress) + Send),
-) -> Result<(Vec<CriticalRegion>, ExploreStats), RegionsError> {
+) -> Result<Explored, RegionsError> {
     let tol = &options.tolerances;
     let parallel = options.threads != 1;
     let hf = HessianFactor::new(qp);
@@ -115,7 +115,9 @@ pub(crate) fn enumerate(
         r.neighbors = n;
         regions.push(r);
     }
-    Ok((regions, stats))
+    // The combinatorial enumeration tests every active set: no facet is
+    // crossed, so none is left unresolved.
+    Ok((regions, stats, Vec::new()))
 }
 
 fn test(

@@ -16,10 +16,18 @@ pub enum RegionsError {
     #[error("the feasible parameter set is empty: no theta in theta_A theta <= theta_b gives a feasible QP")]
     EmptyFeasibleSet,
     /// The cold-start QP failed at a point where the QP is feasible.
-    #[error(
-        "the QP solve failed at theta = {theta:?} (degenerate cycling or dependent equality rows)"
-    )]
-    QpFailed { theta: Vec<f64> },
+    #[error("the QP solve failed at theta = {theta:?}: {reason}")]
+    QpFailed { theta: Vec<f64>, reason: String },
+    /// The feasible parameter set has an interior, yet no region was found.
+    #[error("no full-dimensional region found although the feasible parameter set has an interior (lifted Chebyshev radius {radius:.3e} at theta = {center:?}): {reason}")]
+    NoRegion {
+        radius: f64,
+        center: Vec<f64>,
+        reason: String,
+    },
+    /// The problem is too badly scaled or conditioned to enumerate accurately.
+    #[error("field `{field}`: the explorer cannot enumerate this problem accurately: {reason}")]
+    Inaccurate { field: &'static str, reason: String },
     /// The exploration found more regions than `ExploreOptions::max_regions`.
     #[error("more than {limit} regions (option `max_regions`)")]
     TooManyRegions { limit: usize },

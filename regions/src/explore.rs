@@ -2,6 +2,9 @@
 //! (Tondel, Johansen, Bemporad 2003; Spjotvold et al. 2006 on the
 //! facet-to-facet property).
 //!
+//! 0. Preconditioning ([`crate::precondition`]): the rows of `[G w S]` are
+//!    scaled to unit norm of `[G_i S_i]` and H's conditioning is judged; the
+//!    multipliers are mapped back to the user's rows at the end.
 //! 1. A first region at a point of the feasible parameter set: the
 //!    Chebyshev center of the lifted set `{(theta, z)}`, else a fixed
 //!    schedule of probes around it; at each probe a cold QP solve gives a
@@ -38,8 +41,9 @@ use empc::{ActiveSet, Mpqp, MpqpFile, Tolerances};
 use crate::combinatorial;
 use crate::error::RegionsError;
 use crate::lp;
-use crate::partition::{ExploreStats, Partition};
+use crate::partition::{ExploreStats, Incomplete, Partition, UnresolvedFacet};
 use crate::polytope::{Facet, RowOrigin, RADIUS_CAP};
+use crate::precondition::precondition;
 use crate::qp::{self, QpOutcome};
 use crate::region::{BuiltRegion, CriticalRegion};
 
@@ -116,11 +120,12 @@ pub fn explore_file(
         });
     }
     let start = Instant::now();
+    // 0. Precondition: unit rows of [G S]; H's conditioning judged.
+    let scaled = precondition(&file.problem, &options.tolerances)?;
+    let qp = &scaled.problem;
     let run = |progress: &mut (dyn FnMut(Progress) + Send)| match options.algorithm {
-        Algorithm::Graph => graph(&file.problem, options, &start, progress),
-        Algorithm::Combinatorial => {
-            combinatorial::enumerate(&file.problem, options, &start, progress)
-        }
+        Algorithm::Graph => graph(qp, options, &start, progress),
+        Algorithm::Combinatorial => combinatorial::enumerate(qp, options, &start, progress),
     };
     // One thread runs in the caller without a pool (no start-up cost on the
     // tiny problems); otherwise a pool of the requested size.
@@ -136,7 +141,10 @@ pub fn explore_file(
             })?;
         (pool.current_num_threads(), pool.install(|| run(progress)))
     };
-    let (regions, mut stats) = result?;
+    let (mut regions, mut stats, unresolved) = result?;
+    for r in &mut regions {
+        scaled.unscale(r);
+    }
     stats.seconds = start.elapsed().as_secs_f64();
     stats.threads = threads;
     stats.algorithm = options.algorithm.name().to_string();
@@ -145,6 +153,7 @@ pub fn explore_file(
         problem: file.clone(),
         regions,
         stats,
+        incomplete: (!unresolved.is_empty()).then_some(Incomplete { unresolved }),
     })
 }
 
@@ -215,6 +224,9 @@ pub(crate) fn map_all<T: Sync, R: Send>(
     }
 }
 
+/// Regions, work counts and the facets left unresolved.
+pub(crate) type Explored = (Vec<CriticalRegion>, ExploreStats, Vec<UnresolvedFacet>);
+
 /// What lies beyond one facet.
 enum Crossing {
     Boundary,
@@ -236,15 +248,16 @@ fn graph(
     options: &ExploreOptions,
     start: &Instant,
     progress: &mut (dyn FnMut(Progress) + Send),
-) -> Result<(Vec<CriticalRegion>, ExploreStats), RegionsError> {
+) -> Result<Explored, RegionsError> {
     let tol = &options.tolerances;
     let parallel = options.threads != 1;
+    let mut unresolved = Vec::new();
     let hf = HessianFactor::new(qp);
     let mut stats = ExploreStats::default();
     let first = first_region(qp, &hf, tol, &mut stats)?;
     let mut collector = Collector::new();
     let Some(first) = first else {
-        return Ok((Vec::new(), stats));
+        return Ok((Vec::new(), stats, Vec::new()));
     };
     stats.lps += first.lps;
     let (id, _) = collector.add(first, tol);
@@ -273,6 +286,11 @@ fn graph(
                     Crossing::Known(id) => Some(id),
                     Crossing::Unresolved => {
                         stats.unresolved_facets += 1;
+                        unresolved.push(UnresolvedFacet {
+                            region: rid,
+                            row: k,
+                            origin: collector.built[rid].region.polytope.origins[k],
+                        });
                         None
                     }
                     Crossing::New(b) => {
@@ -290,6 +308,11 @@ fn graph(
                 };
                 collector.built[rid].region.neighbors[k] = neighbor;
             }
+        }
+        // The layer's regions are closed: their facet points are no longer
+        // needed (memory: a few hundred bytes a facet).
+        for &rid in &frontier {
+            collector.built[rid].facets = Vec::new();
         }
         // 3. Parallel: facets of the new regions (the tail of the list).
         let fresh = &mut collector.built[first_new..];
@@ -309,6 +332,7 @@ fn graph(
     Ok((
         collector.built.into_iter().map(|b| b.region).collect(),
         stats,
+        unresolved,
     ))
 }
 
@@ -380,7 +404,7 @@ fn cross(
         let start = Some((region.primal(&probe), region.active_set.clone()));
         let sol = match qp::solve_from(qp, hf, &probe, start, tol) {
             QpOutcome::Infeasible => return (Crossing::Boundary, work),
-            QpOutcome::Failed => continue,
+            QpOutcome::Failed(_) => continue,
             QpOutcome::Optimal(sol) => sol,
         };
         for candidate in candidates_from_solution(qp, &sol, tol) {
@@ -502,7 +526,7 @@ fn first_region(
     let p = qp.p();
     let (a, b) = qp.lifted_feasible_set();
     stats.lps += 1;
-    let Some(lifted) = lifted_center(&a, &b, p, tol) else {
+    let Some((lifted, lifted_radius)) = lifted_center(&a, &b, p, tol) else {
         return Err(RegionsError::EmptyFeasibleSet);
     };
     let (theta_center, theta_radius) = if qp.q() > 0 {
@@ -526,7 +550,7 @@ fn first_region(
         let norm = d.norm().max(f64::MIN_POSITIVE);
         directions.push(d / norm);
     }
-    let mut failed_at = None;
+    let mut failed_at: Option<(DVector<f64>, String)> = None;
     for &fraction in &START_FRACTIONS {
         let base = &lifted + (&theta_center - &lifted) * fraction;
         for &offset in &START_OFFSETS {
@@ -539,8 +563,8 @@ fn first_region(
                 let sol = match qp::solve(qp, hf, &probe, tol) {
                     QpOutcome::Optimal(sol) => sol,
                     QpOutcome::Infeasible => continue,
-                    QpOutcome::Failed => {
-                        failed_at = Some(probe.clone());
+                    QpOutcome::Failed(why) => {
+                        failed_at = Some((probe.clone(), why.to_string()));
                         continue;
                     }
                 };
@@ -558,24 +582,35 @@ fn first_region(
             }
         }
     }
-    if let Some(theta) = failed_at {
+    if let Some((theta, reason)) = failed_at {
         return Err(RegionsError::QpFailed {
             theta: theta.iter().copied().collect(),
+            reason,
         });
     }
-    // Feasible, but no probe found a full-dimensional region: the feasible
-    // parameter set has no interior (equality rows pinning theta, say).
+    // Feasible, but no probe found a full-dimensional region. Correct when
+    // the feasible parameter set has no interior (equality rows pinning
+    // theta, say); an error when it has one.
+    if tol.is_full_dimensional(lifted_radius) {
+        return Err(RegionsError::NoRegion {
+            radius: lifted_radius,
+            center: lifted.iter().copied().collect(),
+            reason: "every probe's optimal active set gave an empty or lower-dimensional region"
+                .into(),
+        });
+    }
     Ok(None)
 }
 
-/// The theta part of the lifted set's Chebyshev center, the ball taken in
-/// theta only (z fixed), rows scaled by the norm of their theta part.
+/// The theta part of the lifted set's Chebyshev center and its radius, the
+/// ball taken in theta only (z fixed), rows scaled by the norm of their
+/// theta part.
 fn lifted_center(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
     p: usize,
     tol: &Tolerances,
-) -> Option<DVector<f64>> {
+) -> Option<(DVector<f64>, f64)> {
     let (m, d) = a.shape();
     let mut ext = DMatrix::zeros(m + 1, d + 1);
     let mut rhs = DVector::zeros(m + 1);
@@ -599,7 +634,7 @@ fn lifted_center(
     c[d] = -1.0;
     match lp::minimize(&c, &ext, &rhs, tol.lp_feasibility) {
         lp::LpOutcome::Optimal { x, .. } if x[d] >= -tol.lp_feasibility => {
-            Some(x.rows(0, p).into_owned())
+            Some((x.rows(0, p).into_owned(), x[d].max(0.0)))
         }
         _ => None,
     }

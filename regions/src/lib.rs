@@ -10,6 +10,7 @@
 //! |---|---|
 //! | [`lp`] | dense simplex on the dual, tuned for LPs with few variables |
 //! | [`polytope`] | `Polytope` with row origins: Chebyshev ball, facets, redundancy, 2D vertices |
+//! | [`precondition`] | unit rows of `[G w S]` before enumeration, H's conditioning, multipliers mapped back |
 //! | [`qp`] | cold-start primal active-set QP solve at one theta |
 //! | [`region`] | `CriticalRegion` of an active set: law and polytope |
 //! | [`explore`] | graph (facet-stepping) exploration, rayon over the frontier |
@@ -30,11 +31,12 @@ pub mod explore;
 pub mod lp;
 pub mod partition;
 pub mod polytope;
+pub mod precondition;
 pub mod qp;
 pub mod region;
 
 pub use error::RegionsError;
 pub use explore::{explore, explore_file, Algorithm, ExploreOptions, Progress};
-pub use partition::{ExploreStats, Partition, PARTITION_FORMAT};
+pub use partition::{ExploreStats, Incomplete, Partition, UnresolvedFacet, PARTITION_FORMAT};
 pub use polytope::{Facet, Polytope, RowOrigin};
 pub use region::CriticalRegion;

@@ -73,6 +73,89 @@ pub struct Partition {
     pub problem: MpqpFile,
     pub regions: Vec<CriticalRegion>,
     pub stats: ExploreStats,
+    /// `Some` when the exploration left facets unresolved: regions beyond
+    /// them may be missing. Written as the top-level `incomplete` key.
+    pub incomplete: Option<Incomplete>,
+}
+
+/// A facet across which the explorer found no neighbour and no boundary of
+/// the feasible parameter set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnresolvedFacet {
+    /// The region's id.
+    pub region: usize,
+    /// The facet's row in the region's polytope.
+    pub row: usize,
+    /// The facet row's origin, in the problem's indices.
+    #[serde(with = "origin_json")]
+    pub origin: RowOrigin,
+}
+
+/// `RowOrigin` in the file's spelling (`{"primal": 3}`), as in `origins`.
+mod origin_json {
+    use super::{OriginJson, RowOrigin};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(o: &RowOrigin, s: S) -> Result<S::Ok, S::Error> {
+        OriginJson::from(*o).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<RowOrigin, D::Error> {
+        Ok(match OriginJson::deserialize(d)? {
+            OriginJson::Primal(i) => RowOrigin::Primal(i),
+            OriginJson::Dual(i) => RowOrigin::Dual(i),
+            OriginJson::ParamSet(i) => RowOrigin::ParamSet(i),
+        })
+    }
+}
+
+impl From<RowOrigin> for OriginJson {
+    fn from(o: RowOrigin) -> Self {
+        match o {
+            RowOrigin::Primal(i) => OriginJson::Primal(i),
+            RowOrigin::Dual(i) => OriginJson::Dual(i),
+            RowOrigin::ParamSet(i) => OriginJson::ParamSet(i),
+        }
+    }
+}
+
+impl std::fmt::Display for UnresolvedFacet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let origin = match self.origin {
+            RowOrigin::Primal(i) => format!("primal row {i}"),
+            RowOrigin::Dual(i) => format!("dual row {i}"),
+            RowOrigin::ParamSet(i) => format!("parameter-set row {i}"),
+        };
+        write!(f, "region {} facet {} ({origin})", self.region, self.row)
+    }
+}
+
+/// Why a partition is incomplete.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Incomplete {
+    /// Every unresolved facet, in region then row order.
+    pub unresolved: Vec<UnresolvedFacet>,
+}
+
+impl Incomplete {
+    /// The first few unresolved facets, for an error line.
+    pub fn summary(&self) -> String {
+        const SHOWN: usize = 5;
+        let mut text: Vec<String> = self
+            .unresolved
+            .iter()
+            .take(SHOWN)
+            .map(ToString::to_string)
+            .collect();
+        if self.unresolved.len() > SHOWN {
+            text.push(format!("and {} more", self.unresolved.len() - SHOWN));
+        }
+        format!(
+            "{} unresolved facet(s): {}",
+            self.unresolved.len(),
+            text.join(", ")
+        )
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -129,6 +212,55 @@ struct PartitionJson {
     regions: Vec<RegionJson>,
     #[serde(default)]
     stats: ExploreStats,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    incomplete: Option<Incomplete>,
+}
+
+/// The document as written: the same keys as [`PartitionJson`], regions
+/// converted one at a time while serialising.
+#[derive(Serialize)]
+struct PartitionOut<'a> {
+    format: &'static str,
+    problem: Value,
+    regions: RegionsOut<'a>,
+    stats: &'a ExploreStats,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incomplete: Option<&'a Incomplete>,
+}
+
+struct RegionsOut<'a>(&'a [CriticalRegion]);
+
+impl Serialize for RegionsOut<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(RegionJson::from))
+    }
+}
+
+impl From<&CriticalRegion> for RegionJson {
+    fn from(r: &CriticalRegion) -> Self {
+        RegionJson {
+            id: r.id,
+            active_set: r.active_set.rows().to_vec(),
+            polytope: PolytopeJson {
+                a: rows(&r.polytope.a),
+                b: r.polytope.b.iter().copied().collect(),
+                origins: r.polytope.origins.iter().map(|&o| o.into()).collect(),
+            },
+            primal: PrimalJson {
+                gain: rows(&r.law.gain),
+                k: r.law.offset.iter().copied().collect(),
+            },
+            dual: DualJson {
+                gain: rows(&r.law.dual_gain),
+                l: r.law.dual_offset.iter().copied().collect(),
+            },
+            neighbors: r.neighbors.clone(),
+            chebyshev: ChebyshevJson {
+                center: r.chebyshev_center.iter().copied().collect(),
+                radius: r.chebyshev_radius,
+            },
+        }
+    }
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -192,53 +324,23 @@ impl Partition {
 
     /// The partition as a JSON value.
     pub fn to_value(&self) -> Value {
-        let regions: Vec<RegionJson> = self
-            .regions
-            .iter()
-            .map(|r| RegionJson {
-                id: r.id,
-                active_set: r.active_set.rows().to_vec(),
-                polytope: PolytopeJson {
-                    a: rows(&r.polytope.a),
-                    b: r.polytope.b.iter().copied().collect(),
-                    origins: r
-                        .polytope
-                        .origins
-                        .iter()
-                        .map(|o| match *o {
-                            RowOrigin::Primal(i) => OriginJson::Primal(i),
-                            RowOrigin::Dual(i) => OriginJson::Dual(i),
-                            RowOrigin::ParamSet(i) => OriginJson::ParamSet(i),
-                        })
-                        .collect(),
-                },
-                primal: PrimalJson {
-                    gain: rows(&r.law.gain),
-                    k: r.law.offset.iter().copied().collect(),
-                },
-                dual: DualJson {
-                    gain: rows(&r.law.dual_gain),
-                    l: r.law.dual_offset.iter().copied().collect(),
-                },
-                neighbors: r.neighbors.clone(),
-                chebyshev: ChebyshevJson {
-                    center: r.chebyshev_center.iter().copied().collect(),
-                    radius: r.chebyshev_radius,
-                },
-            })
-            .collect();
-        let doc = PartitionJson {
-            format: PARTITION_FORMAT.into(),
+        serde_json::to_value(self.document()).expect("partition values are finite")
+    }
+
+    /// The document, serialised region by region (no copy of the regions).
+    fn document(&self) -> PartitionOut<'_> {
+        PartitionOut {
+            format: PARTITION_FORMAT,
             problem: self.problem.to_value(),
-            regions,
-            stats: self.stats.clone(),
-        };
-        serde_json::to_value(doc).expect("partition values are finite")
+            regions: RegionsOut(&self.regions),
+            stats: &self.stats,
+            incomplete: self.incomplete.as_ref(),
+        }
     }
 
     /// The partition as pretty JSON text.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(&self.to_value()).expect("partition values are finite")
+        serde_json::to_string_pretty(&self.document()).expect("partition values are finite")
     }
 
     /// Reads a partition from JSON text, checking every shape and index.
@@ -369,10 +471,34 @@ impl Partition {
                 chebyshev_radius: r.chebyshev.radius,
             });
         }
+        if let Some(inc) = &doc.incomplete {
+            if let Some(bad) = inc
+                .unresolved
+                .iter()
+                .find(|u| u.region >= count || u.row >= regions[u.region].polytope.len())
+            {
+                return Err(format_error(
+                    "incomplete.unresolved",
+                    format!("{bad}: no such region or facet row"),
+                ));
+            }
+        }
         Ok(Self {
             problem,
             regions,
             stats: doc.stats,
+            incomplete: doc.incomplete,
+        })
+    }
+
+    /// The one-line warning every reader prints for an incomplete partition.
+    pub fn incomplete_warning(&self) -> Option<String> {
+        self.incomplete.as_ref().map(|inc| {
+            format!(
+                "warning: this partition is INCOMPLETE (written with --allow-incomplete): {}; \
+                 regions beyond them may be missing",
+                inc.summary()
+            )
         })
     }
 
@@ -386,13 +512,22 @@ impl Partition {
         Self::from_json(&text, &Tolerances::default())
     }
 
-    /// Writes the partition as pretty JSON.
+    /// Writes the partition as pretty JSON, streamed region by region
+    /// through a buffer (no JSON tree or text of the whole partition in
+    /// memory).
     pub fn write(&self, path: impl AsRef<Path>) -> Result<(), RegionsError> {
+        use std::io::Write;
         let path = path.as_ref();
-        std::fs::write(path, self.to_json() + "\n").map_err(|e| RegionsError::Io {
+        let io = |e: std::io::Error| RegionsError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
-        })
+        };
+        let file = std::fs::File::create(path).map_err(io)?;
+        let mut out = std::io::BufWriter::new(file);
+        serde_json::to_writer_pretty(&mut out, &self.document())
+            .map_err(|e| io(std::io::Error::other(e)))?;
+        out.write_all(b"\n").map_err(io)?;
+        out.flush().map_err(io)
     }
 
     /// The region holding theta by a scan of all regions: of those that hold

@@ -37,9 +37,34 @@ pub enum QpOutcome {
     Optimal(QpSolution),
     /// No z satisfies the constraints at this theta.
     Infeasible,
-    /// The equality rows are linearly dependent, or the method hit its
-    /// iteration cap (cycling under degeneracy).
-    Failed,
+    /// The method could not finish; the reason says why.
+    Failed(QpFailure),
+}
+
+/// Why a QP solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum QpFailure {
+    /// The working set's rows (unit-normalised) are numerically dependent:
+    /// the smallest pivot of `G_W H^-1 G_W'` is below the independence
+    /// tolerance relative to the largest.
+    DependentWorkingSet { rows: ActiveSet },
+    /// The iteration cap was reached (cycling at a degenerate vertex).
+    IterationCap { iterations: usize },
+}
+
+impl std::fmt::Display for QpFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            QpFailure::DependentWorkingSet { rows } => write!(
+                f,
+                "the working set {rows} is numerically dependent (rows normalised to unit norm)"
+            ),
+            QpFailure::IterationCap { iterations } => write!(
+                f,
+                "no optimum after {iterations} active-set changes (cycling at a degenerate vertex)"
+            ),
+        }
+    }
 }
 
 /// Solves QP(theta) from scratch.
@@ -88,7 +113,7 @@ pub fn solve_from(
     for iteration in 0..max_iterations {
         // 1. Minimizer of the QP with W held as equalities.
         let Some((z_w, lambda)) = equality_qp(qp, hf, &hinv_q, &b, &working, tol) else {
-            return QpOutcome::Failed;
+            return QpOutcome::Failed(QpFailure::DependentWorkingSet { rows: working });
         };
         let step = &z_w - &z;
         let scale = 1.0_f64.max(z.amax());
@@ -143,12 +168,17 @@ pub fn solve_from(
             working.insert(i);
         }
     }
-    QpOutcome::Failed
+    QpOutcome::Failed(QpFailure::IterationCap {
+        iterations: max_iterations,
+    })
 }
 
 /// `argmin 1/2 z'Hz + q'z s.t. G_W z = b_W` and its multipliers, by the
 /// range-space formulas `lambda = -M^-1 (b_W + G_W H^-1 q)`,
-/// `z = -H^-1 (q + G_W' lambda)`, `M = G_W H^-1 G_W'`.
+/// `z = -H^-1 (q + G_W' lambda)`, `M = G_W H^-1 G_W'`. The rows of W are
+/// scaled to unit norm first, so that the independence test does not
+/// depend on how the user scaled each row; the multipliers are mapped back
+/// (`lambda_i = mu_i / |g_i|`).
 fn equality_qp(
     qp: &Mpqp,
     hf: &HessianFactor,
@@ -162,8 +192,10 @@ fn equality_qp(
     }
     let rows = working.rows();
     let n = qp.n();
-    let gw = DMatrix::from_fn(rows.len(), n, |i, j| qp.g()[(rows[i], j)]);
-    let bw = DVector::from_fn(rows.len(), |i, _| b[rows[i]]);
+    let gw = DMatrix::from_fn(rows.len(), n, |i, j| {
+        qp.g()[(rows[i], j)] / qp.row_norm(rows[i])
+    });
+    let bw = DVector::from_fn(rows.len(), |i, _| b[rows[i]] / qp.row_norm(rows[i]));
     let hinv_gwt = hf.solve(&gw.transpose());
     let m = &gw * &hinv_gwt;
     let scale = m.diagonal().amax().max(f64::MIN_POSITIVE);
@@ -176,8 +208,9 @@ fn equality_qp(
     if pivot_min * pivot_min <= tol.linear_independence * scale {
         return None;
     }
-    let lambda = -chol.solve(&(bw + &gw * hinv_q));
-    let z = -(hinv_q + hinv_gwt * &lambda);
+    let mu = -chol.solve(&(bw + &gw * hinv_q));
+    let z = -(hinv_q + hinv_gwt * &mu);
+    let lambda = DVector::from_fn(rows.len(), |i, _| mu[i] / qp.row_norm(rows[i]));
     Some((z, lambda))
 }
 

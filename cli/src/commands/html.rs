@@ -94,6 +94,9 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
         )));
     }
     let partition = Partition::read(&args.partition).map_err(bad_input)?;
+    if let Some(warning) = partition.incomplete_warning() {
+        eprintln!("{warning}");
+    }
     let p = partition.problem.problem.p();
     let view = view(&args, p)?;
     if partition.regions.is_empty() {

@@ -32,6 +32,9 @@ struct Located {
 
 pub fn run(args: LocateArgs) -> Result<ExitCode, CliError> {
     let partition = Partition::read(&args.partition).map_err(bad_input)?;
+    if let Some(warning) = partition.incomplete_warning() {
+        eprintln!("{warning}");
+    }
     let theta = parse_vector("--theta", &args.theta)?;
     let p = partition.problem.problem.p();
     if theta.len() != p {

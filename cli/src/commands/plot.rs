@@ -111,6 +111,9 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, CliError> {
         }
         other => failed(other),
     })?;
+    if let Some(warning) = partition.incomplete_warning() {
+        eprintln!("{warning}");
+    }
     let qp = &partition.problem.problem;
     let slice = parse_slice(args.slice.as_deref(), args.at.as_deref(), qp.p())?;
     let axes = slice.as_ref().map_or((0, 1), |s| s.axes);

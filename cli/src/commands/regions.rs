@@ -3,9 +3,12 @@
 //! file, an MPC spec (TOML or JSON, condensed by `empc::mpc`), or the
 //! built-in `traffic2d` (with `--horizon`, `--variant`, `--soft`).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use clap::{Args, ValueEnum};
 use empc::examples::{traffic2d, Traffic2dVariant};
@@ -49,9 +52,13 @@ pub struct RegionsArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// Print only `{"regions", "seconds", "lps", "qps", "threads"}` on stdout.
+    /// Print only `{"regions", "seconds", "lps", "qps", "threads", "unresolved", "complete"}` on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Write the partition even when facets stay unresolved (the file then
+    /// records `incomplete`, and every reader warns); exit 0 instead of 1.
+    #[arg(long)]
+    pub allow_incomplete: bool,
 }
 
 #[derive(Serialize)]
@@ -61,6 +68,99 @@ struct Summary {
     lps: usize,
     qps: usize,
     threads: usize,
+    /// Facets left unresolved (0 for a complete partition).
+    unresolved: usize,
+    complete: bool,
+}
+
+/// Seconds between progress lines when stderr is not a terminal.
+const PROGRESS_LINE_SECONDS: u64 = 3;
+
+/// Progress on stderr from before validation to the end: an indicatif
+/// spinner on a terminal, otherwise one line every few seconds (from a
+/// thread, so that long layers still report).
+struct ProgressReport {
+    bar: Option<ProgressBar>,
+    latest: Arc<Mutex<Option<Progress>>>,
+    stop: Arc<AtomicBool>,
+    printer: Option<std::thread::JoinHandle<()>>,
+}
+
+impl ProgressReport {
+    fn start() -> Self {
+        let latest = Arc::new(Mutex::new(None));
+        let stop = Arc::new(AtomicBool::new(false));
+        if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::new_spinner();
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            bar.set_message("reading and validating the problem");
+            bar.enable_steady_tick(Duration::from_millis(200));
+            return Self {
+                bar: Some(bar),
+                latest,
+                stop,
+                printer: None,
+            };
+        }
+        let (shared, flag) = (latest.clone(), stop.clone());
+        let printer = std::thread::spawn(move || {
+            let started = Instant::now();
+            let mut last_print = Instant::now();
+            while !flag.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(100));
+                if last_print.elapsed() < Duration::from_secs(PROGRESS_LINE_SECONDS) {
+                    continue;
+                }
+                last_print = Instant::now();
+                let line = match *shared.lock().unwrap_or_else(|e| e.into_inner()) {
+                    Some(p) => progress_text(&p),
+                    None => format!(
+                        "reading, validating, first region ({:.0} s)",
+                        started.elapsed().as_secs_f64()
+                    ),
+                };
+                eprintln!("empc regions: {line}");
+            }
+        });
+        Self {
+            bar: None,
+            latest,
+            stop,
+            printer: Some(printer),
+        }
+    }
+
+    fn update(&self, p: Progress) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(progress_text(&p));
+        }
+        *self.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(p);
+    }
+
+    fn finish(mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(handle) = self.printer.take() {
+            let _ = handle.join();
+        }
+    }
+}
+
+fn progress_text(p: &Progress) -> String {
+    let rate = if p.seconds > 0.0 {
+        p.regions as f64 / p.seconds
+    } else {
+        0.0
+    };
+    format!(
+        "{} regions, frontier {}, {:.1} s, {:.0} regions/s",
+        p.regions, p.frontier, p.seconds, rate
+    )
 }
 
 /// Reads FILE as an mpqp-v1 file, an MPC spec, or the built-in `traffic2d`.
@@ -111,7 +211,15 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
         tol.validate()
             .map_err(|e| bad_input(anyhow::anyhow!("--min-radius: {e}")))?;
     }
-    let file = load_problem(&args.file, args.horizon, &args.variant, args.soft, &tol)?;
+    let progress = ProgressReport::start();
+    let loaded = load_problem(&args.file, args.horizon, &args.variant, args.soft, &tol);
+    let file = match loaded {
+        Ok(file) => file,
+        Err(e) => {
+            progress.finish();
+            return Err(e);
+        }
+    };
     let options = ExploreOptions {
         algorithm: match args.algorithm {
             AlgorithmArg::Graph => Algorithm::Graph,
@@ -121,28 +229,28 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
         tolerances: tol,
         ..ExploreOptions::default()
     };
-    let bar = ProgressBar::new_spinner();
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-    );
-    bar.enable_steady_tick(Duration::from_millis(200));
-    let bar_handle = bar.clone();
-    let mut report = move |p: Progress| {
-        bar_handle.set_message(format!(
-            "{} regions, frontier {}, {:.2} s",
-            p.regions, p.frontier, p.seconds
-        ));
+    let result = {
+        let mut report = |p: Progress| progress.update(p);
+        explore_file(&file, &options, &mut report)
     };
-    let result = explore_file(&file, &options, &mut report);
-    bar.finish_and_clear();
+    progress.finish();
     let partition = result.map_err(|e| match e {
         RegionsError::Problem(_)
         | RegionsError::EmptyFeasibleSet
         | RegionsError::BadOption { .. }
+        | RegionsError::Inaccurate { .. }
         | RegionsError::TooManyCandidates { .. } => bad_input(e),
         other => failed(other),
     })?;
+    if let Some(inc) = &partition.incomplete {
+        if !args.allow_incomplete {
+            return Err(failed(anyhow::anyhow!(
+                "the partition is incomplete: {}; regions beyond them may be missing \
+                 (no file written; --allow-incomplete writes it, marked incomplete)",
+                inc.summary()
+            )));
+        }
+    }
     if let Some(path) = &args.output {
         partition.write(path).map_err(failed)?;
     }
@@ -154,6 +262,8 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
             lps: s.lps,
             qps: s.qps,
             threads: s.threads,
+            unresolved: s.unresolved_facets,
+            complete: partition.incomplete.is_none(),
         })?;
     } else {
         println!(
@@ -180,6 +290,9 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
         if let Some(path) = &args.output {
             println!("partition written to {}", path.display());
         }
+    }
+    if let Some(warning) = partition.incomplete_warning() {
+        eprintln!("{warning}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -79,6 +79,9 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     let partition = match &args.partition {
         Some(path) => {
             let p = Partition::read(path).map_err(bad_input)?;
+            if let Some(warning) = p.incomplete_warning() {
+                eprintln!("{warning}");
+            }
             if p.problem.problem.data() != qp.data() {
                 return Err(bad_input(anyhow!(
                     "{}: the partition belongs to another problem than {}",

@@ -1,0 +1,212 @@
+//! The explorer on badly scaled copies of the shared problems (issue 13,
+//! items 1-2): rows of `[G w S]` multiplied by 1e6, by 1e-6, or every other
+//! row by 1e6 give the same partition as the original (same count, same
+//! active sets in the same order, primal laws equal, multipliers scaled back
+//! to the user's rows); a rotated H with an eigenvalue of 1e-12 is rejected
+//! as inaccurate; an incomplete exploration says so and names its facets.
+
+use std::path::PathBuf;
+
+use empc::{MpqpData, MpqpFile, Tolerances};
+use empc_regions::{explore_file, ExploreOptions, Partition, RegionsError};
+use nalgebra::{DMatrix, DVector};
+
+fn shared(name: &str) -> MpqpFile {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/problems")
+        .join(format!("{name}.json"));
+    MpqpFile::read(&path, &Tolerances::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn explore(file: &MpqpFile) -> Result<Partition, RegionsError> {
+    explore_file(file, &ExploreOptions::default(), &mut |_| {})
+}
+
+/// The file with row i of `[G w S]` multiplied by `factor(i)`.
+fn rows_scaled(file: &MpqpFile, factor: impl Fn(usize) -> f64) -> MpqpFile {
+    let mut data: MpqpData = file.problem.data().clone();
+    for i in 0..data.g.nrows() {
+        let c = factor(i);
+        data.g.row_mut(i).scale_mut(c);
+        data.s_theta.row_mut(i).scale_mut(c);
+        data.w[i] *= c;
+    }
+    let qp = empc::Mpqp::new(data, &Tolerances::default()).expect("a valid scaled copy");
+    MpqpFile::new(file.name.clone(), "rows scaled", qp)
+}
+
+/// Same regions: count, active sets, primal laws; multipliers of row i
+/// divided by the row's factor.
+fn assert_same(original: &Partition, scaled: &Partition, factor: impl Fn(usize) -> f64) {
+    let name = &original.problem.name;
+    assert!(
+        scaled.incomplete.is_none(),
+        "{name}: {:?}",
+        scaled.incomplete
+    );
+    assert_eq!(original.regions.len(), scaled.regions.len(), "{name}");
+    for (a, b) in original.regions.iter().zip(&scaled.regions) {
+        assert_eq!(a.active_set, b.active_set, "{name}: region {}", a.id);
+        let gain_scale = 1.0_f64.max(a.law.gain.amax()).max(a.law.offset.amax());
+        let gain_gap = (&a.law.gain - &b.law.gain)
+            .amax()
+            .max((&a.law.offset - &b.law.offset).amax());
+        assert!(
+            gain_gap <= 1e-7 * gain_scale,
+            "{name}: region {} primal law off by {gain_gap:e}",
+            a.id
+        );
+        for (k, &row) in a.active_set.rows().iter().enumerate() {
+            let c = factor(row);
+            let want = a.law.dual_gain.row(k) / c;
+            let scale = 1.0_f64
+                .max(want.amax())
+                .max((a.law.dual_offset[k] / c).abs());
+            let gap = (b.law.dual_gain.row(k) - want)
+                .amax()
+                .max((b.law.dual_offset[k] - a.law.dual_offset[k] / c).abs());
+            assert!(
+                gap <= 1e-7 * scale,
+                "{name}: region {} multiplier of row {row} off by {gap:e}",
+                a.id
+            );
+        }
+    }
+}
+
+#[test]
+fn traffic2d_n3_rows_times_1e6_give_all_nine_regions() {
+    // Before preconditioning: 7 of 9 regions, 2 unresolved facets, exit 0.
+    let file = shared("traffic2d-N3");
+    let original = explore(&file).unwrap();
+    assert_eq!(original.regions.len(), 9);
+    for factor in [1e6, 1e-6] {
+        let scaled = explore(&rows_scaled(&file, |_| factor)).unwrap();
+        assert_same(&original, &scaled, |_| factor);
+    }
+}
+
+#[test]
+fn every_other_row_times_1e6_is_no_dependent_row_failure() {
+    // Before: "QP solve failed ... (degenerate cycling or dependent equality
+    // rows)" on traffic2d-N3, which has no equality rows.
+    let factor = |i: usize| if i % 2 == 0 { 1e6 } else { 1.0 };
+    for name in ["traffic2d-N3", "rand4x2-s4-N2", "ppopt-gen-x4-t2-m10-s1"] {
+        let file = shared(name);
+        let original = explore(&file).unwrap();
+        let scaled = explore(&rows_scaled(&file, factor)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_same(&original, &scaled, factor);
+    }
+}
+
+#[test]
+fn ill_conditioned_h_is_rejected_with_the_reason() {
+    // A rotated H with eigenvalues 1 and 1e-12 (accepted as positive
+    // definite): before, 2 regions with 4 unresolved facets and exit 0.
+    let (c, s) = (0.6_f64, 0.8_f64);
+    let rotation = DMatrix::from_row_slice(2, 2, &[c, -s, s, c]);
+    let h = &rotation
+        * DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1e-12]))
+        * rotation.transpose();
+    let h = (&h + h.transpose()) * 0.5;
+    let data = MpqpData {
+        h,
+        f: DVector::zeros(2),
+        f_theta: -DMatrix::identity(2, 2),
+        g: DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1.0]),
+        w: DVector::from_vec(vec![1.0, 1.0]),
+        s_theta: DMatrix::zeros(2, 2),
+        equalities: vec![],
+        theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., -1., 0., 0., 1., 0., -1.]),
+        theta_b: DVector::from_vec(vec![3.0; 4]),
+    };
+    let qp = empc::Mpqp::new(data, &Tolerances::default()).expect("H is positive definite");
+    let file = MpqpFile::new("rotated", "cond 1e12", qp);
+    match explore(&file) {
+        Err(RegionsError::Inaccurate { field, reason }) => {
+            assert_eq!(field, "H");
+            assert!(reason.contains("condition number"), "{reason}");
+        }
+        other => panic!("expected an Inaccurate error, got {other:?}"),
+    }
+}
+
+/// z = min(theta, 0.1) componentwise on [-0.3, 0.3]^2: four quadrant
+/// regions, of Chebyshev radii 0.2, 0.1, 0.1 and 0.1.
+fn clip() -> MpqpFile {
+    let data = MpqpData {
+        h: DMatrix::identity(2, 2),
+        f: DVector::zeros(2),
+        f_theta: -DMatrix::identity(2, 2),
+        g: DMatrix::identity(2, 2),
+        w: DVector::from_vec(vec![0.1, 0.1]),
+        s_theta: DMatrix::zeros(2, 2),
+        equalities: vec![],
+        theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., -1., 0., 0., 1., 0., -1.]),
+        theta_b: DVector::from_vec(vec![0.3; 4]),
+    };
+    MpqpFile::new(
+        "clip",
+        "z = min(theta, 0.1)",
+        empc::Mpqp::new(data, &Tolerances::default()).unwrap(),
+    )
+}
+
+#[test]
+fn an_incomplete_exploration_names_its_facets_and_round_trips() {
+    // A minimum radius of 0.15: the probes beyond the facets of the
+    // radius-0.2 region find the radius-0.1 regions, which do not count, so
+    // those facets stay unresolved, and the partition says so.
+    let file = clip();
+    let mut options = ExploreOptions::default();
+    options.tolerances.min_radius = 0.15;
+    let partition = explore_file(&file, &options, &mut |_| {}).unwrap();
+    assert_eq!(partition.regions.len(), 1);
+    let incomplete = partition
+        .incomplete
+        .as_ref()
+        .expect("facets stay unresolved");
+    assert_eq!(incomplete.unresolved.len(), 2);
+    assert_eq!(
+        incomplete.unresolved.len(),
+        partition.stats.unresolved_facets
+    );
+    for u in &incomplete.unresolved {
+        assert!(partition.regions[u.region].neighbors[u.row].is_none());
+        assert_eq!(
+            partition.regions[u.region].polytope.origins[u.row],
+            u.origin
+        );
+    }
+    assert!(partition
+        .incomplete_warning()
+        .unwrap()
+        .contains("INCOMPLETE"));
+    let back = Partition::from_json(&partition.to_json(), &Tolerances::default()).unwrap();
+    assert_eq!(back.incomplete, partition.incomplete);
+    // A complete partition carries no key and no warning.
+    let complete = explore(&file).unwrap();
+    assert_eq!(complete.regions.len(), 4);
+    assert!(complete.incomplete.is_none() && complete.incomplete_warning().is_none());
+    assert!(complete.to_value().get("incomplete").is_none());
+    // An entry naming a facet row that does not exist is rejected by name.
+    let mut value = partition.to_value();
+    value["incomplete"]["unresolved"][0]["row"] = serde_json::json!(999);
+    match Partition::from_json(&value.to_string(), &Tolerances::default()) {
+        Err(RegionsError::Format { field, .. }) => assert_eq!(field, "incomplete.unresolved"),
+        other => panic!("expected a format error, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_streamed_file_reads_back_equal() {
+    let file = shared("rand4x2-s4-N2");
+    let partition = explore(&file).unwrap();
+    let path = std::env::temp_dir().join(format!("empc-honest-{}.json", std::process::id()));
+    partition.write(&path).unwrap();
+    let back = Partition::read(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(back.regions, partition.regions);
+    assert_eq!(back.stats, partition.stats);
+}
