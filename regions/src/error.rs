@@ -18,8 +18,8 @@ pub enum RegionsError {
     /// The cold-start QP failed at a point where the QP is feasible.
     #[error("the QP solve failed at theta = {theta:?}: {reason}")]
     QpFailed { theta: Vec<f64>, reason: String },
-    /// The feasible parameter set has an interior, yet no region was found.
-    #[error("no full-dimensional region found although the feasible parameter set has an interior (lifted Chebyshev radius {radius:.3e} at theta = {center:?}): {reason}")]
+    /// The feasible parameter set is not empty, yet no region was found.
+    #[error("no full-dimensional region found although the feasible parameter set is not empty (lifted Chebyshev radius {radius:.3e} at theta = {center:?}): {reason}")]
     NoRegion {
         radius: f64,
         center: Vec<f64>,

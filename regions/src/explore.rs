@@ -256,9 +256,6 @@ fn graph(
     let mut stats = ExploreStats::default();
     let first = first_region(qp, &hf, tol, &mut stats)?;
     let mut collector = Collector::new();
-    let Some(first) = first else {
-        return Ok((Vec::new(), stats, Vec::new()));
-    };
     stats.lps += first.lps;
     let (id, _) = collector.add(first, tol);
     let mut frontier = vec![id];
@@ -522,7 +519,7 @@ fn first_region(
     hf: &HessianFactor,
     tol: &Tolerances,
     stats: &mut ExploreStats,
-) -> Result<Option<BuiltRegion>, RegionsError> {
+) -> Result<BuiltRegion, RegionsError> {
     let p = qp.p();
     let (a, b) = qp.lifted_feasible_set();
     stats.lps += 1;
@@ -572,7 +569,7 @@ fn first_region(
                     if let Ok(built) = CriticalRegion::build(qp, hf, &candidate, tol) {
                         stats.lps += built.lps;
                         if touches(&built.region, &probe, tol) {
-                            return Ok(Some(built));
+                            return Ok(built);
                         }
                     }
                 }
@@ -588,18 +585,19 @@ fn first_region(
             reason,
         });
     }
-    // Feasible, but no probe found a full-dimensional region. Correct when
-    // the feasible parameter set has no interior (equality rows pinning
-    // theta, say); an error when it has one.
-    if tol.is_full_dimensional(lifted_radius) {
-        return Err(RegionsError::NoRegion {
-            radius: lifted_radius,
-            center: lifted.iter().copied().collect(),
-            reason: "every probe's optimal active set gave an empty or lower-dimensional region"
-                .into(),
-        });
-    }
-    Ok(None)
+    // Feasible, but no probe found a full-dimensional region: zero regions
+    // on a non-empty feasible parameter set is never a partition.
+    let reason = if tol.is_full_dimensional(lifted_radius) {
+        "every probe's QP was infeasible or its optimal active set gave an empty or \
+         lower-dimensional region (badly scaled data: compare |w| with |G| and |S|)"
+    } else {
+        "the feasible parameter set seems to have no interior (equality rows pinning theta?)"
+    };
+    Err(RegionsError::NoRegion {
+        radius: lifted_radius,
+        center: lifted.iter().copied().collect(),
+        reason: reason.into(),
+    })
 }
 
 /// The theta part of the lifted set's Chebyshev center and its radius, the
