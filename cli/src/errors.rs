@@ -92,6 +92,9 @@ pub fn read_partition(path: &Path) -> Result<Partition, CliError> {
     let partition = Partition::from_json(&text, &Tolerances::default())
         .map_err(|e| file_error(path, &text, FileKind::Partition, &e.to_string()))?;
     warn_unknown(path, &partition.problem.warnings);
+    if let Some(warning) = partition.incomplete_warning() {
+        eprintln!("{warning}");
+    }
     Ok(partition)
 }
 
