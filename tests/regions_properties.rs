@@ -90,7 +90,7 @@ fn check(partition: &Partition, qp: &Mpqp, seed: u64) -> Result<(), TestCaseErro
             .count();
         prop_assert!(deep <= 1, "theta {theta} in {deep} interiors");
         if let ReferenceOutcome::Solved(_) = reference.solve(&theta).unwrap() {
-            let id = partition.locate(&theta);
+            let id = partition.locate(&theta, &tol);
             prop_assert!(id.is_some(), "feasible theta {theta} lies in no region");
             let r = &partition.regions[id.unwrap()];
             let res = kkt_residuals(

@@ -130,11 +130,12 @@ fn check_by_sampling(file: &MpqpFile, partition: &Partition, samples: usize, see
         match reference.solve(&theta).unwrap() {
             ReferenceOutcome::Solved(sol) => {
                 feasible += 1;
-                let id = partition.locate(&theta).unwrap_or_else(|| {
+                let id = partition.locate(&theta, &tol).unwrap_or_else(|| {
                     panic!("{}: feasible theta {theta:?} lies in no region", file.name)
                 });
                 assert_eq!(
-                    partition.regions[partition.locate_linear(&theta).unwrap()].primal(&theta),
+                    partition.regions[partition.locate_linear(&theta, &tol).unwrap()]
+                        .primal(&theta),
                     partition.regions[id].primal(&theta),
                     "{}: walk and scan disagree at {theta:?}",
                     file.name
@@ -257,7 +258,7 @@ fn graph_and_combinatorial_agree() {
         for r in &graph.regions {
             let c = &r.chebyshev_center;
             let other = comb
-                .locate_linear(c)
+                .locate_linear(c, &tol)
                 .unwrap_or_else(|| panic!("{name}: graph region {} not covered", r.id));
             let gap = (r.primal(c) - comb.regions[other].primal(c)).amax();
             assert!(gap <= tol.agreement, "{name}: laws differ by {gap:.2e}");
@@ -299,7 +300,7 @@ fn partition_file_round_trips() {
     assert_eq!(back.stats, partition.stats);
     assert_eq!(back.problem.problem, partition.problem.problem);
     for r in &partition.regions {
-        assert_eq!(back.locate(&r.chebyshev_center), Some(r.id));
+        assert_eq!(back.locate(&r.chebyshev_center, &tol), Some(r.id));
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -30,7 +30,7 @@ enum Command {
     Regions(commands::regions::RegionsArgs),
     /// Locate a parameter in a partition: region, active set, z and lambda.
     Locate(commands::locate::LocateArgs),
-    /// Benchmarks (`empc bench regions DIR`).
+    /// Benchmarks (`empc bench regions DIR`, `empc bench locate FILE...`).
     Bench(commands::bench::BenchArgs),
     /// Solve QP(theta) through the Clarabel reference adapter.
     Solve(commands::solve::SolveArgs),
@@ -38,6 +38,8 @@ enum Command {
     Verify(commands::verify::VerifyArgs),
     /// Condense an MPC spec (TOML or JSON) into an mpqp-v1 file.
     Condense(commands::condense::CondenseArgs),
+    /// Export the explicit law: C header (`export c`), partition with its search tree (`export tree`).
+    Export(commands::export::ExportArgs),
     /// Write a built-in example (the paper's traffic2d) as an mpqp-v1 file.
     Example(commands::example::ExampleArgs),
     /// The traffic study: strategies in closed loop with the queue-level plant.
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::Verify(args) => commands::verify::run(args),
         Command::Condense(args) => commands::condense::run(args),
         Command::Example(args) => commands::example::run(args),
+        Command::Export(args) => commands::export::run(args),
         Command::Traffic(args) => commands::traffic::run(args),
         Command::Paper(args) => commands::paper::run(args),
         Command::Plot(args) => commands::plot::run(args),

@@ -273,7 +273,7 @@ fn a_slice_in_chromium_draws_the_regions_meeting_the_plane() {
             let plane = a.columns(0, 2).into_owned();
             let rhs = &r.polytope.b - a.column(2) * 1.0;
             Polytope::new(plane, rhs, r.polytope.origins.clone())
-                .chebyshev()
+                .chebyshev(&empc::Tolerances::default())
                 .is_some_and(|(_, radius)| radius > 1e-6)
         })
         .count();

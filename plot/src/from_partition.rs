@@ -165,6 +165,9 @@ impl PartitionScene {
             }
         };
         let whole_plane = options.slice.is_none() && p == 2;
+        // The picture's vertices: the default tolerances are those of drawing,
+        // not of the exploration.
+        let tol = empc::Tolerances::default();
 
         // 1. The parameter set in the plane; unbounded sets are cut to the
         //    regions' extent.
@@ -177,7 +180,7 @@ impl PartitionScene {
         // 2. Regions.
         let polygon_of = |poly: &Polytope, clip: [f64; 4]| -> Vec<Point> {
             if whole_plane {
-                let v = poly.vertices_2d();
+                let v = poly.vertices_2d(&tol);
                 if v.len() >= 3 {
                     return v;
                 }

@@ -70,7 +70,7 @@ fn main() {
                 println!("double {theta:?} {interior:?}");
             }
         }
-        match part.locate(&theta) {
+        match part.locate(&theta, &tol) {
             None => {
                 uncovered += 1;
                 if uncovered < 10 {

@@ -145,6 +145,7 @@ pub fn explore_file(
         problem: file.clone(),
         regions,
         stats,
+        tree: None,
     })
 }
 

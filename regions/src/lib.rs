@@ -14,7 +14,9 @@
 //! | [`region`] | `CriticalRegion` of an active set: law and polytope |
 //! | [`explore`] | graph (facet-stepping) exploration, rayon over the frontier |
 //! | [`combinatorial`] | active-set enumeration with pruning (cross-check) |
-//! | [`partition`] | `Partition`: stats, point location, JSON format |
+//! | [`partition`] | `Partition`: stats, point location, evaluation, JSON format |
+//! | [`export_c`] | the law and its tree as a header-only C99 evaluator |
+//! | [`tree`] | binary search tree over the hyperplanes: point location in O(depth) |
 //!
 //! Call sequence: `explore` -> first region (`qp::solve` at a center point,
 //! `CriticalRegion::build`) -> per layer, per facet: facet-to-facet proposal
@@ -27,14 +29,17 @@
 pub mod combinatorial;
 pub mod error;
 pub mod explore;
+pub mod export_c;
 pub mod lp;
 pub mod partition;
 pub mod polytope;
 pub mod qp;
 pub mod region;
+pub mod tree;
 
 pub use error::RegionsError;
 pub use explore::{explore, explore_file, Algorithm, ExploreOptions, Progress};
-pub use partition::{ExploreStats, Partition, PARTITION_FORMAT};
+pub use partition::{Evaluation, ExploreStats, Partition, PARTITION_FORMAT};
 pub use polytope::{Facet, Polytope, RowOrigin};
 pub use region::CriticalRegion;
+pub use tree::{SearchTree, TreeStats, TREE_FORMAT};

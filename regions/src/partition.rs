@@ -16,8 +16,12 @@
 //!   "regions": [ { "id", "active_set", "polytope": {"A", "b", "origins"},
 //!                  "primal": {"K", "k"}, "dual": {"L", "l"},
 //!                  "neighbors", "chebyshev": {"center", "radius"} } ],
-//!   "stats": { "regions", "lps", "qps", "seconds", "threads", ... } }
+//!   "stats": { "regions", "lps", "qps", "seconds", "threads", ... },
+//!   "search_tree": { "format": "empc-search-tree-v1", ... } }   (optional)
 //! ```
+//!
+//! [`Partition::evaluate`] uses the search tree ([`crate::tree`]) when the
+//! partition has one ([`Partition::build_tree`]), the walk otherwise.
 
 use std::path::Path;
 
@@ -31,6 +35,7 @@ use empc::{ActiveSet, MpqpFile, Tolerances};
 use crate::error::RegionsError;
 use crate::polytope::{Polytope, RowOrigin};
 use crate::region::CriticalRegion;
+use crate::tree::SearchTree;
 
 /// Relative overshoot of the walk past a facet along the segment (the
 /// segment's parameter runs from 0 at the start center to 1 at theta).
@@ -73,6 +78,18 @@ pub struct Partition {
     pub problem: MpqpFile,
     pub regions: Vec<CriticalRegion>,
     pub stats: ExploreStats,
+    /// The point-location tree, when built ([`Partition::build_tree`]) or
+    /// read with the file; stored as the optional `search_tree` field.
+    pub tree: Option<SearchTree>,
+}
+
+/// The law at one theta: the region holding it, z and the active rows'
+/// multipliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub region: usize,
+    pub z: DVector<f64>,
+    pub lambda: DVector<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -129,6 +146,8 @@ struct PartitionJson {
     regions: Vec<RegionJson>,
     #[serde(default)]
     stats: ExploreStats,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    search_tree: Option<Value>,
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -232,6 +251,7 @@ impl Partition {
             problem: self.problem.to_value(),
             regions,
             stats: self.stats.clone(),
+            search_tree: self.tree.as_ref().map(SearchTree::to_value),
         };
         serde_json::to_value(doc).expect("partition values are finite")
     }
@@ -369,10 +389,15 @@ impl Partition {
                 chebyshev_radius: r.chebyshev.radius,
             });
         }
+        let tree = match doc.search_tree {
+            Some(value) => Some(SearchTree::from_value(value, &regions, p)?),
+            None => None,
+        };
         Ok(Self {
             problem,
             regions,
             stats: doc.stats,
+            tree,
         })
     }
 
@@ -397,11 +422,10 @@ impl Partition {
 
     /// The region holding theta by a scan of all regions: of those that hold
     /// it within tolerance, the one where theta is deepest inside.
-    pub fn locate_linear(&self, theta: &DVector<f64>) -> Option<usize> {
-        let tol = Tolerances::default();
+    pub fn locate_linear(&self, theta: &DVector<f64>, tol: &Tolerances) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
         for r in &self.regions {
-            if r.polytope.contains(theta, &tol) {
+            if r.polytope.contains(theta, tol) {
                 let depth = r.polytope.interior_distance(theta);
                 if best.is_none_or(|(_, d)| depth > d) {
                     best = Some((r.id, depth));
@@ -448,8 +472,7 @@ impl Partition {
     /// The scan decides when the walk leaves the partition, passes through a
     /// lower-dimensional face where neighbours disagree, or exceeds one step
     /// per region.
-    pub fn locate(&self, theta: &DVector<f64>) -> Option<usize> {
-        let tol = Tolerances::default();
+    pub fn locate(&self, theta: &DVector<f64>, tol: &Tolerances) -> Option<usize> {
         let start = self.regions.first()?;
         let origin = &start.chebyshev_center;
         let direction = theta - origin;
@@ -457,7 +480,7 @@ impl Partition {
         let mut t = 0.0;
         for _ in 0..self.regions.len() {
             let r = &self.regions[current];
-            if r.polytope.contains(theta, &tol) {
+            if r.polytope.contains(theta, tol) {
                 return Some(current);
             }
             let along = &r.polytope.a * &direction;
@@ -479,7 +502,7 @@ impl Partition {
             // (where a facet touches several regions) one of its neighbours.
             let past = origin + &direction * (t_exit + WALK_OVERSHOOT);
             let Some(first) = r.neighbors[row] else { break };
-            let next = self.search_near(&[first, current], &past, &tol);
+            let next = self.search_near(&[first, current], &past, tol);
             match next {
                 Some(id) if id != current => {
                     current = id;
@@ -488,7 +511,30 @@ impl Partition {
                 _ => break,
             }
         }
-        self.locate_linear(theta)
+        self.locate_linear(theta, tol)
+    }
+
+    /// Builds the search tree ([`crate::tree`]) and keeps it with the
+    /// partition (written as `search_tree`).
+    pub fn build_tree(&mut self, tol: &Tolerances) -> &SearchTree {
+        self.tree.insert(SearchTree::build(&self.regions, tol))
+    }
+
+    /// The explicit law at theta: region, z and lambda, located by the search
+    /// tree when the partition has one and by [`Partition::locate`]
+    /// otherwise. `None` when theta lies outside the feasible parameter set
+    /// (no region holds it within `tol.primal_feasibility`).
+    pub fn evaluate(&self, theta: &DVector<f64>, tol: &Tolerances) -> Option<Evaluation> {
+        let region = match &self.tree {
+            Some(tree) => tree.locate(theta.as_slice(), tol)?,
+            None => self.locate(theta, tol)?,
+        };
+        let r = &self.regions[region];
+        Some(Evaluation {
+            region,
+            z: r.primal(theta),
+            lambda: r.dual(theta),
+        })
     }
 }
 
@@ -524,10 +570,11 @@ mod tests {
             assert!(r.neighbors.contains(&Some(1 - r.id)), "{:?}", r.neighbors);
         }
         let inside = DVector::from_vec(vec![0.2, 0.1]);
-        let id = part.locate(&inside).unwrap();
+        let tol = Tolerances::default();
+        let id = part.locate(&inside, &tol).unwrap();
         assert!(part.regions[id].active_set.is_empty());
-        assert_eq!(part.locate_linear(&inside), Some(id));
-        assert_eq!(part.locate(&DVector::from_vec(vec![5.0, 5.0])), None);
+        assert_eq!(part.locate_linear(&inside, &tol), Some(id));
+        assert_eq!(part.locate(&DVector::from_vec(vec![5.0, 5.0]), &tol), None);
     }
 
     #[test]

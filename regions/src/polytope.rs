@@ -111,14 +111,9 @@ impl Polytope {
         best
     }
 
-    /// Chebyshev ball with the default tolerances.
-    pub fn chebyshev(&self) -> Option<(DVector<f64>, f64)> {
-        self.chebyshev_with(&Tolerances::default())
-    }
-
     /// Chebyshev ball: center and radius (capped at [`RADIUS_CAP`]); `None`
     /// when the polytope is empty.
-    pub fn chebyshev_with(&self, tol: &Tolerances) -> Option<(DVector<f64>, f64)> {
+    pub fn chebyshev(&self, tol: &Tolerances) -> Option<(DVector<f64>, f64)> {
         for i in 0..self.len() {
             if self.a.row(i).norm() == 0.0 && self.b[i] < 0.0 {
                 return None;
@@ -129,7 +124,7 @@ impl Polytope {
 
     /// True when the Chebyshev radius exceeds `tol.min_radius`.
     pub fn is_full_dimensional(&self, tol: &Tolerances) -> bool {
-        self.chebyshev_with(tol)
+        self.chebyshev(tol)
             .is_some_and(|(_, r)| tol.is_full_dimensional(r))
     }
 
@@ -212,12 +207,7 @@ impl Polytope {
 
     /// For p = 2: the vertices in counter-clockwise order (empty for other
     /// dimensions and for sets without a bounded facet structure).
-    pub fn vertices_2d(&self) -> Vec<[f64; 2]> {
-        self.vertices_2d_with(&Tolerances::default())
-    }
-
-    /// [`Polytope::vertices_2d`] with explicit tolerances.
-    pub fn vertices_2d_with(&self, tol: &Tolerances) -> Vec<[f64; 2]> {
+    pub fn vertices_2d(&self, tol: &Tolerances) -> Vec<[f64; 2]> {
         if self.dim() != 2 {
             return Vec::new();
         }
@@ -255,8 +245,8 @@ impl Polytope {
     }
 
     /// For p = 2: the area (shoelace formula over the ordered vertices).
-    pub fn area_2d(&self) -> f64 {
-        let v = self.vertices_2d();
+    pub fn area_2d(&self, tol: &Tolerances) -> f64 {
+        let v = self.vertices_2d(tol);
         let n = v.len();
         let twice: f64 = (0..n)
             .map(|i| v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1])
@@ -470,10 +460,10 @@ mod tests {
         let mut lps = 0;
         let rows: Vec<usize> = poly.facets(&tol, &mut lps).iter().map(|f| f.row).collect();
         assert_eq!(rows, vec![0, 1, 2, 3]);
-        let v = poly.vertices_2d();
+        let v = poly.vertices_2d(&tol);
         assert_eq!(v.len(), 4);
-        assert!((poly.area_2d() - 1.0).abs() < 1e-12);
-        let (c, r) = poly.chebyshev().unwrap();
+        assert!((poly.area_2d(&tol) - 1.0).abs() < 1e-12);
+        let (c, r) = poly.chebyshev(&tol).unwrap();
         assert!((r - 0.5).abs() < 1e-9 && (c[0] - 0.5).abs() < 1e-9);
         let reduced = poly.remove_redundant(&tol);
         assert_eq!(reduced.len(), 4);
@@ -528,7 +518,7 @@ mod tests {
             DVector::from_vec(vec![0., -1.]),
             vec![RowOrigin::Primal(0), RowOrigin::Dual(1)],
         );
-        assert!(poly.chebyshev().is_none());
+        assert!(poly.chebyshev(&tol).is_none());
         // x <= 0 and x >= 0: a point, not full-dimensional.
         let poly = Polytope::new(
             a,

@@ -159,9 +159,7 @@ impl CriticalRegion {
         let a = DMatrix::from_fn(count, p, |i, j| rows[i][j]);
         let b = DVector::from_vec(rhs);
         let full = Polytope::new(a, b, origins);
-        let (center, radius) = full
-            .chebyshev_with(tol)
-            .ok_or(Rejection::NotFullDimensional)?;
+        let (center, radius) = full.chebyshev(tol).ok_or(Rejection::NotFullDimensional)?;
         if !tol.is_full_dimensional(radius) {
             return Err(Rejection::NotFullDimensional);
         }

@@ -263,7 +263,7 @@ fn check_sample(
     if held.is_empty() {
         return Ok(());
     }
-    let located = partition.locate(theta);
+    let located = partition.locate(theta, tol);
     report.check(
         check::LOCATE,
         located.is_some_and(|k| held.iter().any(|(h, _)| *h == k)),
@@ -549,7 +549,7 @@ pub fn check_trace_regions(
                 format!(
                     "located in {:?}",
                     partition
-                        .locate(&theta_mid)
+                        .locate(&theta_mid, tol)
                         .map(|j| (j, partition.regions[j].active_set.to_string()))
                 ),
                 format!("a region with active set {}", step.active_set),

@@ -28,6 +28,8 @@ pub struct BenchArgs {
 pub enum BenchTarget {
     /// Region enumeration on every mpqp-v1 file of a directory.
     Regions(BenchRegionsArgs),
+    /// Point location: search tree, adjacency walk and linear scan.
+    Locate(super::bench_locate::BenchLocateArgs),
 }
 
 #[derive(Args)]
@@ -64,6 +66,7 @@ struct Row {
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     match args.target {
         BenchTarget::Regions(a) => regions(a),
+        BenchTarget::Locate(a) => super::bench_locate::run(a),
     }
 }
 
@@ -170,7 +173,8 @@ fn locate_cost(partition: &Partition) -> (f64, f64) {
         std::hint::black_box(found);
         start.elapsed().as_secs_f64() * 1e6 / queries.len() as f64
     };
-    let walk = time(&|q| partition.locate(q));
-    let linear = time(&|q| partition.locate_linear(q));
+    let tol = Tolerances::default();
+    let walk = time(&|q| partition.locate(q, &tol));
+    let linear = time(&|q| partition.locate_linear(q, &tol));
     (walk, linear)
 }

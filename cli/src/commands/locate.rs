@@ -1,10 +1,13 @@
 //! `empc locate partition.json --theta a,b,..`: the region holding theta,
-//! its active set, and the law's z and lambda there.
+//! its active set, and the law's z and lambda there, by the partition's
+//! search tree (built on the fly when the file has none; `empc export tree`
+//! stores it).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use empc::Tolerances;
 use empc_regions::Partition;
 use serde::Serialize;
 
@@ -25,13 +28,16 @@ pub struct LocateArgs {
 #[derive(Serialize)]
 struct Located {
     region: Option<usize>,
+    /// False when theta lies outside the feasible parameter set.
+    inside: bool,
     active_set: Option<Vec<usize>>,
     z: Option<Vec<f64>>,
     lambda: Option<Vec<f64>>,
 }
 
 pub fn run(args: LocateArgs) -> Result<ExitCode, CliError> {
-    let partition = Partition::read(&args.partition).map_err(bad_input)?;
+    let tol = Tolerances::default();
+    let mut partition = Partition::read(&args.partition).map_err(bad_input)?;
     let theta = parse_vector("--theta", &args.theta)?;
     let p = partition.problem.problem.p();
     if theta.len() != p {
@@ -40,24 +46,31 @@ pub fn run(args: LocateArgs) -> Result<ExitCode, CliError> {
             theta.len()
         )));
     }
-    let found = partition.locate(&theta).map(|id| &partition.regions[id]);
+    if partition.tree.is_none() {
+        partition.build_tree(&tol);
+    }
+    let found = partition.evaluate(&theta, &tol);
+    let region = found.as_ref().map(|e| &partition.regions[e.region]);
     let located = Located {
-        region: found.map(|r| r.id),
-        active_set: found.map(|r| r.active_set.rows().to_vec()),
-        z: found.map(|r| r.primal(&theta).iter().copied().collect()),
-        lambda: found.map(|r| r.dual(&theta).iter().copied().collect()),
+        region: region.map(|r| r.id),
+        inside: found.is_some(),
+        active_set: region.map(|r| r.active_set.rows().to_vec()),
+        z: found.as_ref().map(|e| e.z.iter().copied().collect()),
+        lambda: found.as_ref().map(|e| e.lambda.iter().copied().collect()),
     };
     if args.json {
         print_json(&located)?;
     } else {
-        match found {
+        match region {
             Some(r) => {
                 println!("region     {}", r.id);
                 println!("active set {}", r.active_set);
                 println!("z          {:?}", located.z.as_deref().unwrap_or(&[]));
                 println!("lambda     {:?}", located.lambda.as_deref().unwrap_or(&[]));
             }
-            None => println!("theta lies in no region (outside the feasible parameter set)"),
+            None => {
+                println!("outside: theta lies in no region (outside the feasible parameter set)")
+            }
         }
     }
     Ok(if found.is_some() {

@@ -1,9 +1,11 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
 pub mod bench;
+pub mod bench_locate;
 pub mod condense;
 pub mod demo;
 pub mod example;
+pub mod export;
 pub mod html;
 pub mod info;
 pub mod locate;

@@ -1,0 +1,324 @@
+//! `empc export c` end to end: the header compiles warning-free as C99
+//! (`cc -std=c99 -Wall -Wextra -Werror -pedantic`), and a small C driver
+//! evaluates it at 10,000 seeded theta on every shared problem and on the
+//! demo's partition (traffic2d, horizon 3, soft constraints). Its region and
+//! z must equal `Partition::evaluate` (the same stored tree) to 1e-12, its
+//! "outside" answers must match, and on the first 1,000 points its law must
+//! equal that of the linear scan.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use empc::Tolerances;
+use empc_regions::Partition;
+use nalgebra::DVector;
+
+const SAMPLES: usize = 10_000;
+const SCAN_CHECKED: usize = 1_000;
+
+const DRIVER: &str = r#"
+#include <stdio.h>
+#include "mpc_law.h"
+
+int main(void)
+{
+    mpc_law_real theta[MPC_LAW_N_PARAMS];
+    mpc_law_real z[MPC_LAW_N_OUTPUTS];
+    double value;
+    int i, code;
+    for (;;) {
+        for (i = 0; i < MPC_LAW_N_PARAMS; ++i) {
+            if (scanf("%lf", &value) != 1) {
+                return 0;
+            }
+            theta[i] = (mpc_law_real)value;
+        }
+        code = mpc_law_evaluate(theta, z);
+        printf("%d", code);
+        if (code != MPC_LAW_OUTSIDE) {
+            for (i = 0; i < MPC_LAW_N_OUTPUTS; ++i) {
+                printf(" %.17g", (double)z[i]);
+            }
+        }
+        printf("\n");
+    }
+}
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("empc-export-c-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn empc(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args(args)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "empc {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// splitmix64 in [0, 1).
+struct Sampler(u64);
+
+impl Sampler {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Seeded theta in the regions' box widened by a fifth on each side, so
+/// that some lie outside the feasible parameter set.
+fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
+    let p = partition.problem.problem.p();
+    let mut lo = vec![f64::INFINITY; p];
+    let mut hi = vec![f64::NEG_INFINITY; p];
+    for r in &partition.regions {
+        for j in 0..p {
+            lo[j] = lo[j].min(r.chebyshev_center[j] - r.chebyshev_radius);
+            hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
+        }
+    }
+    let mut sampler = Sampler(seed);
+    (0..SAMPLES)
+        .map(|_| {
+            DVector::from_fn(p, |j, _| {
+                let width = hi[j] - lo[j];
+                lo[j] - 0.2 * width + 1.4 * width * sampler.uniform()
+            })
+        })
+        .collect()
+}
+
+/// Exports, compiles and runs the driver on one partition file; checks it.
+fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
+    let with_tree = dir.join("with-tree.json");
+    empc(&[
+        "export",
+        "tree",
+        partition_path.to_str().unwrap(),
+        "-o",
+        with_tree.to_str().unwrap(),
+    ]);
+    let header = dir.join("mpc_law.h");
+    empc(&[
+        "export",
+        "c",
+        with_tree.to_str().unwrap(),
+        "-o",
+        header.to_str().unwrap(),
+    ]);
+    let driver = dir.join("driver.c");
+    std::fs::write(&driver, DRIVER).unwrap();
+    let binary = dir.join("driver");
+    let cc = Command::new("cc")
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O0",
+            "-o",
+        ])
+        .arg(&binary)
+        .arg(&driver)
+        .output()
+        .expect("a C compiler (cc) on PATH");
+    assert!(
+        cc.status.success(),
+        "{name}: cc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+
+    let tol = Tolerances::default();
+    let partition = Partition::read(&with_tree).unwrap();
+    assert!(
+        partition.tree.is_some(),
+        "{name}: the stored tree reads back"
+    );
+    let thetas = samples(&partition, seed);
+    let mut input = String::new();
+    for theta in &thetas {
+        let line: Vec<String> = theta.iter().map(|x| format!("{x:e}")).collect();
+        input.push_str(&line.join(" "));
+        input.push('\n');
+    }
+    let mut child = Command::new(&binary)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), thetas.len(), "{name}: one line per theta");
+
+    let (mut inside, mut outside) = (0, 0);
+    for (k, (theta, line)) in thetas.iter().zip(&lines).enumerate() {
+        let mut fields = line.split_whitespace();
+        let code: i64 = fields.next().unwrap().parse().unwrap();
+        let z: Vec<f64> = fields.map(|f| f.parse().unwrap()).collect();
+        let rust = partition.evaluate(theta, &tol);
+        match rust {
+            None => {
+                assert_eq!(
+                    code, -1,
+                    "{name}: theta {theta} is outside in Rust, C says {code}"
+                );
+                outside += 1;
+            }
+            Some(e) => {
+                assert_eq!(code, e.region as i64, "{name}: theta {theta}");
+                assert_eq!(z.len(), e.z.len());
+                for (c, r) in z.iter().zip(e.z.iter()) {
+                    assert!(
+                        (c - r).abs() <= 1e-12 * r.abs().max(1.0),
+                        "{name}: theta {theta}: C {c} vs Rust {r}"
+                    );
+                }
+                inside += 1;
+            }
+        }
+        if k < SCAN_CHECKED {
+            let scan = partition.locate_linear(theta, &tol);
+            assert_eq!(
+                scan.is_some(),
+                code >= 0,
+                "{name}: theta {theta}: scan {scan:?}, C {code}"
+            );
+            if let Some(s) = scan {
+                let law = partition.regions[s].primal(theta);
+                let gap = law
+                    .iter()
+                    .zip(&z)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    gap <= tol.agreement * law.amax().max(1.0),
+                    "{name}: theta {theta}: gap {gap:e}"
+                );
+            }
+        }
+    }
+    assert!(inside > SAMPLES / 4, "{name}: {inside} of {SAMPLES} inside");
+    assert!(outside > 0, "{name}: no sample outside");
+}
+
+#[test]
+fn header_compiles_and_matches_the_law_on_every_shared_problem() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir("../../shared/problems")
+        .or_else(|_| std::fs::read_dir("../shared/problems"))
+        .expect("../shared/problems")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    for (seed, file) in files.iter().enumerate() {
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let dir = scratch(&name);
+        let partition = dir.join("partition.json");
+        empc(&[
+            "regions",
+            file.to_str().unwrap(),
+            "-o",
+            partition.to_str().unwrap(),
+        ]);
+        check_partition(&name, &dir, &partition, seed as u64 + 1);
+    }
+}
+
+#[test]
+fn header_compiles_and_matches_the_law_on_the_demo_partition() {
+    let dir = scratch("demo");
+    let partition = dir.join("partition.json");
+    empc(&[
+        "regions",
+        "traffic2d",
+        "--horizon",
+        "3",
+        "--soft",
+        "-o",
+        partition.to_str().unwrap(),
+    ]);
+    check_partition("demo", &dir, &partition, 99);
+}
+
+#[test]
+fn float_header_compiles_and_a_bad_prefix_is_named() {
+    let dir = scratch("float");
+    let partition = dir.join("partition.json");
+    empc(&[
+        "regions",
+        "traffic2d",
+        "--horizon",
+        "2",
+        "-o",
+        partition.to_str().unwrap(),
+    ]);
+    let header = dir.join("mpc_law.h");
+    empc(&[
+        "export",
+        "c",
+        partition.to_str().unwrap(),
+        "--float",
+        "-o",
+        header.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&header).unwrap();
+    assert!(text.contains("typedef float mpc_law_real;"));
+    let driver = dir.join("driver.c");
+    std::fs::write(&driver, DRIVER).unwrap();
+    let cc = Command::new("cc")
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O0",
+            "-o",
+        ])
+        .arg(dir.join("driver"))
+        .arg(&driver)
+        .output()
+        .expect("a C compiler (cc) on PATH");
+    assert!(
+        cc.status.success(),
+        "cc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args([
+            "export",
+            "c",
+            partition.to_str().unwrap(),
+            "--prefix",
+            "9law",
+            "-o",
+        ])
+        .arg(dir.join("bad.h"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--prefix"));
+}

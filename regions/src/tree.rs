@@ -1,0 +1,890 @@
+//! Point location by a binary search tree over the partition's hyperplanes
+//! (Tondel, Johansen, Bemporad 2003, "Evaluation of piecewise affine control
+//! via binary search tree", Automatica 39; the same construction as MPT3's
+//! `BinTreePolyUnion` and ParametricDAQP's BST).
+//!
+//! Every internal node holds one hyperplane `a'theta = b` (unit normal) of
+//! some region's facet; a query goes to the `le` child when
+//! `a'theta <= b` and to the `gt` child otherwise. A leaf holds the candidate
+//! regions that meet its cell; the query is tested against their rows in
+//! order (the final containment test), and the first that holds theta within
+//! `primal_feasibility` wins. No candidate holding theta means theta lies
+//! outside the feasible parameter set.
+//!
+//! Construction (top down, one node at a time):
+//!
+//! 1. The hyperplane pool: every region row, scaled to unit norm and signed
+//!    so that its largest component is positive, deduplicated up to scale.
+//!    Each region remembers which pooled hyperplanes bound it and on which side.
+//! 2. A bounding box of each region (2p LPs), for cheap side tests.
+//! 3. At a node with candidate regions N: score sampled hyperplanes (the rows
+//!    of a stride sample of N) on a sample of N by the cheap tests (the
+//!    region's own row, its box; inconclusive counts as both sides), ranking
+//!    by Tondel's criterion: the larger child first, then the total.
+//! 4. Classify all of N exactly for the best few: own row, then box, then two
+//!    LPs over the region intersected with the node's cell (its path of
+//!    half-spaces). A region whose part on one side is thinner than the LP
+//!    tolerance does not go to that side; one that misses the cell is dropped.
+//! 5. Split with the best exact hyperplane if its larger child is smaller
+//!    than N; otherwise N becomes a leaf.
+//!
+//! The work is reported in [`TreeStats`]: depth, node count, leaves, the
+//! largest leaf, the worst-case number of comparisons of one query (the
+//! hyperplanes of the longest path plus every row of the leaf's candidates),
+//! LPs and seconds of the construction.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use empc::Tolerances;
+
+use crate::error::RegionsError;
+use crate::lp::{self, LpOutcome};
+use crate::region::CriticalRegion;
+
+/// The format tag of the tree inside a partition file (`search_tree`).
+pub const TREE_FORMAT: &str = "empc-search-tree-v1";
+
+/// Regions of a node sampled to score hyperplanes (step 3).
+const SAMPLE_REGIONS: usize = 96;
+/// Hyperplanes scored per node (step 3).
+const SAMPLE_PLANES: usize = 64;
+/// Best-scored hyperplanes classified exactly per node (step 4).
+const EXACT_TRIALS: usize = 3;
+/// Below this many (region, hyperplane) pairs a node classifies every
+/// candidate hyperplane exactly instead of sampling.
+const EXACT_ALL_PAIRS: usize = 4096;
+/// A guard on the depth; the progress rule of step 5 ends every path first
+/// in practice (depth stays near log2 of the region count).
+const MAX_DEPTH: usize = 128;
+
+/// Marks a leaf in the flat node array.
+const LEAF: u32 = u32::MAX;
+
+/// One node of the tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Node {
+    /// Go to `le` when `a'theta <= b` for hyperplane `hyperplane`, else to `gt`.
+    Split {
+        hyperplane: usize,
+        le: usize,
+        gt: usize,
+    },
+    /// Candidate regions, tested in order.
+    Leaf(Vec<usize>),
+}
+
+/// A hyperplane `a'theta = b` with `|a| = 1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hyperplane {
+    pub a: Vec<f64>,
+    pub b: f64,
+}
+
+/// Size and cost of a tree. Structural counts are recomputed when a tree is
+/// read; `lps` and `build_seconds` are those of the construction.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TreeStats {
+    /// Distinct hyperplanes used by split nodes.
+    pub hyperplanes: usize,
+    pub nodes: usize,
+    pub leaves: usize,
+    /// Longest root-to-leaf path, in hyperplane comparisons.
+    pub depth: usize,
+    /// Most candidates in one leaf.
+    pub max_leaf_regions: usize,
+    /// Worst case over leaves of (hyperplanes on the path + rows of every
+    /// candidate of the leaf): the most scalar comparisons of one query.
+    pub worst_case_comparisons: usize,
+    /// LPs solved by the construction (boxes and exact side tests).
+    pub lps: usize,
+    pub build_seconds: f64,
+}
+
+/// A search tree with flat copies of the data a query touches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchTree {
+    dim: usize,
+    hyperplanes: Vec<Hyperplane>,
+    nodes: Vec<Node>,
+    stats: TreeStats,
+    /// Per node: (hyperplane or LEAF, le or leaf start, gt or leaf end).
+    flat_nodes: Vec<[u32; 3]>,
+    /// Hyperplanes, `dim + 1` numbers each (a, then b).
+    flat_planes: Vec<f64>,
+    leaf_regions: Vec<u32>,
+    /// Region rows, `dim + 1` numbers each (a, then b), region after region.
+    region_rows: Vec<f64>,
+    /// Per region row: `Tolerances::row_scale` of the row.
+    region_scales: Vec<f64>,
+    /// Start row of each region; one more entry than regions.
+    region_start: Vec<u32>,
+}
+
+/// Which side of a hyperplane a region (within a node's cell) lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Le,
+    Gt,
+    Both,
+    /// The region does not meet the cell.
+    Neither,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TreeJson {
+    format: String,
+    hyperplanes: Vec<Hyperplane>,
+    nodes: Vec<Node>,
+    #[serde(default)]
+    stats: TreeStats,
+}
+
+fn format_error(field: impl Into<String>, reason: impl Into<String>) -> RegionsError {
+    RegionsError::Format {
+        field: format!("search_tree.{}", field.into()),
+        reason: reason.into(),
+    }
+}
+
+fn dot(a: &[f64], x: &[f64]) -> f64 {
+    a.iter().zip(x).map(|(u, v)| u * v).sum()
+}
+
+impl SearchTree {
+    /// Builds the tree of the given regions (their polytopes and ids as in
+    /// the partition: `regions[i].id == i`).
+    pub fn build(regions: &[CriticalRegion], tol: &Tolerances) -> Self {
+        let start = Instant::now();
+        let mut builder = Builder::new(regions, tol);
+        let nodes = builder.run();
+        let (hyperplanes, nodes) = compact(&builder.planes, builder.dim + 1, nodes);
+        let mut tree = Self::assemble(regions, hyperplanes, nodes);
+        tree.stats.lps = builder.lps;
+        tree.stats.build_seconds = start.elapsed().as_secs_f64();
+        tree
+    }
+
+    /// The tree from its parts, with flat copies and structural statistics.
+    fn assemble(
+        regions: &[CriticalRegion],
+        hyperplanes: Vec<Hyperplane>,
+        nodes: Vec<Node>,
+    ) -> Self {
+        let dim = regions.first().map_or_else(
+            || hyperplanes.first().map_or(0, |h| h.a.len()),
+            |r| r.polytope.dim(),
+        );
+        let mut flat_nodes = Vec::with_capacity(nodes.len());
+        let mut leaf_regions = Vec::new();
+        for node in &nodes {
+            flat_nodes.push(match node {
+                Node::Split { hyperplane, le, gt } => [*hyperplane as u32, *le as u32, *gt as u32],
+                Node::Leaf(ids) => {
+                    let from = leaf_regions.len() as u32;
+                    leaf_regions.extend(ids.iter().map(|&id| id as u32));
+                    [LEAF, from, leaf_regions.len() as u32]
+                }
+            });
+        }
+        let mut flat_planes = Vec::with_capacity(hyperplanes.len() * (dim + 1));
+        for h in &hyperplanes {
+            flat_planes.extend_from_slice(&h.a);
+            flat_planes.push(h.b);
+        }
+        let mut region_rows = Vec::new();
+        let mut region_scales = Vec::new();
+        let mut region_start = vec![0u32];
+        for r in regions {
+            let poly = &r.polytope;
+            for i in 0..poly.len() {
+                region_rows.extend(poly.a.row(i).iter());
+                region_rows.push(poly.b[i]);
+                region_scales.push(Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]));
+            }
+            region_start.push(region_scales.len() as u32);
+        }
+        let mut tree = Self {
+            dim,
+            hyperplanes,
+            nodes,
+            stats: TreeStats::default(),
+            flat_nodes,
+            flat_planes,
+            leaf_regions,
+            region_rows,
+            region_scales,
+            region_start,
+        };
+        tree.stats = tree.structure_stats();
+        tree
+    }
+
+    /// Depth, sizes and worst-case comparisons, from the nodes.
+    fn structure_stats(&self) -> TreeStats {
+        let mut stats = TreeStats {
+            hyperplanes: self.hyperplanes.len(),
+            nodes: self.nodes.len(),
+            ..TreeStats::default()
+        };
+        if self.nodes.is_empty() {
+            return stats;
+        }
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((index, depth)) = stack.pop() {
+            match &self.nodes[index] {
+                Node::Split { le, gt, .. } => {
+                    stack.push((*le, depth + 1));
+                    stack.push((*gt, depth + 1));
+                }
+                Node::Leaf(ids) => {
+                    stats.leaves += 1;
+                    stats.depth = stats.depth.max(depth);
+                    stats.max_leaf_regions = stats.max_leaf_regions.max(ids.len());
+                    let rows: usize = ids.iter().map(|&id| self.region_rows_of(id).len()).sum();
+                    stats.worst_case_comparisons = stats.worst_case_comparisons.max(depth + rows);
+                }
+            }
+        }
+        stats
+    }
+
+    fn region_rows_of(&self, id: usize) -> std::ops::Range<usize> {
+        self.region_start[id] as usize..self.region_start[id + 1] as usize
+    }
+
+    /// Number of parameters.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The hyperplanes, indexed by [`Node::Split::hyperplane`].
+    pub fn hyperplanes(&self) -> &[Hyperplane] {
+        &self.hyperplanes
+    }
+
+    /// The nodes; node 0 is the root and every child has a larger index than
+    /// its parent.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    pub fn stats(&self) -> &TreeStats {
+        &self.stats
+    }
+
+    /// The region holding theta (`theta.len() == dim`), or `None` when no
+    /// candidate of theta's leaf holds it within `tol.primal_feasibility`
+    /// (theta outside the feasible parameter set). Allocation-free.
+    pub fn locate(&self, theta: &[f64], tol: &Tolerances) -> Option<usize> {
+        debug_assert_eq!(theta.len(), self.dim);
+        let stride = self.dim + 1;
+        let mut node = 0usize;
+        loop {
+            let [plane, le, gt] = *self.flat_nodes.get(node)?;
+            if plane == LEAF {
+                return self.leaf_regions[le as usize..gt as usize]
+                    .iter()
+                    .map(|&id| id as usize)
+                    .find(|&id| {
+                        self.region_rows_of(id).all(|i| {
+                            let row = &self.region_rows[i * stride..(i + 1) * stride];
+                            let slack = row[self.dim] - dot(&row[..self.dim], theta);
+                            !tol.is_violated(slack, self.region_scales[i])
+                        })
+                    });
+            }
+            let h = &self.flat_planes[plane as usize * stride..(plane as usize + 1) * stride];
+            node = if dot(&h[..self.dim], theta) <= h[self.dim] {
+                le as usize
+            } else {
+                gt as usize
+            };
+        }
+    }
+
+    /// The tree as the `search_tree` value of a partition file.
+    pub fn to_value(&self) -> Value {
+        let doc = TreeJson {
+            format: TREE_FORMAT.into(),
+            hyperplanes: self.hyperplanes.clone(),
+            nodes: self.nodes.clone(),
+            stats: self.stats.clone(),
+        };
+        serde_json::to_value(doc).expect("tree values are finite")
+    }
+
+    /// Reads the `search_tree` value of a partition file, checking the
+    /// format tag, every index and every hyperplane against `regions`.
+    pub fn from_value(
+        value: Value,
+        regions: &[CriticalRegion],
+        p: usize,
+    ) -> Result<Self, RegionsError> {
+        match value.get("format") {
+            Some(Value::String(s)) if s == TREE_FORMAT => {}
+            Some(other) => {
+                return Err(format_error(
+                    "format",
+                    format!("expected \"{TREE_FORMAT}\", got {other}"),
+                ))
+            }
+            None => return Err(format_error("format", "missing")),
+        }
+        let doc: TreeJson =
+            serde_json::from_value(value).map_err(|e| format_error("(object)", e.to_string()))?;
+        for (i, h) in doc.hyperplanes.iter().enumerate() {
+            if h.a.len() != p {
+                return Err(format_error(
+                    format!("hyperplanes[{i}].a"),
+                    format!("{} entries, expected p = {p}", h.a.len()),
+                ));
+            }
+            if !h.b.is_finite() || h.a.iter().any(|x| !x.is_finite()) {
+                return Err(format_error(format!("hyperplanes[{i}]"), "not finite"));
+            }
+        }
+        if doc.nodes.is_empty() {
+            return Err(format_error(
+                "nodes",
+                "empty (a tree has at least its root)",
+            ));
+        }
+        let count = doc.nodes.len();
+        for (i, node) in doc.nodes.iter().enumerate() {
+            match node {
+                Node::Split { hyperplane, le, gt } => {
+                    if *hyperplane >= doc.hyperplanes.len() {
+                        return Err(format_error(
+                            format!("nodes[{i}].split.hyperplane"),
+                            format!(
+                                "{hyperplane} out of range ({} hyperplanes)",
+                                doc.hyperplanes.len()
+                            ),
+                        ));
+                    }
+                    for (name, child) in [("le", le), ("gt", gt)] {
+                        if *child <= i || *child >= count {
+                            return Err(format_error(
+                                format!("nodes[{i}].split.{name}"),
+                                format!("{child} must lie in ({i}, {count}): children follow their parent"),
+                            ));
+                        }
+                    }
+                }
+                Node::Leaf(ids) => {
+                    if let Some(bad) = ids.iter().find(|&&id| id >= regions.len()) {
+                        return Err(format_error(
+                            format!("nodes[{i}].leaf"),
+                            format!("region {bad} does not exist ({} regions)", regions.len()),
+                        ));
+                    }
+                }
+            }
+        }
+        let mut tree = Self::assemble(regions, doc.hyperplanes, doc.nodes);
+        tree.stats.lps = doc.stats.lps;
+        tree.stats.build_seconds = doc.stats.build_seconds;
+        Ok(tree)
+    }
+}
+
+/// Keeps the hyperplanes that split nodes, renumbered in order of first use.
+fn compact(pool: &[f64], stride: usize, nodes: Vec<Node>) -> (Vec<Hyperplane>, Vec<Node>) {
+    let mut map: HashMap<usize, usize> = HashMap::new();
+    let mut used = Vec::new();
+    let nodes = nodes
+        .into_iter()
+        .map(|node| match node {
+            Node::Split { hyperplane, le, gt } => {
+                let next = map.len();
+                let index = *map.entry(hyperplane).or_insert_with(|| {
+                    used.push(hyperplane);
+                    next
+                });
+                Node::Split {
+                    hyperplane: index,
+                    le,
+                    gt,
+                }
+            }
+            leaf => leaf,
+        })
+        .collect();
+    let hyperplanes = used
+        .iter()
+        .map(|&h| Hyperplane {
+            a: pool[h * stride..h * stride + stride - 1].to_vec(),
+            b: pool[h * stride + stride - 1],
+        })
+        .collect();
+    (hyperplanes, nodes)
+}
+
+/// Construction state (module doc, steps 1-5).
+struct Builder<'a> {
+    regions: &'a [CriticalRegion],
+    tol: &'a Tolerances,
+    dim: usize,
+    /// Pooled hyperplanes, `dim + 1` numbers each.
+    planes: Vec<f64>,
+    /// Per region: (pooled hyperplane, region lies on its `le` side).
+    own: Vec<Vec<(usize, bool)>>,
+    /// Per region: lower and upper corner of its bounding box.
+    boxes: Vec<(Vec<f64>, Vec<f64>)>,
+    lps: usize,
+}
+
+impl<'a> Builder<'a> {
+    /// Steps 1 and 2: the hyperplane pool and the boxes.
+    fn new(regions: &'a [CriticalRegion], tol: &'a Tolerances) -> Self {
+        let dim = regions.first().map_or(0, |r| r.polytope.dim());
+        let mut planes = Vec::new();
+        let mut keys: HashMap<Vec<i64>, usize> = HashMap::new();
+        let mut own = Vec::with_capacity(regions.len());
+        for r in regions {
+            let poly = &r.polytope;
+            let mut mine = Vec::with_capacity(poly.len());
+            for i in 0..poly.len() {
+                let norm = poly.a.row(i).norm();
+                if norm <= tol.linear_independence {
+                    continue;
+                }
+                let mut a: Vec<f64> = poly.a.row(i).iter().map(|x| x / norm).collect();
+                let mut b = poly.b[i] / norm;
+                let lead = (0..dim)
+                    .max_by(|&j, &k| a[j].abs().total_cmp(&a[k].abs()))
+                    .unwrap_or(0);
+                let le = a[lead] >= 0.0;
+                if !le {
+                    a.iter_mut().for_each(|x| *x = -*x);
+                    b = -b;
+                }
+                // Hyperplanes equal up to `tol.active` share a key (up to the
+                // rounding boundary, where a duplicate is merely kept).
+                let quantum = tol.active;
+                let key: Vec<i64> = a
+                    .iter()
+                    .map(|x| (x / quantum).round() as i64)
+                    .chain(std::iter::once(
+                        (b / (quantum * b.abs().max(1.0))).round() as i64
+                    ))
+                    .collect();
+                let next = planes.len() / (dim + 1);
+                let index = *keys.entry(key).or_insert_with(|| {
+                    planes.extend_from_slice(&a);
+                    planes.push(b);
+                    next
+                });
+                mine.push((index, le));
+            }
+            mine.sort_unstable();
+            mine.dedup_by_key(|(h, _)| *h);
+            own.push(mine);
+        }
+        let boxes: Vec<(Vec<f64>, Vec<f64>, usize)> =
+            regions.par_iter().map(|r| bounding_box(r, tol)).collect();
+        let lps = boxes.iter().map(|b| b.2).sum();
+        Self {
+            regions,
+            tol,
+            dim,
+            planes,
+            own,
+            boxes: boxes.into_iter().map(|(lo, hi, _)| (lo, hi)).collect(),
+            lps,
+        }
+    }
+
+    fn plane(&self, h: usize) -> (&[f64], f64) {
+        let s = self.dim + 1;
+        (
+            &self.planes[h * s..h * s + self.dim],
+            self.planes[h * s + self.dim],
+        )
+    }
+
+    /// The cheap tests of steps 3 and 4: own row, then box. `None` when
+    /// inconclusive.
+    fn cheap_side(&self, region: usize, h: usize) -> Option<Side> {
+        if let Ok(k) = self.own[region].binary_search_by_key(&h, |&(p, _)| p) {
+            return Some(if self.own[region][k].1 {
+                Side::Le
+            } else {
+                Side::Gt
+            });
+        }
+        let (a, b) = self.plane(h);
+        let (lo, hi) = &self.boxes[region];
+        let (mut min, mut max) = (0.0, 0.0);
+        for j in 0..self.dim {
+            if a[j] == 0.0 {
+                continue;
+            }
+            let (u, v) = (a[j] * lo[j], a[j] * hi[j]);
+            min += u.min(v);
+            max += u.max(v);
+        }
+        let eps = self.tol.lp_feasibility * b.abs().max(1.0);
+        if max - b <= eps {
+            Some(Side::Le)
+        } else if min - b >= -eps {
+            Some(Side::Gt)
+        } else {
+            None
+        }
+    }
+
+    /// Step 4: the exact side of a region within the cell given by `path`.
+    fn exact_side(&self, region: usize, h: usize, path: &[(usize, bool)], lps: &mut usize) -> Side {
+        if let Some(side) = self.cheap_side(region, h) {
+            return side;
+        }
+        let (a, b) = self.plane(h);
+        let poly = &self.regions[region].polytope;
+        let rows = poly.len();
+        let entry = |j: usize, r: usize| -> f64 {
+            if j < rows {
+                poly.a[(j, r)]
+            } else {
+                let (h2, le) = path[j - rows];
+                let v = self.plane(h2).0[r];
+                if le {
+                    v
+                } else {
+                    -v
+                }
+            }
+        };
+        let rhs = |j: usize| -> f64 {
+            if j < rows {
+                poly.b[j]
+            } else {
+                let (h2, le) = path[j - rows];
+                let v = self.plane(h2).1;
+                if le {
+                    v
+                } else {
+                    -v
+                }
+            }
+        };
+        let m = rows + path.len();
+        let mut extreme = |sign: f64| -> Option<f64> {
+            *lps += 1;
+            let c: Vec<f64> = a.iter().map(|x| sign * x).collect();
+            match lp::minimize_with(&c, m, entry, rhs, self.tol.lp_feasibility) {
+                LpOutcome::Optimal { value, .. } => Some(sign * value),
+                LpOutcome::Unbounded => Some(-sign * f64::INFINITY),
+                LpOutcome::Infeasible => None,
+            }
+        };
+        let Some(min) = extreme(1.0) else {
+            return Side::Neither;
+        };
+        let Some(max) = extreme(-1.0) else {
+            return Side::Neither;
+        };
+        let eps = self.tol.lp_feasibility * b.abs().max(1.0);
+        match (min < b - eps, max > b + eps) {
+            (true, false) => Side::Le,
+            (false, true) => Side::Gt,
+            _ => Side::Both,
+        }
+    }
+
+    /// Step 4 for all candidates: the two children's regions.
+    fn split(
+        &self,
+        candidates: &[usize],
+        h: usize,
+        path: &[(usize, bool)],
+    ) -> (Vec<usize>, Vec<usize>, usize) {
+        let sides: Vec<(Side, usize)> = candidates
+            .par_iter()
+            .map(|&r| {
+                let mut lps = 0;
+                (self.exact_side(r, h, path, &mut lps), lps)
+            })
+            .collect();
+        let (mut le, mut gt) = (Vec::new(), Vec::new());
+        let mut lps = 0;
+        for (&r, &(side, n)) in candidates.iter().zip(&sides) {
+            lps += n;
+            match side {
+                Side::Le => le.push(r),
+                Side::Gt => gt.push(r),
+                Side::Both => {
+                    le.push(r);
+                    gt.push(r);
+                }
+                Side::Neither => {}
+            }
+        }
+        (le, gt, lps)
+    }
+
+    /// Steps 3-5 for every node, depth first; returns the nodes.
+    fn run(&mut self) -> Vec<Node> {
+        let all: Vec<usize> = (0..self.regions.len()).collect();
+        let mut nodes = vec![Node::Leaf(Vec::new())];
+        let mut stack = vec![(0usize, all, Vec::<(usize, bool)>::new())];
+        while let Some((index, candidates, path)) = stack.pop() {
+            let choice = if candidates.len() <= 1 || path.len() >= MAX_DEPTH {
+                None
+            } else {
+                self.choose(&candidates, &path)
+            };
+            let Some((h, le, gt)) = choice else {
+                nodes[index] = Node::Leaf(candidates);
+                continue;
+            };
+            let (le_index, gt_index) = (nodes.len(), nodes.len() + 1);
+            nodes.push(Node::Leaf(Vec::new()));
+            nodes.push(Node::Leaf(Vec::new()));
+            nodes[index] = Node::Split {
+                hyperplane: h,
+                le: le_index,
+                gt: gt_index,
+            };
+            let mut le_path = path.clone();
+            le_path.push((h, true));
+            let mut gt_path = path;
+            gt_path.push((h, false));
+            stack.push((gt_index, gt, gt_path));
+            stack.push((le_index, le, le_path));
+        }
+        nodes
+    }
+
+    /// Steps 3-5 at one node: the hyperplane and the two children's regions,
+    /// or `None` when no hyperplane makes progress.
+    fn choose(
+        &mut self,
+        candidates: &[usize],
+        path: &[(usize, bool)],
+    ) -> Option<(usize, Vec<usize>, Vec<usize>)> {
+        let n = candidates.len();
+        let stride = n.div_ceil(SAMPLE_REGIONS).max(1);
+        let sample: Vec<usize> = candidates.iter().step_by(stride).copied().collect();
+        let mut pool: Vec<usize> = sample
+            .iter()
+            .flat_map(|&r| self.own[r].iter().map(|&(h, _)| h))
+            .filter(|h| !path.iter().any(|(p, _)| p == h))
+            .collect();
+        pool.sort_unstable();
+        pool.dedup();
+        if pool.is_empty() {
+            return None;
+        }
+        let exact_all = n * pool.len() <= EXACT_ALL_PAIRS;
+        let trials: Vec<usize> = if exact_all {
+            pool
+        } else {
+            let step = pool.len().div_ceil(SAMPLE_PLANES).max(1);
+            let mut scored: Vec<((usize, usize), usize)> = pool
+                .iter()
+                .step_by(step)
+                .map(|&h| {
+                    let (mut le, mut gt) = (0, 0);
+                    for &r in &sample {
+                        match self.cheap_side(r, h) {
+                            Some(Side::Le) => le += 1,
+                            Some(Side::Gt) => gt += 1,
+                            _ => {
+                                le += 1;
+                                gt += 1;
+                            }
+                        }
+                    }
+                    ((le.max(gt), le + gt), h)
+                })
+                .collect();
+            scored.sort_unstable();
+            scored.iter().take(EXACT_TRIALS).map(|&(_, h)| h).collect()
+        };
+        let mut best: Option<((usize, usize), usize, Vec<usize>, Vec<usize>)> = None;
+        for h in trials {
+            let (le, gt, lps) = self.split(candidates, h, path);
+            self.lps += lps;
+            let score = (le.len().max(gt.len()), le.len() + gt.len());
+            if score.0 < n && best.as_ref().is_none_or(|b| score < b.0) {
+                best = Some((score, h, le, gt));
+            }
+        }
+        best.map(|(_, h, le, gt)| (h, le, gt))
+    }
+}
+
+/// Step 2: the bounding box of a region by 2p LPs (infinite where the region
+/// is unbounded), and the LP count.
+fn bounding_box(region: &CriticalRegion, tol: &Tolerances) -> (Vec<f64>, Vec<f64>, usize) {
+    let poly = &region.polytope;
+    let p = poly.dim();
+    let mut lo = vec![f64::NEG_INFINITY; p];
+    let mut hi = vec![f64::INFINITY; p];
+    let mut c = vec![0.0; p];
+    for j in 0..p {
+        for sign in [1.0, -1.0] {
+            c[j] = sign;
+            let outcome = lp::minimize_with(
+                &c,
+                poly.len(),
+                |i, k| poly.a[(i, k)],
+                |i| poly.b[i],
+                tol.lp_feasibility,
+            );
+            // Widened by the LP tolerance, so that the box holds the region.
+            if let LpOutcome::Optimal { value, .. } = outcome {
+                let margin = tol.lp_feasibility * value.abs().max(1.0);
+                if sign > 0.0 {
+                    lo[j] = value - margin;
+                } else {
+                    hi[j] = -value + margin;
+                }
+            }
+        }
+        c[j] = 0.0;
+    }
+    (lo, hi, 2 * p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::explore::{explore, ExploreOptions};
+    use crate::partition::Partition;
+    use empc::{Mpqp, MpqpData};
+    use nalgebra::{DMatrix, DVector};
+
+    /// min 1/2|z|^2 - theta'z s.t. G z <= 1 with `rows` deterministic rows
+    /// of G, theta in [-2, 2]^p: many regions of varied shape.
+    fn partition(p: usize, rows: usize) -> Partition {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let g = DMatrix::from_fn(rows, p, |_, _| next());
+        let mut theta_a = DMatrix::zeros(2 * p, p);
+        for j in 0..p {
+            theta_a[(2 * j, j)] = 1.0;
+            theta_a[(2 * j + 1, j)] = -1.0;
+        }
+        let data = MpqpData {
+            h: DMatrix::identity(p, p),
+            f: DVector::zeros(p),
+            f_theta: -DMatrix::identity(p, p),
+            g,
+            w: DVector::from_element(rows, 1.0),
+            s_theta: DMatrix::zeros(rows, p),
+            equalities: vec![],
+            theta_a,
+            theta_b: DVector::from_element(2 * p, 2.0),
+        };
+        let qp = Mpqp::new(data, &Tolerances::default()).unwrap();
+        explore(&qp, &ExploreOptions::default()).unwrap()
+    }
+
+    /// The tree and the scan agree on seeded points of a box that reaches
+    /// beyond the parameter set (so both "inside" and "outside" occur).
+    fn agrees_with_the_scan(part: &Partition, tree: &SearchTree, seed: u64) {
+        let tol = Tolerances::default();
+        let p = tree.dim();
+        let mut state = seed;
+        let mut outside = 0;
+        for _ in 0..2000 {
+            let theta = DVector::from_fn(p, |_, _| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 / (1u64 << 53) as f64) * 5.0 - 2.5
+            });
+            let scan = part.locate_linear(&theta, &tol);
+            let found = tree.locate(theta.as_slice(), &tol);
+            assert_eq!(scan.is_some(), found.is_some(), "theta {theta}");
+            match (scan, found) {
+                (Some(a), Some(b)) => {
+                    let za = part.regions[a].primal(&theta);
+                    let zb = part.regions[b].primal(&theta);
+                    assert!(
+                        (za - zb).amax() <= 1e-9,
+                        "theta {theta}: regions {a} and {b}"
+                    );
+                }
+                _ => outside += 1,
+            }
+        }
+        assert!(outside > 0 && outside < 2000, "{outside} of 2000 outside");
+    }
+
+    #[test]
+    fn tree_agrees_with_the_scan_in_two_and_three_dimensions() {
+        let tol = Tolerances::default();
+        for (p, rows, seed) in [(2, 8, 1), (3, 10, 2)] {
+            let part = partition(p, rows);
+            assert!(part.regions.len() > 8, "{} regions", part.regions.len());
+            let tree = SearchTree::build(&part.regions, &tol);
+            let stats = tree.stats();
+            assert_eq!(stats.nodes, tree.nodes().len());
+            assert_eq!(stats.leaves * 2 - 1, stats.nodes, "a full binary tree");
+            assert!(stats.depth < part.regions.len(), "{stats:?}");
+            assert!(stats.worst_case_comparisons >= stats.depth);
+            agrees_with_the_scan(&part, &tree, seed);
+        }
+    }
+
+    #[test]
+    fn stored_tree_reads_back_and_bad_indices_are_named() {
+        let tol = Tolerances::default();
+        let mut part = partition(2, 6);
+        part.build_tree(&tol);
+        let text = part.to_json();
+        let back = Partition::from_json(&text, &tol).unwrap();
+        let (a, b) = (part.tree.as_ref().unwrap(), back.tree.as_ref().unwrap());
+        assert_eq!(a.nodes(), b.nodes());
+        assert_eq!(a.stats(), b.stats());
+        let theta = DVector::from_vec(vec![0.3, -0.2]);
+        assert_eq!(
+            part.evaluate(&theta, &tol).unwrap().z,
+            back.evaluate(&theta, &tol).unwrap().z
+        );
+        let field_of = |value: Value| match Partition::from_json(&value.to_string(), &tol) {
+            Err(RegionsError::Format { field, .. }) => field,
+            other => panic!("expected a format error, got {other:?}"),
+        };
+        let mut value = part.to_value();
+        value["search_tree"]["format"] = serde_json::json!("empc-search-tree-v0");
+        assert_eq!(field_of(value), "search_tree.format");
+        let mut value = part.to_value();
+        value["search_tree"]["nodes"][0] =
+            serde_json::json!({"split": {"hyperplane": 0, "le": 0, "gt": 1}});
+        assert_eq!(field_of(value), "search_tree.nodes[0].split.le");
+        let mut value = part.to_value();
+        let last = value["search_tree"]["nodes"].as_array().unwrap().len() - 1;
+        value["search_tree"]["nodes"][last] = serde_json::json!({"leaf": [999]});
+        assert_eq!(field_of(value), format!("search_tree.nodes[{last}].leaf"));
+    }
+
+    #[test]
+    fn outside_the_feasible_set_is_none() {
+        let tol = Tolerances::default();
+        let mut part = partition(2, 4);
+        part.build_tree(&tol);
+        assert!(part
+            .evaluate(&DVector::from_vec(vec![3.0, 0.0]), &tol)
+            .is_none());
+        let inside = part
+            .evaluate(&DVector::from_vec(vec![0.0, 0.0]), &tol)
+            .unwrap();
+        assert!(inside.z.amax() <= 1e-12, "z = theta = 0 at the origin");
+    }
+}
