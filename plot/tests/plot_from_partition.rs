@@ -158,7 +158,8 @@ fn scalar_colouring_has_a_value_per_region() {
             for &(a, b) in &scene.adjacency {
                 let (ca, cb) = (by_id(a), by_id(b));
                 for &v in &ca.vertices {
-                    if empc_plot::geometry::boundary_distance(&cb.vertices, v).abs() < 1e-6 {
+                    if empc_plot::geometry::boundary_distance(&cb.vertices, v).abs() < 1e-6
+                    {
                         shared += 1;
                         let (fa, fb) = (ca.shading.unwrap().value(v), cb.shading.unwrap().value(v));
                         assert!(
