@@ -427,6 +427,9 @@ fn compact(pool: &[f64], stride: usize, nodes: Vec<Node>) -> (Vec<Hyperplane>, V
     (hyperplanes, nodes)
 }
 
+/// A scored split: (larger child, total), hyperplane, the two children.
+type Candidate = ((usize, usize), usize, Vec<usize>, Vec<usize>);
+
 /// Construction state (module doc, steps 1-5).
 struct Builder<'a> {
     regions: &'a [CriticalRegion],
@@ -709,7 +712,7 @@ impl<'a> Builder<'a> {
             scored.sort_unstable();
             scored.iter().take(EXACT_TRIALS).map(|&(_, h)| h).collect()
         };
-        let mut best: Option<((usize, usize), usize, Vec<usize>, Vec<usize>)> = None;
+        let mut best: Option<Candidate> = None;
         for h in trials {
             let (le, gt, lps) = self.split(candidates, h, path);
             self.lps += lps;

@@ -11,7 +11,7 @@
 //! query's law is compared between the three methods; a disagreement beyond
 //! `Tolerances::agreement` makes the exit code 1.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -126,7 +126,7 @@ pub fn run(args: BenchLocateArgs) -> Result<ExitCode, CliError> {
     })
 }
 
-fn read_or_explore(path: &PathBuf, tol: &Tolerances) -> Result<Partition, CliError> {
+fn read_or_explore(path: &Path, tol: &Tolerances) -> Result<Partition, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", path.display())))?;
     if text.contains(empc_regions::PARTITION_FORMAT) {
@@ -184,7 +184,7 @@ fn sampling_box(partition: &Partition, tol: &Tolerances) -> (Vec<f64>, Vec<f64>)
 }
 
 fn measure(
-    path: &PathBuf,
+    path: &Path,
     partition: &Partition,
     args: &BenchLocateArgs,
     tol: &Tolerances,

@@ -7,7 +7,7 @@
 //! size: hyperplanes, nodes, depth and the worst-case comparisons of one
 //! evaluation.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
@@ -78,7 +78,7 @@ pub fn run(args: ExportArgs) -> Result<ExitCode, CliError> {
 }
 
 /// The partition with its tree (read, or built now).
-fn with_tree(path: &PathBuf, tol: &Tolerances) -> Result<Partition, CliError> {
+fn with_tree(path: &Path, tol: &Tolerances) -> Result<Partition, CliError> {
     let mut partition = Partition::read(path).map_err(bad_input)?;
     if partition.tree.is_none() {
         partition.build_tree(tol);
