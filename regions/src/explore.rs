@@ -154,6 +154,7 @@ pub fn explore_file(
         regions,
         stats,
         incomplete: (!unresolved.is_empty()).then_some(Incomplete { unresolved }),
+        tree: None,
     })
 }
 

@@ -270,6 +270,10 @@ impl ScaledCopy {
             ),
             regions,
             stats: original.stats.clone(),
+            incomplete: original.incomplete.clone(),
+            // The tree's hyperplanes live in the original parameters; a
+            // scaled copy builds its own when asked.
+            tree: None,
         }
     }
 

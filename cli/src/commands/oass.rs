@@ -112,6 +112,7 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
     let initial = solver.solution().clone();
     let budget = Budget {
         max_changes: args.max_changes,
+        max_time: None,
     };
     let h = solver.homotopy(&theta1, budget).map_err(failed)?;
     if let Some(trace_path) = &args.trace {
@@ -121,7 +122,9 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
     // A path that stops short of tau = 1 is an incomplete result.
     let code = match h.status {
         Status::Reached => ExitCode::SUCCESS,
-        Status::Infeasible { .. } | Status::BudgetSpent { .. } => ExitCode::from(EXIT_CHECK_FAILED),
+        Status::Infeasible { .. } | Status::BudgetSpent { .. } | Status::DeadlinePassed { .. } => {
+            ExitCode::from(EXIT_CHECK_FAILED)
+        }
     };
     if args.json {
         #[derive(Serialize)]
@@ -190,6 +193,7 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
             format!("QP infeasible beyond tau = {at_tau:.6} (rows {rows:?})")
         }
         Status::BudgetSpent { at_tau } => format!("change budget spent at tau = {at_tau:.6}"),
+        Status::DeadlinePassed { at_tau } => format!("time budget spent at tau = {at_tau:.6}"),
     };
     println!(
         "{status}; {}",
