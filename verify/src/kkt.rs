@@ -43,10 +43,11 @@
 //! - stationarity, per variable j: `|H z + f + F theta + G_A' lambda|_j`
 //!   over `(|H| |z|)_j + |f_j| + (|F| |theta|)_j + (|G_A'| |lambda|)_j`;
 //! - primal feasibility, per row i: the violation of `g_i'z <= w_i +
-//!   s_i'theta` (both ways for an equality row) over `(|g_i|' |z|) + |w_i|
-//!   + (|s_i|' |theta|)`;
+//!   s_i'theta` (both ways for an equality row) over the row's terms
+//!   ([`row_terms`]: `|g_i D|_1 |D^-1 z|_inf + |w_i| + |s_i|'|theta|`);
 //! - dual sign, per active inequality row i: a negative multiplier's share
-//!   `max_j |g_ij| |lambda_i| / scale_j` of the stationarity terms;
+//!   of the stationarity terms, `max_j |g_ij lambda_i| d_j / max_j
+//!   scale_j d_j` in the equilibrated variables ([`multiplier_share`]);
 //! - complementarity, per active inequality row: the smaller of its scaled
 //!   slack (as in primal feasibility) and its multiplier's share (as in the
 //!   dual sign): it is zero when either member of the pair is.
@@ -248,14 +249,26 @@ pub fn objective(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
 }
 
 /// The magnitude of the terms of row i's constraint at (z, theta):
-/// `|g_i|'|z| + |w_i| + |s_i|'|theta|` (the denominator of its scaled slack).
+/// `sum_j |g_ij| d_j |z_hat|_inf + |w_i| + |s_i|'|theta|`, with `z_hat =
+/// D^-1 z` the equilibrated variables ([`HessianFactor`]). The z part is
+/// measured with the size of the whole iterate, not of the row's own
+/// entries: a bound `-z_j <= 0` would otherwise measure its slack `z_j`
+/// against itself, a ratio of 1 however close to the bound z_j is.
 pub fn row_terms(qp: &Mpqp, i: usize, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
+    let d = |j: usize| {
+        let hjj = qp.h()[(j, j)];
+        if hjj > 0.0 {
+            1.0 / hjj.sqrt()
+        } else {
+            1.0
+        }
+    };
+    let z_hat = (0..qp.n())
+        .map(|j| z[j].abs() / d(j))
+        .fold(0.0_f64, f64::max);
     let g = qp.g().row(i);
     let s = qp.s_theta().row(i);
-    g.iter()
-        .zip(z.iter())
-        .map(|(a, b)| (a * b).abs())
-        .sum::<f64>()
+    (0..qp.n()).map(|j| g[j].abs() * d(j)).sum::<f64>() * z_hat
         + qp.w()[i].abs()
         + s.iter()
             .zip(theta.iter())
@@ -376,14 +389,26 @@ pub fn stationarity_terms(
     scale
 }
 
-/// The share of a multiplier's force `|g_row,j multiplier|` in the
-/// stationarity terms of variable j (largest over j): the scale-free size
-/// of a multiplier, for the dual sign and for "is this multiplier zero".
+/// The share of a multiplier's force in the stationarity terms: the
+/// largest `|g_row,j multiplier| d_j` over the largest `terms_j d_j`, with
+/// `d_j = H_jj^(-1/2)` the variable scaling of [`HessianFactor`]. Measured
+/// against the whole gradient (in equilibrated variables, so that a rescaled
+/// variable changes nothing), not per variable: a negligible multiplier on
+/// a variable whose other terms happen to vanish must stay negligible.
 pub fn multiplier_share(qp: &Mpqp, row: usize, multiplier: f64, terms: &DVector<f64>) -> f64 {
-    let floor = SCALE_FLOOR * terms.iter().fold(0.0_f64, |a, &b| a.max(b));
-    (0..qp.n())
-        .map(|j| ratio((qp.g()[(row, j)] * multiplier).abs(), terms[j], floor))
-        .fold(0.0_f64, nan_max)
+    let d = |j: usize| {
+        let hjj = qp.h()[(j, j)];
+        if hjj > 0.0 {
+            1.0 / hjj.sqrt()
+        } else {
+            1.0
+        }
+    };
+    let scale = (0..qp.n()).map(|j| terms[j] * d(j)).fold(0.0_f64, f64::max);
+    let force = (0..qp.n())
+        .map(|j| (qp.g()[(row, j)] * multiplier).abs() * d(j))
+        .fold(0.0_f64, nan_max);
+    ratio(force, scale, 0.0)
 }
 
 /// `max` that keeps NaN (nalgebra's and f64's `max` drop it).

@@ -509,14 +509,17 @@ impl<'a> ReferenceSolver<'a> {
                 },
             )));
         }
-        // 6. Without a polished point the raw iterate must pass the KKT test
-        //    itself, with every passed row and its multiplier; its
-        //    complementarity pairs may reach `agreement` (module docs).
+        // 6. Without a polished point the raw iterate of the retry must pass
+        //    the KKT test itself, with every passed row and its multiplier;
+        //    its complementarity pairs may reach `agreement` (module docs).
         let all = ActiveSet::from_rows(self.rows.iter().copied());
         let lambda_all =
             DVector::from_iterator(all.len(), all.rows().iter().map(|&r| lambda_full[r]));
         let residuals = kkt_residuals(qp, theta, &z, &all, &lambda_all);
-        let accepted = status == ReferenceStatus::Solved
+        // Only the retry's iterate (gap 1e-12) is accurate enough to stand
+        // unpolished: at Clarabel's default gap z can be off by 1e-5.
+        let accepted = tight
+            && status == ReferenceStatus::Solved
             && residuals.stationarity <= self.tol.kkt
             && residuals.primal <= self.tol.kkt
             && residuals.dual <= self.tol.kkt
