@@ -40,8 +40,11 @@
 //! produce it, so that it does not change when a row, a variable or the
 //! parameter is rescaled (module table in docs/verify.md, "Tolerances"):
 //!
-//! - stationarity, per variable j: `|H z + f + F theta + G_A' lambda|_j`
-//!   over `(|H| |z|)_j + |f_j| + (|F| |theta|)_j + (|G_A'| |lambda|)_j`;
+//! - stationarity: `max_j d_j |H z + f + F theta + G_A' lambda|_j` over
+//!   `max_j d_j ((|H| |z|)_j + |f_j| + (|F| |theta|)_j + (|G_A'|
+//!   |lambda|)_j)`, normwise in the equilibrated variables (`d_j =
+//!   H_jj^(-1/2)`), so that a variable whose terms all vanish does not turn
+//!   rounding into a large ratio;
 //! - primal feasibility, per row i: the violation of `g_i'z <= w_i +
 //!   s_i'theta` (both ways for an equality row) over the row's terms
 //!   ([`row_terms`]: `|g_i D|_1 |D^-1 z|_inf + |w_i| + |s_i|'|theta|`);
@@ -66,6 +69,30 @@ use thiserror::Error;
 /// kind (module docs). Near the square root of machine precision squared:
 /// a component 1e12 times smaller than the largest is measured against it.
 pub const SCALE_FLOOR: f64 = 1e-12;
+
+/// The absolute part of the stationarity scale, relative to the size of
+/// the gradient over the parameter set ([`gradient_size`]): where a path
+/// passes through a point with z = 0 and f + F theta = 0, every term
+/// vanishes and rounding of 1e-17 would otherwise be a ratio near 1.
+pub const GRADIENT_FLOOR: f64 = 1e-6;
+
+/// `max_j d_j (|f_j| + sum_c |F_jc| t)` with t the largest distance
+/// `|theta_b_k| / |theta_A_k|` of a row of Theta from the origin: the size
+/// of the gradient f + F theta over the parameter set, in equilibrated
+/// variables.
+pub fn gradient_size(qp: &Mpqp, d: &DVector<f64>) -> f64 {
+    let (ta, tb) = (qp.theta_a(), qp.theta_b());
+    let t = (0..ta.nrows())
+        .filter_map(|k| {
+            let norm = ta.row(k).norm();
+            (norm > 0.0).then(|| tb[k].abs() / norm)
+        })
+        .filter(|x| x.is_finite())
+        .fold(0.0_f64, f64::max);
+    (0..qp.n())
+        .map(|j| d[j] * (qp.f()[j].abs() + qp.f_theta().row(j).abs().sum() * t))
+        .fold(0.0_f64, f64::max)
+}
 
 /// The active rows are linearly dependent (LICQ fails): no unique law.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -315,11 +342,19 @@ pub fn kkt_residuals(
             stat[j] += qp.g()[(row, j)] * lambda[k];
         }
     }
+    // Normwise in the equilibrated variables: a variable whose terms all
+    // vanish must not turn rounding into a large ratio.
     let scale = stationarity_terms(qp, theta, z, active, lambda);
-    let stat_floor = SCALE_FLOOR * scale.iter().fold(0.0_f64, |a, &b| a.max(b));
-    let stationarity = (0..n)
-        .map(|j| ratio(stat[j].abs(), scale[j], stat_floor))
-        .fold(0.0_f64, nan_max);
+    let d = HessianFactor::new(qp).d;
+    let largest = (0..n)
+        .map(|j| scale[j] * d[j])
+        .fold(0.0_f64, f64::max)
+        .max(GRADIENT_FLOOR * gradient_size(qp, &d));
+    let stationarity = ratio(
+        (0..n).map(|j| stat[j].abs() * d[j]).fold(0.0_f64, nan_max),
+        largest,
+        0.0,
+    );
     // Primal feasibility, per row.
     let b = rhs(qp, theta);
     let gz = qp.g() * z;

@@ -361,7 +361,42 @@ fn check_sample(
 /// norm or not) and the radius of the largest (p-1)-ball around it in the
 /// facet: max t s.t. `a_k x + t |a_k - (a_k . u) u| <= b_k` (k != row),
 /// `a_row x = b_row`, with u the unit normal of the facet row.
+///
+/// The LP runs in units of the polytope's own size: theta = s x with `s`
+/// the largest distance `|b_k| / |a_k|` of a hyperplane from the origin,
+/// rows of unit norm, so that the LP's tolerances (absolute on
+/// unit-norm rows) mean the same on a problem whose parameters are scaled
+/// by 1e-6 as on the original.
 pub fn facet_point(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    radius_cap: f64,
+    tol: &Tolerances,
+) -> Option<(DVector<f64>, f64)> {
+    let m = a.nrows();
+    let size = (0..m)
+        .filter_map(|k| {
+            let norm = a.row(k).norm();
+            (norm > 0.0).then(|| b[k].abs() / norm)
+        })
+        .filter(|d| d.is_finite())
+        .fold(0.0_f64, f64::max);
+    let size = if size > 0.0 { size } else { 1.0 };
+    let mut a_unit = a * size;
+    let mut b_unit = b.clone();
+    for k in 0..m {
+        let norm = a_unit.row(k).norm();
+        if norm > 0.0 {
+            a_unit.row_mut(k).unscale_mut(norm);
+            b_unit[k] /= norm;
+        }
+    }
+    let (x, t) = facet_point_unit(&a_unit, &b_unit, row, radius_cap / size, tol)?;
+    Some((x * size, t * size))
+}
+
+fn facet_point_unit(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
     row: usize,
