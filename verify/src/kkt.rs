@@ -40,13 +40,17 @@
 //! produce it, so that it does not change when a row, a variable or the
 //! parameter is rescaled (module table in docs/verify.md, "Tolerances"):
 //!
-//! - stationarity, per variable j: `|H z + f + F theta + G_A' lambda|_j`
-//!   over `(|H| |z|)_j + |f_j| + (|F| |theta|)_j + (|G_A'| |lambda|)_j`;
+//! - stationarity: `max_j d_j |H z + f + F theta + G_A' lambda|_j` over
+//!   `max_j d_j ((|H| |z|)_j + |f_j| + (|F| |theta|)_j + (|G_A'|
+//!   |lambda|)_j)`, normwise in the equilibrated variables (`d_j =
+//!   H_jj^(-1/2)`), so that a variable whose terms all vanish does not turn
+//!   rounding into a large ratio;
 //! - primal feasibility, per row i: the violation of `g_i'z <= w_i +
-//!   s_i'theta` (both ways for an equality row) over `(|g_i|' |z|) + |w_i|
-//!   + (|s_i|' |theta|)`;
+//!   s_i'theta` (both ways for an equality row) over the row's terms
+//!   ([`row_terms`]: `|g_i D|_1 |D^-1 z|_inf + |w_i| + |s_i|'|theta|`);
 //! - dual sign, per active inequality row i: a negative multiplier's share
-//!   `max_j |g_ij| |lambda_i| / scale_j` of the stationarity terms;
+//!   of the stationarity terms, `max_j |g_ij lambda_i| d_j / max_j
+//!   scale_j d_j` in the equilibrated variables ([`multiplier_share`]);
 //! - complementarity, per active inequality row: the smaller of its scaled
 //!   slack (as in primal feasibility) and its multiplier's share (as in the
 //!   dual sign): it is zero when either member of the pair is.
@@ -65,6 +69,30 @@ use thiserror::Error;
 /// kind (module docs). Near the square root of machine precision squared:
 /// a component 1e12 times smaller than the largest is measured against it.
 pub const SCALE_FLOOR: f64 = 1e-12;
+
+/// The absolute part of the stationarity scale, relative to the size of
+/// the gradient over the parameter set ([`gradient_size`]): where a path
+/// passes through a point with z = 0 and f + F theta = 0, every term
+/// vanishes and rounding of 1e-17 would otherwise be a ratio near 1.
+pub const GRADIENT_FLOOR: f64 = 1e-6;
+
+/// `max_j d_j (|f_j| + sum_c |F_jc| t)` with t the largest distance
+/// `|theta_b_k| / |theta_A_k|` of a row of Theta from the origin: the size
+/// of the gradient f + F theta over the parameter set, in equilibrated
+/// variables.
+pub fn gradient_size(qp: &Mpqp, d: &DVector<f64>) -> f64 {
+    let (ta, tb) = (qp.theta_a(), qp.theta_b());
+    let t = (0..ta.nrows())
+        .filter_map(|k| {
+            let norm = ta.row(k).norm();
+            (norm > 0.0).then(|| tb[k].abs() / norm)
+        })
+        .filter(|x| x.is_finite())
+        .fold(0.0_f64, f64::max);
+    (0..qp.n())
+        .map(|j| d[j] * (qp.f()[j].abs() + qp.f_theta().row(j).abs().sum() * t))
+        .fold(0.0_f64, f64::max)
+}
 
 /// The active rows are linearly dependent (LICQ fails): no unique law.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -248,14 +276,26 @@ pub fn objective(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
 }
 
 /// The magnitude of the terms of row i's constraint at (z, theta):
-/// `|g_i|'|z| + |w_i| + |s_i|'|theta|` (the denominator of its scaled slack).
+/// `sum_j |g_ij| d_j |z_hat|_inf + |w_i| + |s_i|'|theta|`, with `z_hat =
+/// D^-1 z` the equilibrated variables ([`HessianFactor`]). The z part is
+/// measured with the size of the whole iterate, not of the row's own
+/// entries: a bound `-z_j <= 0` would otherwise measure its slack `z_j`
+/// against itself, a ratio of 1 however close to the bound z_j is.
 pub fn row_terms(qp: &Mpqp, i: usize, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
+    let d = |j: usize| {
+        let hjj = qp.h()[(j, j)];
+        if hjj > 0.0 {
+            1.0 / hjj.sqrt()
+        } else {
+            1.0
+        }
+    };
+    let z_hat = (0..qp.n())
+        .map(|j| z[j].abs() / d(j))
+        .fold(0.0_f64, f64::max);
     let g = qp.g().row(i);
     let s = qp.s_theta().row(i);
-    g.iter()
-        .zip(z.iter())
-        .map(|(a, b)| (a * b).abs())
-        .sum::<f64>()
+    (0..qp.n()).map(|j| g[j].abs() * d(j)).sum::<f64>() * z_hat
         + qp.w()[i].abs()
         + s.iter()
             .zip(theta.iter())
@@ -302,11 +342,19 @@ pub fn kkt_residuals(
             stat[j] += qp.g()[(row, j)] * lambda[k];
         }
     }
+    // Normwise in the equilibrated variables: a variable whose terms all
+    // vanish must not turn rounding into a large ratio.
     let scale = stationarity_terms(qp, theta, z, active, lambda);
-    let stat_floor = SCALE_FLOOR * scale.iter().fold(0.0_f64, |a, &b| a.max(b));
-    let stationarity = (0..n)
-        .map(|j| ratio(stat[j].abs(), scale[j], stat_floor))
-        .fold(0.0_f64, nan_max);
+    let d = HessianFactor::new(qp).d;
+    let largest = (0..n)
+        .map(|j| scale[j] * d[j])
+        .fold(0.0_f64, f64::max)
+        .max(GRADIENT_FLOOR * gradient_size(qp, &d));
+    let stationarity = ratio(
+        (0..n).map(|j| stat[j].abs() * d[j]).fold(0.0_f64, nan_max),
+        largest,
+        0.0,
+    );
     // Primal feasibility, per row.
     let b = rhs(qp, theta);
     let gz = qp.g() * z;
@@ -376,14 +424,26 @@ pub fn stationarity_terms(
     scale
 }
 
-/// The share of a multiplier's force `|g_row,j multiplier|` in the
-/// stationarity terms of variable j (largest over j): the scale-free size
-/// of a multiplier, for the dual sign and for "is this multiplier zero".
+/// The share of a multiplier's force in the stationarity terms: the
+/// largest `|g_row,j multiplier| d_j` over the largest `terms_j d_j`, with
+/// `d_j = H_jj^(-1/2)` the variable scaling of [`HessianFactor`]. Measured
+/// against the whole gradient (in equilibrated variables, so that a rescaled
+/// variable changes nothing), not per variable: a negligible multiplier on
+/// a variable whose other terms happen to vanish must stay negligible.
 pub fn multiplier_share(qp: &Mpqp, row: usize, multiplier: f64, terms: &DVector<f64>) -> f64 {
-    let floor = SCALE_FLOOR * terms.iter().fold(0.0_f64, |a, &b| a.max(b));
-    (0..qp.n())
-        .map(|j| ratio((qp.g()[(row, j)] * multiplier).abs(), terms[j], floor))
-        .fold(0.0_f64, nan_max)
+    let d = |j: usize| {
+        let hjj = qp.h()[(j, j)];
+        if hjj > 0.0 {
+            1.0 / hjj.sqrt()
+        } else {
+            1.0
+        }
+    };
+    let scale = (0..qp.n()).map(|j| terms[j] * d(j)).fold(0.0_f64, f64::max);
+    let force = (0..qp.n())
+        .map(|j| (qp.g()[(row, j)] * multiplier).abs() * d(j))
+        .fold(0.0_f64, nan_max);
+    ratio(force, scale, 0.0)
 }
 
 /// `max` that keeps NaN (nalgebra's and f64's `max` drop it).
