@@ -44,6 +44,8 @@ enum Command {
     Traffic(commands::traffic::TrafficArgs),
     /// The whole reproduction of the paper's Sections 2.3 and 4: DIR/REPORT.md.
     Paper(commands::paper::PaperArgs),
+    /// Studies of the paper's formulation (`empc study formulations`).
+    Study(commands::study::StudyArgs),
     /// Draw a partition (SVG or PNG) with OASS traces over it.
     Plot(commands::plot::PlotArgs),
     /// Write the interactive teaching page of a partition and OASS traces.
@@ -68,6 +70,7 @@ fn main() -> ExitCode {
         Command::Example(args) => commands::example::run(args),
         Command::Traffic(args) => commands::traffic::run(args),
         Command::Paper(args) => commands::paper::run(args),
+        Command::Study(args) => commands::study::run(args),
         Command::Plot(args) => commands::plot::run(args),
         Command::Html(args) => commands::html::run(args),
         Command::Oass(args) => commands::oass::run(args),

@@ -68,3 +68,88 @@ fn traffic_bad_arguments_exit_2() {
         );
     }
 }
+
+#[test]
+fn traffic_baselines_table_names_every_solver() {
+    let run = empc()
+        .args([
+            "traffic",
+            "--strategy",
+            "oass",
+            "--cycles",
+            "3",
+            "--baselines",
+            "5",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let md = String::from_utf8_lossy(&run.stdout);
+    for solver in [
+        "mpc (cold homotopy)",
+        "primal active set",
+        "| oass |",
+        "clarabel (cold)",
+    ] {
+        assert!(md.contains(solver), "missing {solver}:\n{md}");
+    }
+    let few = empc()
+        .args(["traffic", "--cycles", "3", "--baselines", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(few.status.code(), Some(2));
+}
+
+/// The formulation study at N = 2: every formulation enumerated, and the
+/// base reading (P = Q, R as printed, cycle row <=, x(1..N), e = 38, hard)
+/// has the region count of the shared file's independent truth.
+#[test]
+fn formulation_study_at_horizon_2() {
+    let run = empc()
+        .args(["study", "formulations", "--horizons", "2", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4 * 3 * 2 * 2 * 2 * 2);
+    let base = rows
+        .iter()
+        .find(|r| {
+            r["terminal"] == "q"
+                && r["r_scale"] == 1.0
+                && r["cycle_equality"] == false
+                && r["state_steps"] == "one_to_n"
+                && r["e"] == 38.0
+                && r["soft"] == false
+        })
+        .unwrap();
+    let shared: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../shared/problems/traffic2d-N2.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(base["regions"], shared["truth"]["regions"]);
+    assert_eq!(base["outcome"]["kind"], "complete");
+    assert_eq!(v["target"], 44);
+    for r in rows {
+        let matches = r["outcome"]["kind"] == "complete" && r["regions"] == 44;
+        assert_eq!(r["equals_target"].as_bool(), Some(matches), "{r}");
+    }
+    let bad = empc()
+        .args(["study", "formulations", "--horizons", "7"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

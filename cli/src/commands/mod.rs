@@ -12,5 +12,6 @@ pub mod paper;
 pub mod plot;
 pub mod regions;
 pub mod solve;
+pub mod study;
 pub mod traffic;
 pub mod verify;

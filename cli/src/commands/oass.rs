@@ -97,6 +97,7 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
     let initial = solver.solution().clone();
     let budget = Budget {
         max_changes: args.max_changes,
+        max_time: None,
     };
     let h = solver.homotopy(&theta1, budget).map_err(failed)?;
     if let Some(path) = &args.trace {
@@ -153,6 +154,7 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
             format!("QP infeasible beyond tau = {at_tau:.6} (rows {rows:?})")
         }
         Status::BudgetSpent { at_tau } => format!("change budget spent at tau = {at_tau:.6}"),
+        Status::DeadlinePassed { at_tau } => format!("time budget spent at tau = {at_tau:.6}"),
     };
     println!("{status}; {} active-set changes", h.changes);
     println!("final active set {}", solver.solution().active_set);

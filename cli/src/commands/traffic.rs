@@ -57,6 +57,11 @@ pub struct TrafficArgs {
     /// Print the study as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also re-time the run's QPs with the paper's baselines (cold homotopy,
+    /// cold primal active set, cold Clarabel, oass), each QP this many
+    /// times (at least 5); 0 for none.
+    #[arg(long, default_value_t = 0)]
+    pub baselines: usize,
 }
 
 fn traffic_err(e: TrafficError) -> CliError {
@@ -185,6 +190,9 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         );
         md.push_str(&rho_table(&rho_histogram(ours, oass), Some(&paper)));
     }
+    if args.baselines > 0 {
+        md.push_str(&baseline_section(&net, &study, args.baselines, &tol)?);
+    }
     let mut sweeps = Vec::new();
     if let Some(max) = args.sweep {
         for strategy in [Strategy::Ours, Strategy::OursPredicted] {
@@ -227,6 +235,52 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         print!("{md}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The paper's baselines re-timed on the QPs of the run (the same for every
+/// strategy): times as min and mean over the repetitions per QP, change
+/// counts separately, and both ratio kinds against oass.
+fn baseline_section(
+    net: &Network,
+    study: &empc::traffic::report::StudyJson,
+    repetitions: usize,
+    tol: &Tolerances,
+) -> Result<String, CliError> {
+    use empc::traffic::baselines::{baseline_table, time_baselines, ExtraSolver};
+    use empc_verify::reference::{solve_reference, ReferenceOutcome};
+    if repetitions < 5 {
+        return Err(bad_input(anyhow::anyhow!(
+            "--baselines: at least 5 repetitions per QP, got {repetitions}"
+        )));
+    }
+    let Some(record) = study.strategies.values().next() else {
+        return Ok(String::new());
+    };
+    let qp = empc::traffic::study::traffic_qp(net, tol).map_err(traffic_err)?;
+    // The QPs of the run: the empty network at t = 0, then each cycle end.
+    let mut thetas = vec![nalgebra::DVector::zeros(qp.p())];
+    thetas.extend(
+        record
+            .queues
+            .iter()
+            .map(|q| nalgebra::DVector::from_column_slice(q)),
+    );
+    let clarabel = ExtraSolver {
+        name: "clarabel (cold)".into(),
+        work: "iterations".into(),
+        solve: Box::new(|theta| match solve_reference(&qp, theta, tol) {
+            Ok(ReferenceOutcome::Solved(s)) => Ok(s.iterations as usize),
+            Ok(other) => Err(format!("no solution: {other:?}")),
+            Err(e) => Err(e.to_string()),
+        }),
+    };
+    let rows =
+        time_baselines(&qp, &thetas, repetitions, tol, &mut [clarabel]).map_err(traffic_err)?;
+    Ok(format!(
+        "\nThe paper's baselines on the run's {} QPs after cycle 0, {repetitions} repetitions each (time: the minimum and the mean of the repetitions per QP, averaged over the QPs; ratios against oass):\n\n{}",
+        thetas.len() - 1,
+        baseline_table(&rows)
+    ))
 }
 
 /// Writes the study's figures as SVG into `dir` (through the plots module of
