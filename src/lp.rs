@@ -1,10 +1,31 @@
-//! A small dense linear-program solver for the core crate's own needs:
-//! emptiness of the parameter set, feasibility of QP(theta), Chebyshev balls.
+//! The core crate's one LP kernel: the region explorer's many tiny LPs and
+//! the core's own validation (emptiness of the parameter set, feasibility
+//! of QP(theta), Chebyshev balls). The verifier does not use it: its LPs go
+//! through good_lp (HiGHS), and are re-checked exactly (`empc_verify::exact`).
 //!
-//! Solves `minimize c'x subject to A x <= b` with x free, by the two-phase
-//! tableau simplex method with Bland's rule (which cannot cycle). It is meant
-//! for the small problems of validation; the region explorer uses its own LP
-//! backend through good_lp.
+//! The LPs here have few variables (the p parameters plus a radius) and many
+//! rows: `minimize c'x subject to A x <= b`, x free, A of size m x d with
+//! d = p + 1 small. Instead of a tableau over the m rows (the core crate's
+//! `empc::lp`, O(m (m + d)) per pivot) this kernel runs the primal simplex
+//! method on the dual in standard form,
+//!
+//! ```text
+//! minimize b'y   subject to   A'y = -c,  y >= 0,
+//! ```
+//!
+//! whose tableau has only d rows, so a pivot costs O(d m). The primal optimum
+//! is the dual's simplex multiplier vector pi: the reduced cost of column j is
+//! `b_j - A_j pi`, nonnegative exactly when x = pi is primal feasible
+//! (Dantzig, Linear Programming and Extensions, ch. 6). An unbounded dual
+//! means an infeasible primal; an infeasible dual an unbounded (or infeasible)
+//! primal. Pivoting uses Dantzig's rule and falls back to Bland's rule, which
+//! cannot cycle, after a run of degenerate pivots.
+//!
+//! `regions/benches/lp.rs` compares this kernel with good_lp (microlp
+//! backend) on the Chebyshev LPs of real regions; docs/regions.md records why the
+//! explorer uses this kernel. It replaced a two-phase tableau simplex over
+//! the m rows (Bland's rule, no refactorization) that the core used for
+//! validation.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -15,222 +36,311 @@ pub enum LpOutcome {
     Optimal { x: DVector<f64>, value: f64 },
     /// No x satisfies `A x <= b`.
     Infeasible,
-    /// The objective decreases without bound on the feasible set.
+    /// The objective is unbounded below (or the problem is both infeasible
+    /// and dual infeasible; the explorer never poses such LPs).
     Unbounded,
 }
 
-/// Minimizes `c'x` subject to `A x <= b` (x free). `feasibility` is the
-/// absolute pivot and feasibility tolerance of the tableau.
-pub fn minimize(
+/// Consecutive degenerate pivots after which the kernel switches from
+/// Dantzig's rule to Bland's rule for the rest of the solve.
+const DEGENERATE_RUN_BEFORE_BLAND: usize = 8;
+
+/// Minimizes `c'x` subject to `A x <= b` with x free. `tol` is the absolute
+/// pivot and optimality tolerance; callers scale rows to unit norm first.
+pub fn minimize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> LpOutcome {
+    minimize_with(c.as_slice(), a.nrows(), |j, r| a[(j, r)], |j| b[j], tol)
+}
+
+/// [`minimize`] that also returns, when optimal, the multipliers y >= 0 of
+/// the rows (the dual's basic solution: `A'y = -c`, `b'y = -value`), one
+/// per row of A. They are what an LP certificate is made of.
+pub fn minimize_with_duals(
     c: &DVector<f64>,
     a: &DMatrix<f64>,
     b: &DVector<f64>,
-    feasibility: f64,
-) -> LpOutcome {
-    let (m, n) = a.shape();
-    // Columns: x+ (n), x- (n), slacks (m), artificials (one per row with b < 0), rhs.
-    let negative_rows: Vec<usize> = (0..m).filter(|&i| b[i] < 0.0).collect();
-    let n_art = negative_rows.len();
-    let cols = 2 * n + m + n_art;
-    let rhs = cols;
-    let mut t = DMatrix::<f64>::zeros(m, cols + 1);
-    let mut basis = vec![0usize; m];
-    let mut art_index = 0;
-    for i in 0..m {
-        let sign = if b[i] < 0.0 { -1.0 } else { 1.0 };
-        for j in 0..n {
-            t[(i, j)] = sign * a[(i, j)];
-            t[(i, n + j)] = -sign * a[(i, j)];
-        }
-        t[(i, 2 * n + i)] = sign;
-        t[(i, rhs)] = sign * b[i];
-        if b[i] < 0.0 {
-            let col = 2 * n + m + art_index;
-            t[(i, col)] = 1.0;
-            basis[i] = col;
-            art_index += 1;
-        } else {
-            basis[i] = 2 * n + i;
-        }
+    tol: f64,
+) -> (LpOutcome, Option<DVector<f64>>) {
+    let (m, d) = a.shape();
+    if d == 0 {
+        return (minimize(c, a, b, tol), Some(DVector::zeros(m)));
     }
-    let tol = feasibility.max(1e-14);
+    WORKSPACE.with(|ws| {
+        let mut ws = ws.borrow_mut();
+        let ws = &mut *ws;
+        let outcome = solve(c.as_slice(), m, &|j, r| a[(j, r)], &|j| b[j], tol, ws);
+        let duals = matches!(outcome, LpOutcome::Optimal { .. }).then(|| {
+            let width = m + d + 1;
+            let mut y = DVector::zeros(m);
+            for (r, &col) in ws.basis.iter().enumerate() {
+                if col < m {
+                    y[col] = ws.t[r * width + m + d].max(0.0);
+                }
+            }
+            y
+        });
+        (outcome, duals)
+    })
+}
 
-    // Phase 1: minimize the sum of artificials.
-    if n_art > 0 {
-        let mut cost = vec![0.0; cols];
-        for k in 0..n_art {
-            cost[2 * n + m + k] = 1.0;
+/// Reusable tableau storage, one per thread: the explorer solves many
+/// thousands of tiny LPs, and allocation would otherwise dominate them.
+#[derive(Default)]
+struct Workspace {
+    t: Vec<f64>,
+    rc: Vec<f64>,
+    sign: Vec<f64>,
+    basis: Vec<usize>,
+}
+
+thread_local! {
+    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
+
+/// [`minimize`] with the rows given by accessors: `a(j, r)` is entry (j, r)
+/// of the m x d matrix A (d = `c.len()`), `b(j)` entry j of b. Lets callers
+/// pose LPs over subsets of their rows without copying them.
+pub fn minimize_with(
+    c: &[f64],
+    m: usize,
+    a: impl Fn(usize, usize) -> f64,
+    b: impl Fn(usize) -> f64,
+    tol: f64,
+) -> LpOutcome {
+    let d = c.len();
+    if d == 0 {
+        return if (0..m).all(|j| b(j) >= -tol) {
+            LpOutcome::Optimal {
+                x: DVector::zeros(0),
+                value: 0.0,
+            }
+        } else {
+            LpOutcome::Infeasible
+        };
+    }
+    WORKSPACE.with(|ws| {
+        let mut ws = ws.borrow_mut();
+        let ws = &mut *ws;
+        solve(c, m, &a, &b, tol, ws)
+    })
+}
+
+fn solve(
+    c: &[f64],
+    m: usize,
+    a: &impl Fn(usize, usize) -> f64,
+    b: &impl Fn(usize) -> f64,
+    tol: f64,
+    ws: &mut Workspace,
+) -> LpOutcome {
+    let d = c.len();
+    // Tableau: d rows; columns y_0..y_{m-1}, artificials a_0..a_{d-1}, rhs.
+    let cols = m + d;
+    let rhs = cols;
+    let width = cols + 1;
+    ws.t.clear();
+    ws.t.resize(d * width, 0.0);
+    ws.sign.clear();
+    ws.sign.resize(d, 1.0);
+    ws.basis.clear();
+    ws.basis.extend(m..m + d);
+    ws.rc.clear();
+    ws.rc.resize(width, 0.0);
+    let t = &mut ws.t;
+    let sign = &mut ws.sign;
+    let basis = &mut ws.basis;
+    let rc = &mut ws.rc;
+    for r in 0..d {
+        sign[r] = if -c[r] < 0.0 { -1.0 } else { 1.0 };
+        for j in 0..m {
+            t[r * width + j] = sign[r] * a(j, r);
         }
-        if run_simplex(&mut t, &mut basis, &cost, cols, tol).is_err() {
-            return LpOutcome::Infeasible;
+        t[r * width + m + r] = 1.0;
+        t[r * width + rhs] = sign[r] * -c[r];
+    }
+
+    // Phase 1: minimize the sum of artificials. Reduced costs of the
+    // artificial-basis start: -sum of rows for y columns, 0 for artificials.
+    for r in 0..d {
+        for j in 0..m {
+            rc[j] -= t[r * width + j];
         }
-        let infeasibility: f64 = (0..m)
-            .filter(|&i| basis[i] >= 2 * n + m)
-            .map(|i| t[(i, rhs)])
-            .sum();
-        let scale = 1.0_f64.max(b.amax());
-        if infeasibility > tol * scale * (m as f64).sqrt().max(1.0) {
-            return LpOutcome::Infeasible;
-        }
-        // Drive remaining artificials out of the basis where possible.
-        for i in 0..m {
-            if basis[i] >= 2 * n + m {
-                if let Some(j) = (0..2 * n + m).find(|&j| t[(i, j)].abs() > tol) {
-                    pivot(&mut t, &mut basis, i, j);
+        rc[rhs] -= t[r * width + rhs];
+    }
+    if run(t, rc, basis, d, width, m, tol).is_err() {
+        // Phase 1 is bounded below by zero; an unbounded ray means round-off.
+        return LpOutcome::Unbounded;
+    }
+    let infeasibility = -rc[rhs];
+    let scale = c.iter().fold(1.0_f64, |acc, x| acc.max(x.abs()));
+    if infeasibility > tol * scale * (d as f64) {
+        return LpOutcome::Unbounded;
+    }
+    // Drive artificials out of the basis; a row with no y entry is a
+    // redundant equation and keeps its artificial at zero.
+    for r in 0..d {
+        if basis[r] >= m {
+            let row = &t[r * width..r * width + m];
+            if let Some(j) = (0..m).max_by(|&i, &k| row[i].abs().total_cmp(&row[k].abs())) {
+                if row[j].abs() > tol {
+                    pivot(t, rc, basis, d, width, r, j);
                 }
             }
         }
     }
-    // Phase 2 on the original columns only (artificials barred).
-    let mut cost = vec![0.0; cols];
-    for j in 0..n {
-        cost[j] = c[j];
-        cost[n + j] = -c[j];
+    // Phase 2: cost b on y, zero on artificials, artificials barred.
+    rc.iter_mut().for_each(|x| *x = 0.0);
+    for j in 0..m {
+        rc[j] = b(j);
     }
-    let allowed = 2 * n + m;
-    if run_simplex(&mut t, &mut basis, &cost, allowed, tol).is_err() {
-        return LpOutcome::Unbounded;
-    }
-    let mut x = DVector::zeros(n);
-    for i in 0..m {
-        let col = basis[i];
-        if col < n {
-            x[col] += t[(i, rhs)];
-        } else if col < 2 * n {
-            x[col - n] -= t[(i, rhs)];
+    for r in 0..d {
+        let cb = if basis[r] < m { b(basis[r]) } else { 0.0 };
+        if cb != 0.0 {
+            for j in 0..width {
+                rc[j] -= cb * t[r * width + j];
+            }
         }
     }
-    let value = c.dot(&x);
+    if run(t, rc, basis, d, width, m, tol).is_err() {
+        return LpOutcome::Infeasible;
+    }
+    // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
+    let x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
+    let value = c.iter().zip(x.iter()).map(|(ci, xi)| ci * xi).sum();
     LpOutcome::Optimal { x, value }
 }
 
-struct UnboundedDirection;
+struct Unbounded;
 
-/// Bland's-rule simplex on the tableau `t` for the cost `cost`, entering only
-/// columns below `allowed`.
-fn run_simplex(
-    t: &mut DMatrix<f64>,
+/// Simplex iterations on the tableau; only the first `allowed` columns may
+/// enter. Ends when every allowed reduced cost is at least `-tol`.
+fn run(
+    t: &mut [f64],
+    rc: &mut [f64],
     basis: &mut [usize],
-    cost: &[f64],
+    d: usize,
+    width: usize,
     allowed: usize,
     tol: f64,
-) -> Result<(), UnboundedDirection> {
-    let m = t.nrows();
-    let rhs = t.ncols() - 1;
-    // A generous bound on pivots; Bland's rule terminates, this guards against
-    // round-off loops only.
-    let max_pivots = 50 * (m + allowed) + 1000;
+) -> Result<(), Unbounded> {
+    let rhs = width - 1;
+    let max_pivots = 100 * (d + allowed) + 100;
+    let mut degenerate_run = 0;
     for _ in 0..max_pivots {
-        // Reduced costs: c_j - c_B' B^-1 a_j, computed from the tableau.
+        let bland = degenerate_run >= DEGENERATE_RUN_BEFORE_BLAND;
+        // 1. Entering column.
         let mut entering = None;
+        let mut best = -tol;
         for j in 0..allowed {
-            if basis.contains(&j) {
-                continue;
-            }
-            let mut reduced = cost[j];
-            for i in 0..m {
-                reduced -= cost[basis[i]] * t[(i, j)];
-            }
-            if reduced < -tol {
+            if rc[j] < best {
                 entering = Some(j);
-                break;
+                if bland {
+                    break;
+                }
+                best = rc[j];
             }
         }
         let Some(j) = entering else {
             return Ok(());
         };
+        // 2. Ratio test, ties to the smallest basic index (Bland).
         let mut leaving: Option<(usize, f64)> = None;
-        for i in 0..m {
-            let a = t[(i, j)];
-            if a > tol {
-                let ratio = t[(i, rhs)] / a;
-                match leaving {
-                    None => leaving = Some((i, ratio)),
-                    Some((k, best)) => {
-                        if ratio < best - tol || (ratio <= best + tol && basis[i] < basis[k]) {
-                            leaving = Some((i, ratio));
-                        }
+        for r in 0..d {
+            let e = t[r * width + j];
+            if e > tol {
+                let ratio = t[r * width + rhs] / e;
+                leaving = match leaving {
+                    None => Some((r, ratio)),
+                    Some((k, q))
+                        if ratio < q - tol || (ratio <= q + tol && basis[r] < basis[k]) =>
+                    {
+                        Some((r, ratio))
                     }
-                }
+                    keep => keep,
+                };
             }
         }
-        let Some((i, _)) = leaving else {
-            return Err(UnboundedDirection);
+        let Some((r, ratio)) = leaving else {
+            return Err(Unbounded);
         };
-        pivot(t, basis, i, j);
+        degenerate_run = if ratio.abs() <= tol {
+            degenerate_run + 1
+        } else {
+            0
+        };
+        pivot(t, rc, basis, d, width, r, j);
     }
     Ok(())
 }
 
-fn pivot(t: &mut DMatrix<f64>, basis: &mut [usize], row: usize, col: usize) {
-    let p = t[(row, col)];
-    let ncols = t.ncols();
-    for j in 0..ncols {
-        t[(row, j)] /= p;
+fn pivot(
+    t: &mut [f64],
+    rc: &mut [f64],
+    basis: &mut [usize],
+    d: usize,
+    width: usize,
+    row: usize,
+    col: usize,
+) {
+    let p = t[row * width + col];
+    for j in 0..width {
+        t[row * width + j] /= p;
     }
-    for i in 0..t.nrows() {
-        if i != row {
-            let factor = t[(i, col)];
-            if factor != 0.0 {
-                for j in 0..ncols {
-                    let v = t[(row, j)];
-                    t[(i, j)] -= factor * v;
-                }
+    let (before, rest) = t.split_at_mut(row * width);
+    let (pivot_row, after) = rest.split_at_mut(width);
+    for other in before.chunks_mut(width).chain(after.chunks_mut(width)) {
+        let factor = other[col];
+        if factor != 0.0 {
+            for j in 0..width {
+                other[j] -= factor * pivot_row[j];
             }
         }
     }
+    let factor = rc[col];
+    if factor != 0.0 {
+        for j in 0..width {
+            rc[j] -= factor * pivot_row[j];
+        }
+    }
+    debug_assert!(row < d);
     basis[row] = col;
 }
 
-/// The largest ball `{ x : |x - center| <= radius }` inside `A x <= b`,
-/// with the radius capped at `radius_cap` so that unbounded sets have an answer.
-/// `None` when the set is empty.
+/// The largest ball `{ x : |x - center| <= radius }` inside `A x <= b` (rows
+/// need not be normalized), radius capped at `radius_cap`. The LP is always
+/// feasible because the radius is free; a negative optimal radius means the
+/// set is empty and gives `None`.
 pub fn chebyshev_ball(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
     radius_cap: f64,
-    feasibility: f64,
+    tol: f64,
 ) -> Option<(DVector<f64>, f64)> {
-    chebyshev_ball_in_leading(a, b, a.ncols(), radius_cap, feasibility)
-}
-
-/// Like [`chebyshev_ball`] for a lifted set `{ (x, y) : A [x; y] <= b }`:
-/// the largest radius r such that some point (x, y) stays feasible when x
-/// moves anywhere in a ball of radius r (y fixed). Only the first `leading`
-/// columns enter the row norms. The returned center holds x and y.
-pub fn chebyshev_ball_in_leading(
-    a: &DMatrix<f64>,
-    b: &DVector<f64>,
-    leading: usize,
-    radius_cap: f64,
-    feasibility: f64,
-) -> Option<(DVector<f64>, f64)> {
-    let (m, n) = a.shape();
-    let mut ext = DMatrix::zeros(m + 1, n + 1);
+    let (m, p) = a.shape();
+    let mut ext = DMatrix::zeros(m + 1, p + 1);
     let mut rhs = DVector::zeros(m + 1);
     for i in 0..m {
-        for j in 0..n {
-            ext[(i, j)] = a[(i, j)];
+        let norm = a.row(i).norm();
+        let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+        for j in 0..p {
+            ext[(i, j)] = a[(i, j)] * scale;
         }
-        ext[(i, n)] = a.row(i).columns(0, leading).norm();
-        rhs[i] = b[i];
+        ext[(i, p)] = if norm > 0.0 { 1.0 } else { 0.0 };
+        rhs[i] = b[i] * scale;
     }
-    ext[(m, n)] = 1.0;
+    ext[(m, p)] = 1.0;
     rhs[m] = radius_cap;
-    let mut c = DVector::zeros(n + 1);
-    c[n] = -1.0;
-    match minimize(&c, &ext, &rhs, feasibility) {
+    let mut c = DVector::zeros(p + 1);
+    c[p] = -1.0;
+    match minimize(&c, &ext, &rhs, tol) {
         LpOutcome::Optimal { x, .. } => {
-            let radius = x[n];
-            if radius < -feasibility {
+            let radius = x[p];
+            if radius < -tol {
                 None
             } else {
-                Some((x.rows(0, n).into_owned(), radius.max(0.0)))
+                Some((x.rows(0, p).into_owned(), radius.max(0.0)))
             }
         }
-        LpOutcome::Infeasible => None,
-        // The radius is capped, so the LP is bounded unless the cap is NaN.
-        LpOutcome::Unbounded => None,
+        LpOutcome::Infeasible | LpOutcome::Unbounded => None,
     }
 }
 
@@ -239,27 +349,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn box_lp() {
-        // min -x - y s.t. x <= 1, y <= 2, -x <= 0, -y <= 0, x + y <= 2.5
+    fn box_and_phase_one() {
         let a = DMatrix::from_row_slice(5, 2, &[1., 0., 0., 1., -1., 0., 0., -1., 1., 1.]);
         let b = DVector::from_vec(vec![1., 2., 0., 0., 2.5]);
         let c = DVector::from_vec(vec![-1., -1.]);
         match minimize(&c, &a, &b, 1e-10) {
-            LpOutcome::Optimal { value, x } => {
-                assert!((value + 2.5).abs() < 1e-9, "{value} {x}");
-            }
+            LpOutcome::Optimal { value, .. } => assert!((value + 2.5).abs() < 1e-9),
             other => panic!("{other:?}"),
         }
-    }
-
-    #[test]
-    fn negative_rhs_needs_phase_one() {
-        // x >= 3 (as -x <= -3), x <= 5, min x -> 3
+        // x >= 3, x <= 5, min x -> 3.
         let a = DMatrix::from_row_slice(2, 1, &[-1., 1.]);
         let b = DVector::from_vec(vec![-3., 5.]);
         let c = DVector::from_vec(vec![1.]);
         match minimize(&c, &a, &b, 1e-10) {
-            LpOutcome::Optimal { value, .. } => assert!((value - 3.0).abs() < 1e-9),
+            LpOutcome::Optimal { x, .. } => assert!((x[0] - 3.0).abs() < 1e-9),
             other => panic!("{other:?}"),
         }
     }
@@ -276,11 +379,26 @@ mod tests {
     }
 
     #[test]
-    fn chebyshev_of_square() {
+    fn duals_certify_the_optimum() {
+        let a = DMatrix::from_row_slice(5, 2, &[1., 0., 0., 1., -1., 0., 0., -1., 1., 1.]);
+        let b = DVector::from_vec(vec![1., 2., 0., 0., 2.5]);
+        let c = DVector::from_vec(vec![-1., -1.]);
+        let (LpOutcome::Optimal { value, .. }, Some(y)) = minimize_with_duals(&c, &a, &b, 1e-10)
+        else {
+            panic!("not optimal")
+        };
+        assert!((a.transpose() * &y + &c).amax() < 1e-12, "{y}");
+        assert!((b.dot(&y) + value).abs() < 1e-12 && y.min() >= 0.0);
+    }
+
+    #[test]
+    fn chebyshev_square_and_empty() {
         let a = DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]);
         let b = DVector::from_vec(vec![2., 2., 0., 0.]);
         let (center, radius) = chebyshev_ball(&a, &b, 1e6, 1e-10).unwrap();
         assert!((radius - 1.0).abs() < 1e-9);
         assert!((center[0] - 1.0).abs() < 1e-9 && (center[1] - 1.0).abs() < 1e-9);
+        let b = DVector::from_vec(vec![-1., 2., 0., 0.]);
+        assert!(chebyshev_ball(&a, &b, 1e6, 1e-10).is_none());
     }
 }

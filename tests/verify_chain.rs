@@ -77,7 +77,7 @@ fn verify_chain(qp: Mpqp) -> Report {
         ..SampleOptions::default()
     };
     check_partition_sampled(&partition, &tol, &options, &mut report).unwrap();
-    check_partition_certified(&partition, &tol, &mut report).unwrap();
+    check_partition_certified(&partition, &tol, &Default::default(), &mut report).unwrap();
     let mut solver = ReferenceSolver::new(qp, &tol).unwrap();
     for (label, trace) in random_oass_traces(qp, "random", &tol, 3, 2, 1e3, &mut report) {
         check_trace(qp, &trace, &tol, &mut solver, &label, &mut report).unwrap();

@@ -42,27 +42,19 @@ fn chebyshev_good_lp(poly: &Polytope) -> f64 {
 
 fn bench(c: &mut Criterion) {
     let polys = polytopes();
-    // The backends must agree before their speed means anything; the core
-    // crate's tableau simplex is the third opinion. microlp's answers are
-    // off by up to a few 1e-6 (absolute, with theta in [-5, 5]^4), ours
-    // match the tableau to round-off; both differences are printed.
-    let (mut worst_microlp, mut worst_ours) = (0.0_f64, 0.0_f64);
+    // The backends must agree before their speed means anything. microlp's
+    // answers are off by up to a few 1e-6 (absolute, with theta in
+    // [-5, 5]^4); the largest difference is printed.
+    let mut worst = 0.0_f64;
     for poly in &polys {
         let ours = lp::chebyshev_ball(&poly.a, &poly.b, RADIUS_CAP, 1e-9)
             .map(|(_, r)| r)
             .unwrap();
         let theirs = chebyshev_good_lp(poly);
-        let core = empc::lp::chebyshev_ball(&poly.a, &poly.b, RADIUS_CAP, 1e-9)
-            .map(|(_, r)| r)
-            .unwrap();
-        assert!(
-            (theirs - core).abs() <= 1e-4,
-            "{ours} vs {theirs}, core {core}"
-        );
-        worst_microlp = worst_microlp.max((theirs - core).abs());
-        worst_ours = worst_ours.max((ours - core).abs());
+        assert!((theirs - ours).abs() <= 1e-4, "{ours} vs {theirs}");
+        worst = worst.max((theirs - ours).abs());
     }
-    println!("largest radius difference to the core tableau: dense kernel {worst_ours:.1e}, good_lp+microlp {worst_microlp:.1e}");
+    println!("largest radius difference, dense kernel vs good_lp+microlp: {worst:.1e}");
     let mut group = c.benchmark_group("chebyshev_lps_of_rand4x2_N2");
     group.sample_size(20);
     group.bench_with_input(

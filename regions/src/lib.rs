@@ -8,7 +8,7 @@
 //!
 //! | module | role |
 //! |---|---|
-//! | [`lp`] | dense simplex on the dual, tuned for LPs with few variables |
+//! | [`lp`] | the core's dense simplex on the dual (`empc::lp`), tuned for LPs with few variables |
 //! | [`polytope`] | `Polytope` with row origins: Chebyshev ball, facets, redundancy, 2D vertices |
 //! | [`qp`] | cold-start primal active-set QP solve at one theta |
 //! | [`region`] | `CriticalRegion` of an active set: law and polytope |
@@ -27,7 +27,8 @@
 pub mod combinatorial;
 pub mod error;
 pub mod explore;
-pub mod lp;
+/// The core's LP kernel, re-exported where the explorer's modules find it.
+pub use empc::lp;
 pub mod partition;
 pub mod polytope;
 pub mod qp;

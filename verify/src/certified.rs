@@ -1,47 +1,64 @@
 //! Certified partition checks: LPs instead of samples (checks named
-//! `certified.*`). Every LP is the core crate's dense simplex
-//! (`empc::lp::minimize`), not the region explorer's LP code.
+//! `certified.*`). The LPs go through good_lp ([`crate::lp`], HiGHS by
+//! default), not the explorer's LP kernel, and every claim that holds is
+//! re-proven in rational arithmetic from the LP's multipliers
+//! ([`crate::exact`]); [`Certificates`] counts the claims proven exactly and
+//! those that hold only within tolerance (docs/certificates.md).
 //!
 //! 1. Re-derivation, per region (Bemporad et al. 2002): `certified.law`: the
 //!    affine law of the region's active set (KKT algebra, `empc::kkt`)
 //!    equals the stored one; `certified.active_set`: at Clarabel's optimum
 //!    at the region's Chebyshev center every row of the set is on its bound,
 //!    and every row Clarabel finds certainly active is in the set or depends
-//!    linearly on its rows (LICQ fails there and multipliers are not unique), and `certified.reference_z` / `certified.kkt`: the law there
-//!    is optimal; `certified.polytope`: the stored polytope equals the
-//!    critical region `{ theta : G_i (K theta + k) <= w_i + S_i theta
+//!    linearly on its rows (LICQ fails there and multipliers are not
+//!    unique), and `certified.reference_z` / `certified.kkt`: the law there
+//!    is optimal; `certified.origins`: each stored row is the critical-region
+//!    row its origin names; `certified.polytope`: the stored polytope equals
+//!    the critical region `{ theta : G_i (K theta + k) <= w_i + S_i theta
 //!    (inactive i), L theta + l >= 0 (active inequalities), theta in Theta }`,
-//!    by mutual containment, one LP per row of each.
+//!    by mutual containment, one bound per row of each (a bounding box or
+//!    the row of the same origin settles most without an LP);
+//!    `certified.chebyshev`: the stored ball lies inside, has the Chebyshev
+//!    radius (the LP's multipliers bound every ball) and is thicker than
+//!    `min_radius`.
 //! 2. `certified.facets`: every facet F of every region is covered by the
-//!    regions recorded across it: `F ⊆ P_j` for the recorded neighbour j by
-//!    one LP per row of P_j; when that fails (no facet-to-facet property) by
-//!    an exact set difference of F and all regions that hold a
-//!    (p-1)-dimensional piece of it (recursive splitting, as MPT's
-//!    `regiondiff`). `certified.boundary`: a facet without neighbour lies in a
-//!    supporting hyperplane of the feasible parameter set Theta_f (one LP on
-//!    the lifted set: max a_i theta <= b_i). Theta_f is convex, so a
+//!    regions recorded across it: `F ⊆ P_j` for the recorded neighbour j, one
+//!    bound per row of P_j; when that fails (no facet-to-facet property) by
+//!    a set difference of F and all regions that hold a (p-1)-dimensional
+//!    piece of it (recursive splitting, as MPT's `regiondiff`; within
+//!    tolerance only). `certified.boundary`: a facet without neighbour lies
+//!    in a supporting hyperplane of the feasible parameter set Theta_f (one
+//!    LP on the lifted set: max a_i theta <= b_i). Theta_f is convex, so a
 //!    (p-1)-dimensional piece of its boundary spans a supporting hyperplane,
 //!    and a facet whose outside holds feasible parameters fails.
 //! 3. `certified.overlap`: no two regions' interiors intersect: for every
-//!    pair with intersecting bounding boxes (2p LPs per region), the
-//!    Chebyshev radius of the intersection is at most `Tolerances::min_radius`.
+//!    pair with intersecting bounding boxes (2p LPs per region, pairs by a
+//!    sweep), no ball of radius `Tolerances::min_radius` fits in the
+//!    intersection: two opposite rows prove it for neighbours, else the
+//!    intersection's Chebyshev LP.
 //!
 //! Together: the regions' union is closed under crossing any facet and
 //! meets Theta_f's boundary only on supporting hyperplanes, so (Theta_f
 //! being connected) it covers Theta_f, without holes and overlaps, up to
-//! the LP tolerances. Limits: every verdict holds up to `Tolerances::kkt`
-//! (containment, scaled by the row) and `Tolerances::min_radius`
-//! (dimension); a region thinner than `min_radius` is invisible to the
-//! overlap and coverage LPs; the set difference is exponential in the number
-//! of pieces in the worst case; the work is O(R p) LPs for boxes, O(sum of
-//! rows) LPs for containment and one LP per candidate pair.
+//! the claims' tolerances. Limits: containment holds to `Tolerances::kkt`
+//! scaled by the row, dimension to `Tolerances::min_radius`; a region
+//! thinner than `min_radius` is invisible to the overlap and coverage
+//! claims; the set difference is exponential in the number of pieces in the
+//! worst case (it runs only where a facet is not in its neighbour); the work
+//! is O(R p) LPs for boxes, at most one LP per row for containment and one
+//! per candidate pair that is not separated by opposite rows.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use empc::kkt::{affine_law, HessianFactor};
-use empc::lp::{chebyshev_ball, minimize, LpOutcome};
 use empc::{Mpqp, RowKind, Tolerances};
-use empc_regions::{CriticalRegion, Partition};
+use empc_regions::{CriticalRegion, Partition, RowOrigin};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
+
+use crate::exact::{self, ExactBox};
+use crate::lp::{self, Backend, LpOutcome};
 
 use crate::error::VerifyError;
 use crate::partition::{check_structure, facet_point};
@@ -58,18 +75,108 @@ pub mod check {
     pub const FACETS: &str = "certified.facets";
     pub const BOUNDARY: &str = "certified.boundary";
     pub const OVERLAP: &str = "certified.overlap";
+    pub const ORIGINS: &str = "certified.origins";
+    pub const CHEBYSHEV: &str = "certified.chebyshev";
+    pub const EXACT: &str = "certified.exact";
 }
 
 /// Radius cap of every LP (parameter-space units), so that unbounded sets
 /// have an answer.
 const LP_CAP: f64 = 1e8;
 
-/// `max c'x s.t. a x <= b`, `None` when infeasible, `+inf` when unbounded.
-fn maximize(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, tol: &Tolerances) -> Option<f64> {
-    match minimize(&(-c), a, b, tol.lp_feasibility) {
-        LpOutcome::Optimal { value, .. } => Some(-value),
-        LpOutcome::Unbounded => Some(f64::INFINITY),
-        LpOutcome::Infeasible => None,
+/// How the certified checks run.
+#[derive(Clone, Copy, Default)]
+pub struct CertifyOptions<'a> {
+    /// The LP solver (HiGHS by default, docs/certificates.md).
+    pub backend: Backend,
+    /// Fail (check `certified.exact`) unless every claim is exactly certified.
+    pub exact: bool,
+    /// Called with (claims done, claims in all) as work finishes, from any thread.
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+/// Per check: claims proven in rational arithmetic, and claims that hold
+/// only within the LP's floating-point tolerance (no certificate survived
+/// the exact re-check, or the claim has none: an empty set, a set
+/// difference).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Tally {
+    pub exact: usize,
+    pub tolerance: usize,
+}
+
+/// [`Tally`] per check name.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Certificates(pub BTreeMap<&'static str, Tally>);
+
+impl Certificates {
+    fn claim(&mut self, check: &'static str, exact: bool) {
+        let t = self.0.entry(check).or_default();
+        if exact {
+            t.exact += 1;
+        } else {
+            t.tolerance += 1;
+        }
+    }
+    fn merge(&mut self, other: Certificates) {
+        for (k, v) in other.0 {
+            let t = self.0.entry(k).or_default();
+            t.exact += v.exact;
+            t.tolerance += v.tolerance;
+        }
+    }
+    /// Claims that hold only within tolerance, over all checks.
+    pub fn tolerance_only(&self) -> usize {
+        self.0.values().map(|t| t.tolerance).sum()
+    }
+    pub fn exact(&self) -> usize {
+        self.0.values().map(|t| t.exact).sum()
+    }
+}
+
+/// A polytope's bounding box: floats from the LPs, and the exactly
+/// certified box when the certificates survived.
+struct BoundingBox {
+    lo: DVector<f64>,
+    hi: DVector<f64>,
+    exact: Option<ExactBox>,
+}
+
+impl BoundingBox {
+    fn of(a: &DMatrix<f64>, b: &DVector<f64>, backend: Backend) -> Option<Self> {
+        let p = a.ncols();
+        let mut lo = DVector::zeros(p);
+        let mut hi = DVector::zeros(p);
+        let mut duals = Vec::with_capacity(2 * p);
+        for j in 0..p {
+            let mut e = DVector::zeros(p);
+            e[j] = 1.0;
+            for sign in [1.0, -1.0] {
+                let LpOutcome::Optimal(s) = lp::maximize(backend, &(&e * sign), a, b) else {
+                    return None;
+                };
+                if sign > 0.0 {
+                    hi[j] = s.value;
+                } else {
+                    lo[j] = -s.value;
+                }
+                duals.push(s.duals);
+            }
+        }
+        let exact = exact::bounding_box(a, b, &duals);
+        Some(BoundingBox { lo, hi, exact })
+    }
+
+    fn meets(&self, other: &BoundingBox, slack: f64) -> bool {
+        (0..self.lo.len())
+            .all(|j| self.lo[j] <= other.hi[j] + slack && other.lo[j] <= self.hi[j] + slack)
+    }
+
+    /// `max q'x` over the box, in floats.
+    fn support(&self, q: &DVector<f64>) -> f64 {
+        (0..q.len())
+            .map(|j| (q[j] * self.hi[j]).max(q[j] * self.lo[j]))
+            .sum()
     }
 }
 
@@ -87,24 +194,80 @@ fn stack(parts: &[(&DMatrix<f64>, &DVector<f64>)]) -> (DMatrix<f64>, DVector<f64
     (a, b)
 }
 
-/// True when `{inner_a x <= inner_b} ⊆ {outer_a x <= outer_b}`, row by row;
-/// returns the first violated outer row and its excess otherwise.
-fn contained(
+/// The claim `max { q'x : x in inner } <= beta`, decided in floats and, when
+/// it holds, re-proven exactly: by the box alone when the box support is
+/// small enough, by the `hint` row of inner (expected to be q itself up to
+/// round-off) and the box, else by the LP's multipliers. `Err` holds the
+/// excess. `bx` must contain inner.
+fn bounded(
     inner: (&DMatrix<f64>, &DVector<f64>),
-    outer: (&DMatrix<f64>, &DVector<f64>),
-    tol: &Tolerances,
-) -> Result<(), (usize, f64)> {
-    for i in 0..outer.0.nrows() {
-        let c = outer.0.row(i).transpose();
-        let Some(best) = maximize(&c, inner.0, inner.1, tol) else {
-            return Ok(()); // an empty inner set is contained in anything
-        };
-        let scale = Tolerances::row_scale(c.norm(), outer.1[i]);
-        if best - outer.1[i] > tol.kkt * scale {
-            return Err((i, best - outer.1[i]));
+    bx: Option<&BoundingBox>,
+    q: &DVector<f64>,
+    beta: f64,
+    backend: Backend,
+    hint: Option<usize>,
+) -> Result<bool, f64> {
+    if let (Some(bx), Some(o)) = (bx, hint) {
+        let residual = q - inner.0.row(o).transpose();
+        if bx.exact.is_some() && inner.1[o] + bx.support(&residual) <= beta {
+            let mut unit = DVector::zeros(inner.0.nrows());
+            unit[o] = 1.0;
+            let proof = exact::linear_bound(inner.0, inner.1, q, &unit, bx.exact.as_ref());
+            if proof.is_some_and(|v| exact::at_most(&v, beta)) {
+                return Ok(true);
+            }
         }
     }
-    Ok(())
+    if let Some(bx) = bx {
+        if bx.support(q) <= beta {
+            if let Some(eb) = &bx.exact {
+                let qr: Option<Vec<exact::Rational>> =
+                    q.iter().map(|&v| exact::rational(v)).collect();
+                if let Some(qr) = qr {
+                    if exact::at_most(&eb.support_of(&qr), beta) {
+                        return Ok(true);
+                    }
+                }
+            }
+        }
+    }
+    match lp::maximize(backend, q, inner.0, inner.1) {
+        LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_bound(
+            inner.0,
+            inner.1,
+            q,
+            &s.duals,
+            bx.and_then(|b| b.exact.as_ref()),
+        )
+        .is_some_and(|v| exact::at_most(&v, beta))),
+        LpOutcome::Optimal(s) => Err(s.value - beta),
+        // An empty inner set is contained in anything; no certificate.
+        LpOutcome::Infeasible => Ok(false),
+        LpOutcome::Unbounded => Err(f64::INFINITY),
+        LpOutcome::Failed(_) => Err(f64::NAN),
+    }
+}
+
+/// True when `{inner_a x <= inner_b} ⊆ {outer_a x <= outer_b}` up to
+/// `tol.kkt` scaled by each outer row, row by row (`Ok(all rows exact)`);
+/// returns the first violated outer row and its excess otherwise.
+/// `hint(i)`: a row of inner that should prove outer row i (see [`bounded`]).
+fn contained(
+    inner: (&DMatrix<f64>, &DVector<f64>),
+    bx: Option<&BoundingBox>,
+    outer: (&DMatrix<f64>, &DVector<f64>),
+    tol: &Tolerances,
+    backend: Backend,
+    hint: &dyn Fn(usize) -> Option<usize>,
+) -> Result<bool, (usize, f64)> {
+    let mut all_exact = true;
+    for i in 0..outer.0.nrows() {
+        let c = outer.0.row(i).transpose();
+        let scale = Tolerances::row_scale(c.norm(), outer.1[i]);
+        let beta = outer.1[i] + tol.kkt * scale;
+        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i)).map_err(|e| (i, e))?;
+    }
+    Ok(all_exact)
 }
 
 /// The critical region of the active set, rows normalized. `Err` names a
@@ -113,29 +276,37 @@ fn derived_polytope(
     qp: &Mpqp,
     region: &CriticalRegion,
     tol: &Tolerances,
-) -> Result<(DMatrix<f64>, DVector<f64>), String> {
+) -> Result<(DMatrix<f64>, DVector<f64>, Vec<RowOrigin>), String> {
     let law = &region.law;
     let p = qp.p();
-    let mut rows: Vec<(DVector<f64>, f64)> = Vec::new();
+    let mut rows: Vec<(DVector<f64>, f64, RowOrigin)> = Vec::new();
     for i in 0..qp.m() {
         match qp.row_kind(i) {
             RowKind::AlwaysTrue | RowKind::Equality => {}
             _ if region.active_set.contains(i) => {
                 let k = region.active_set.position(i).unwrap_or(0);
-                rows.push((-law.dual_gain.row(k).transpose(), law.dual_offset[k]));
+                rows.push((
+                    -law.dual_gain.row(k).transpose(),
+                    law.dual_offset[k],
+                    RowOrigin::Dual(i),
+                ));
             }
             _ => {
                 let gi = qp.g().row(i);
                 let a = (gi * &law.gain).transpose() - qp.s_theta().row(i).transpose();
-                rows.push((a, qp.w()[i] - (gi * &law.offset)[0]));
+                rows.push((a, qp.w()[i] - (gi * &law.offset)[0], RowOrigin::Primal(i)));
             }
         }
     }
     for j in 0..qp.q() {
-        rows.push((qp.theta_a().row(j).transpose(), qp.theta_b()[j]));
+        rows.push((
+            qp.theta_a().row(j).transpose(),
+            qp.theta_b()[j],
+            RowOrigin::ParamSet(j),
+        ));
     }
-    let mut kept: Vec<(DVector<f64>, f64)> = Vec::new();
-    for (a, b) in rows {
+    let mut kept: Vec<(DVector<f64>, f64, RowOrigin)> = Vec::new();
+    for (a, b, origin) in rows {
         let norm = a.norm();
         if norm <= tol.linear_independence {
             if tol.is_violated(b, Tolerances::row_scale(0.0, b)) {
@@ -143,11 +314,11 @@ fn derived_polytope(
             }
             continue;
         }
-        kept.push((a / norm, b / norm));
+        kept.push((a / norm, b / norm, origin));
     }
     let a = DMatrix::from_fn(kept.len(), p, |i, j| kept[i].0[j]);
     let b = DVector::from_fn(kept.len(), |i, _| kept[i].1);
-    Ok((a, b))
+    Ok((a, b, kept.into_iter().map(|k| k.2).collect()))
 }
 
 /// Relative max-difference of two matrices of the same shape.
@@ -317,64 +488,240 @@ fn check_region(
             qp.p().to_string(),
         );
     }
-    // The polytope by mutual containment.
-    let stored = (&region.polytope.a, &region.polytope.b);
-    match derived_polytope(qp, region, tol) {
-        Err(why) => report.fail(
-            check::POLYTOPE,
-            &location,
-            format!("the critical region of the active set is empty: {why}"),
-            "a nonempty region stored",
-            "no region",
-        ),
-        Ok((a, b)) => {
-            let outcome = contained(stored, (&a, &b), tol)
-                .map_err(|(i, e)| format!("stored region exceeds derived row {i} by {e:.3e}"))
-                .and_then(|_| {
-                    contained((&a, &b), stored, tol).map_err(|(i, e)| {
-                        format!(
-                            "derived region exceeds stored row {i} ({:?}) by {e:.3e}",
-                            region.polytope.origins.get(i)
-                        )
-                    })
-                });
-            report.check(check::POLYTOPE, outcome.is_ok(), || {
-                FailureDetail::new(
-                    &location,
-                    "the stored polytope is not the critical region of its active set",
-                    outcome.clone().err().unwrap_or_default(),
-                    "equal sets (mutual containment)",
-                )
-            });
-        }
-    }
     Ok(())
 }
 
-/// Bounding box of a polytope (`None` when empty).
-fn bounding_box(
-    a: &DMatrix<f64>,
-    b: &DVector<f64>,
+/// The stored polytope against the critical region of its active set: row
+/// origins, mutual containment, and the stored Chebyshev ball (module docs,
+/// items 1 and 2).
+fn check_geometry(
+    qp: &Mpqp,
+    region: &CriticalRegion,
+    bx: Option<&BoundingBox>,
+    theta_box: Option<&BoundingBox>,
     tol: &Tolerances,
-) -> Option<(DVector<f64>, DVector<f64>)> {
-    let p = a.ncols();
-    let mut lo = DVector::zeros(p);
-    let mut hi = DVector::zeros(p);
-    for j in 0..p {
-        let mut c = DVector::zeros(p);
-        c[j] = 1.0;
-        hi[j] = maximize(&c, a, b, tol)?;
-        lo[j] = -maximize(&(-c), a, b, tol)?;
+    backend: Backend,
+    report: &mut Report,
+    certs: &mut Certificates,
+) {
+    let location = format!("region {} (active set {})", region.id, region.active_set);
+    let poly = &region.polytope;
+    let stored = (&poly.a, &poly.b);
+    let (a, b, origins) = match derived_polytope(qp, region, tol) {
+        Err(why) => {
+            report.fail(
+                check::POLYTOPE,
+                &location,
+                format!("the critical region of the active set is empty: {why}"),
+                "a nonempty region stored",
+                "no region",
+            );
+            return;
+        }
+        Ok(d) => d,
+    };
+    // 1. Each stored row is the derived row of its origin (unit norms both).
+    let wrong: Vec<String> = (0..poly.len())
+        .filter_map(|r| {
+            let o = poly.origins.get(r)?;
+            let Some(k) = origins.iter().position(|x| x == o) else {
+                return Some(format!("row {r}: {o:?} is no row of the critical region"));
+            };
+            let da = (poly.a.row(r) - a.row(k)).amax();
+            let db = (poly.b[r] - b[k]).abs();
+            let ok = da <= tol.agreement && db <= tol.agreement * Tolerances::row_scale(1.0, b[k]);
+            (!ok).then(|| format!("row {r}: {o:?} differs by {da:.2e} in a, {db:.2e} in b"))
+        })
+        .collect();
+    report.check(
+        check::ORIGINS,
+        wrong.is_empty() && poly.origins.len() == poly.len(),
+        || {
+            FailureDetail::new(
+                &location,
+                "a stored row is not the row of the critical region its origin names",
+                wrong.join("; "),
+                "each row equal to the derived row of its origin",
+            )
+        },
+    );
+    // 2. Mutual containment.
+    // The derived region lies in Theta (its rows are among them), so
+    // Theta's box bounds it; each stored row is proven by its origin's row.
+    let by_origin = |r: usize| {
+        poly.origins
+            .get(r)
+            .and_then(|o| origins.iter().position(|x| x == o))
+    };
+    let to_stored = |k: usize| poly.origins.iter().position(|x| *x == origins[k]);
+    let outcome = contained(stored, bx, (&a, &b), tol, backend, &to_stored)
+        .map_err(|(i, e)| {
+            format!(
+                "stored region exceeds derived row {i} ({:?}) by {e:.3e}",
+                origins[i]
+            )
+        })
+        .and_then(|x| {
+            contained((&a, &b), theta_box, stored, tol, backend, &by_origin)
+                .map(|y| x && y)
+                .map_err(|(i, e)| {
+                    format!(
+                        "derived region exceeds stored row {i} ({:?}) by {e:.3e}",
+                        poly.origins.get(i)
+                    )
+                })
+        });
+    if let Ok(exact) = outcome {
+        certs.claim(check::POLYTOPE, exact);
     }
-    Some((lo, hi))
+    report.check(check::POLYTOPE, outcome.is_ok(), || {
+        FailureDetail::new(
+            &location,
+            "the stored polytope is not the critical region of its active set",
+            outcome.clone().err().unwrap_or_default(),
+            "equal sets (mutual containment)",
+        )
+    });
+    // 3. The stored ball: inside, of the Chebyshev radius, full-dimensional.
+    let (center, radius) = (&region.chebyshev_center, region.chebyshev_radius);
+    let slack = tol.agreement * radius.abs() + tol.min_radius;
+    let inner = (radius - slack).max(0.0);
+    let found = match lp::chebyshev(backend, &poly.a, &poly.b, LP_CAP) {
+        LpOutcome::Optimal(s) => Some(s),
+        _ => None,
+    };
+    let best = found.as_ref().map_or(f64::NAN, |s| s.x[qp.p()]);
+    let inside = center.len() == qp.p()
+        && (0..poly.len()).all(|i| {
+            let row = poly.a.row(i);
+            poly.b[i] - (row * center)[0] + tol.kkt * Tolerances::row_scale(row.norm(), poly.b[i])
+                >= inner * row.norm()
+        });
+    let holds = inside
+        && radius.is_finite()
+        && (best - radius).abs() <= slack
+        && tol.is_full_dimensional(radius);
+    report.check(check::CHEBYSHEV, holds, || {
+        FailureDetail::new(
+            &location,
+            "the stored Chebyshev ball is not inside the region, not of its Chebyshev radius, or too thin",
+            format!("center {:?}, radius {radius:.6e}; the LP's radius {best:.6e}", center.as_slice()),
+            format!("a ball inside of radius within {slack:.1e} of the LP's, > {:.1e}", tol.min_radius),
+        )
+    });
+    if holds {
+        let exact_ball = exact::ball_inside(&poly.a, &poly.b, center, inner);
+        let exact_bound = found.as_ref().and_then(|s| {
+            exact::radius_bound(
+                &poly.a,
+                &poly.b,
+                LP_CAP,
+                &s.duals,
+                bx.and_then(|b| b.exact.as_ref()),
+            )
+        });
+        let exact = exact_ball
+            && exact_bound.is_some_and(|u| exact::at_most(&u, radius + slack))
+            && inner > tol.min_radius;
+        certs.claim(check::CHEBYSHEV, exact);
+    }
 }
 
-fn boxes_meet(
-    x: &(DVector<f64>, DVector<f64>),
-    y: &(DVector<f64>, DVector<f64>),
-    slack: f64,
-) -> bool {
-    (0..x.0.len()).all(|j| x.0[j] <= y.1[j] + slack && y.0[j] <= x.1[j] + slack)
+/// Facet coverage and boundary checks of one region (module docs, item 2).
+fn check_facets(
+    partition: &Partition,
+    region: &CriticalRegion,
+    boxes: &[Option<BoundingBox>],
+    lifted: (&DMatrix<f64>, &DVector<f64>),
+    tol: &Tolerances,
+    backend: Backend,
+    report: &mut Report,
+    certs: &mut Certificates,
+) {
+    let regions = &partition.regions;
+    let poly = &region.polytope;
+    let p = poly.a.ncols();
+    for row in 0..poly.len() {
+        let location = format!(
+            "region {}, facet row {row} ({:?})",
+            region.id, poly.origins[row]
+        );
+        match region.neighbors[row] {
+            Some(j) if !crate::partition::usable_link(partition, region.id, j) => {}
+            Some(j) => {
+                let mut eq = DMatrix::zeros(1, p);
+                eq.row_mut(0).copy_from(&(-poly.a.row(row)));
+                let eqb = DVector::from_element(1, -poly.b[row]);
+                let (face_a, face_b) = stack(&[(&poly.a, &poly.b), (&eq, &eqb)]);
+                let neighbor = &regions[j].polytope;
+                let own = boxes[region.id].as_ref();
+                let mut covered = match contained(
+                    (&face_a, &face_b),
+                    own,
+                    (&neighbor.a, &neighbor.b),
+                    tol,
+                    backend,
+                    &|_| None,
+                ) {
+                    Ok(exact) => {
+                        certs.claim(check::FACETS, exact);
+                        true
+                    }
+                    Err(_) => false,
+                };
+                if !covered {
+                    // No facet-to-facet property here: the set difference.
+                    let pieces: Vec<(&DMatrix<f64>, &DVector<f64>)> = regions
+                        .iter()
+                        .zip(boxes)
+                        .filter(|(x, bx)| {
+                            x.id != region.id
+                                && bx
+                                    .as_ref()
+                                    .zip(own)
+                                    .is_some_and(|(a, b)| a.meets(b, tol.min_radius))
+                        })
+                        .map(|(x, _)| (&x.polytope.a, &x.polytope.b))
+                        .collect();
+                    covered = facet_covered(&poly.a, &poly.b, row, &pieces, tol);
+                    if covered {
+                        certs.claim(check::FACETS, false);
+                    }
+                }
+                report.check(check::FACETS, covered, || {
+                    FailureDetail::new(
+                        &location,
+                        format!("the facet is not covered by its neighbour {j} nor by the regions around it"),
+                        "a piece of the facet in no region",
+                        "covered",
+                    )
+                });
+            }
+            None => {
+                let mut c = DVector::zeros(lifted.0.ncols());
+                for k in 0..p {
+                    c[k] = poly.a[(row, k)];
+                }
+                let scale = Tolerances::row_scale(poly.a.row(row).norm(), poly.b[row]);
+                let beta = poly.b[row] + tol.kkt * scale;
+                let outcome = bounded(lifted, None, &c, beta, backend, None);
+                if let Ok(exact) = outcome {
+                    certs.claim(check::BOUNDARY, exact);
+                }
+                report.check(check::BOUNDARY, outcome.is_ok(), || {
+                    FailureDetail::new(
+                        &location,
+                        "the facet has no neighbour but feasible parameters lie beyond it",
+                        format!(
+                            "max a theta over Theta_f exceeds b by {:.6e}",
+                            outcome.err().unwrap_or_default()
+                        ),
+                        format!("<= b = {:.6e}", poly.b[row]),
+                    )
+                });
+            }
+        }
+    }
 }
 
 /// True when the facet piece `{a x <= b, row tight}` is covered by the
@@ -422,13 +769,123 @@ fn facet_covered(
     true
 }
 
-/// All certified checks (module docs). Regions are checked in parallel.
+/// The overlap claim of one candidate pair: no ball of radius
+/// `tol.min_radius` in the intersection.
+fn check_overlap(
+    partition: &Partition,
+    (i, j): (usize, usize),
+    boxes: &[Option<BoundingBox>],
+    tol: &Tolerances,
+    backend: Backend,
+    report: &mut Report,
+    certs: &mut Certificates,
+) {
+    let regions = &partition.regions;
+    let (a, b) = stack(&[
+        (&regions[i].polytope.a, &regions[i].polytope.b),
+        (&regions[j].polytope.a, &regions[j].polytope.b),
+    ]);
+    let bx = boxes[i].as_ref();
+    if let Some(proof) =
+        bx.and_then(|bx| separating_rows(&a, &b, regions[i].polytope.len(), bx, tol))
+    {
+        report.pass(check::OVERLAP);
+        certs.claim(check::OVERLAP, proof);
+        return;
+    }
+    let solution = match lp::chebyshev(backend, &a, &b, LP_CAP) {
+        LpOutcome::Optimal(s) => Some(s),
+        _ => None,
+    };
+    // Infeasible Chebyshev LPs cannot happen (the radius is free); a
+    // failed solve is no verdict.
+    let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[a.ncols()]);
+    let holds = !tol.is_full_dimensional(radius);
+    report.check(check::OVERLAP, holds, || {
+        FailureDetail::new(
+            format!("regions {i} and {j}"),
+            "the interiors of two regions intersect",
+            format!("Chebyshev radius of the intersection {radius:.3e}"),
+            format!("<= {:.1e}", tol.min_radius),
+        )
+    });
+    if holds {
+        let bx = bx.and_then(|b| b.exact.as_ref());
+        let exact = solution
+            .as_ref()
+            .and_then(|s| exact::radius_bound(&a, &b, LP_CAP, &s.duals, bx))
+            .is_some_and(|u| exact::at_most(&u, tol.min_radius));
+        certs.claim(check::OVERLAP, exact);
+    }
+}
+
+/// Most candidate pairs are neighbours: a row of the first region and a row
+/// of the second are opposite (`a' ~= -a`) and fence the intersection into
+/// a slab of width `(b + b') / |a|` ~ 0. Those two rows, with multipliers
+/// 1, are the Farkas-type certificate of the overlap claim (item 2 of
+/// `exact`) without an LP. `first` is the first region's row count in the
+/// stacked `(a, b)`; `bx` its box. `Some(true)` when proven exactly.
+fn separating_rows(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    first: usize,
+    bx: &BoundingBox,
+    tol: &Tolerances,
+) -> Option<bool> {
+    let m = a.nrows();
+    let norms: Vec<f64> = (0..m).map(|r| a.row(r).norm()).collect();
+    let (mut best, mut pair) = (f64::INFINITY, None);
+    for r in 0..first {
+        for s in first..m {
+            let cosine = a.row(r).dot(&a.row(s)) / (norms[r] * norms[s]);
+            if cosine < -1.0 + tol.linear_independence {
+                let e = -(a.row(r) + a.row(s)).transpose();
+                let bound = (b[r] + b[s] + bx.support(&e)) / (norms[r] + norms[s]);
+                if bound < best {
+                    (best, pair) = (bound, Some((r, s)));
+                }
+            }
+        }
+    }
+    let (r, s) = pair?;
+    if best > tol.min_radius {
+        return None;
+    }
+    let mut y = DVector::zeros(m + 1);
+    y[r] = 1.0;
+    y[s] = 1.0;
+    let proof = exact::radius_bound(a, b, LP_CAP, &y, bx.exact.as_ref());
+    Some(proof.is_some_and(|u| exact::at_most(&u, tol.min_radius)))
+}
+
+/// Counts finished claims and tells `options.progress`.
+struct Progress<'a> {
+    done: AtomicUsize,
+    total: usize,
+    notify: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl Progress<'_> {
+    fn step(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(f) = self.notify {
+            f(done, self.total);
+        }
+    }
+}
+
+/// All certified checks (module docs), in parallel (rayon): per region the
+/// re-derivation, geometry and facets, then the candidate pairs. Returns the
+/// exact-certificate counts; with `options.exact` a claim that holds only
+/// within tolerance fails `certified.exact`.
 pub fn check_partition_certified(
     partition: &Partition,
     tol: &Tolerances,
+    options: &CertifyOptions<'_>,
     report: &mut Report,
-) -> Result<(), VerifyError> {
+) -> Result<Certificates, VerifyError> {
     let qp = &partition.problem.problem;
+    let mut certs = Certificates::default();
     // Reported by the sampled checks; here it only gates what can be followed.
     if !check_structure(partition, &mut Report::new()) {
         report.fail(
@@ -438,12 +895,28 @@ pub fn check_partition_certified(
             "inconsistent lists",
             "one id per position, one neighbour entry per polytope row",
         );
-        return Ok(());
+        return Ok(certs);
     }
+    let backend = options.backend;
     let hf = HessianFactor::new(qp);
     let regions = &partition.regions;
-    // 1. Re-derivation.
-    let per_region: Vec<Result<Report, VerifyError>> = regions
+    let progress = Progress {
+        done: AtomicUsize::new(0),
+        total: 3 * regions.len(),
+        notify: options.progress,
+    };
+    let boxes: Vec<Option<BoundingBox>> = regions
+        .par_iter()
+        .map(|r| {
+            let bx = BoundingBox::of(&r.polytope.a, &r.polytope.b, backend);
+            progress.step();
+            bx
+        })
+        .collect();
+    let (lifted_a, lifted_b) = qp.lifted_feasible_set();
+    let theta_box = BoundingBox::of(qp.theta_a(), qp.theta_b(), backend);
+    // 1.-2. Per region.
+    let per_region: Vec<Result<(Report, Certificates), VerifyError>> = regions
         .par_iter()
         .map_init(
             || ReferenceSolver::new(qp, tol),
@@ -452,99 +925,99 @@ pub fn check_partition_certified(
                     reason: e.to_string(),
                 })?;
                 let mut r = Report::new();
+                let mut c = Certificates::default();
                 check_region(qp, &hf, tol, solver, region, &mut r)?;
-                Ok(r)
+                let bx = boxes[region.id].as_ref();
+                check_geometry(
+                    qp,
+                    region,
+                    bx,
+                    theta_box.as_ref(),
+                    tol,
+                    backend,
+                    &mut r,
+                    &mut c,
+                );
+                check_facets(
+                    partition,
+                    region,
+                    &boxes,
+                    (&lifted_a, &lifted_b),
+                    tol,
+                    backend,
+                    &mut r,
+                    &mut c,
+                );
+                progress.step();
+                Ok((r, c))
             },
         )
         .collect();
     for r in per_region {
-        report.merge(r?);
+        let (r, c) = r?;
+        report.merge(r);
+        certs.merge(c);
     }
-    let boxes: Vec<Option<(DVector<f64>, DVector<f64>)>> = regions
+    // 3. Overlap of candidate pairs: bounding boxes that meet, found by a
+    // sweep over the first coordinate.
+    let mut order: Vec<usize> = (0..regions.len()).filter(|&i| boxes[i].is_some()).collect();
+    let lo = |i: usize| boxes[i].as_ref().map_or(f64::INFINITY, |b| b.lo[0]);
+    order.sort_by(|&x, &y| lo(x).total_cmp(&lo(y)));
+    let (boxes_ref, order_ref) = (&boxes, &order);
+    let pairs: Vec<(usize, usize)> = order
         .par_iter()
-        .map(|r| bounding_box(&r.polytope.a, &r.polytope.b, tol))
-        .collect();
-    let (lifted_a, lifted_b) = qp.lifted_feasible_set();
-    let p = qp.p();
-    // 2. Facets.
-    let facet_reports: Vec<Report> = regions
-        .par_iter()
-        .map(|region| {
-            let mut r = Report::new();
-            let poly = &region.polytope;
-            for row in 0..poly.len() {
-                let location = format!("region {}, facet row {row} ({:?})", region.id, poly.origins[row]);
-                match region.neighbors[row] {
-                    Some(j) if !crate::partition::usable_link(partition, region.id, j) => {}
-                    Some(j) => {
-                        let (fa, fb) = (&poly.a, &poly.b);
-                        let mut eq = DMatrix::zeros(1, p);
-                        eq.row_mut(0).copy_from(&(-poly.a.row(row)));
-                        let eqb = DVector::from_element(1, -poly.b[row]);
-                        let (face_a, face_b) = stack(&[(fa, fb), (&eq, &eqb)]);
-                        let neighbor = &regions[j].polytope;
-                        let mut covered = contained((&face_a, &face_b), (&neighbor.a, &neighbor.b), tol).is_ok();
-                        if !covered {
-                            let pieces: Vec<(&DMatrix<f64>, &DVector<f64>)> = regions
-                                .iter()
-                                .zip(&boxes)
-                                .filter(|(x, bx)| x.id != region.id && bx.as_ref().zip(boxes[region.id].as_ref()).is_some_and(|(a, b)| boxes_meet(a, b, tol.min_radius)))
-                                .map(|(x, _)| (&x.polytope.a, &x.polytope.b))
-                                .collect();
-                            covered = facet_covered(fa, fb, row, &pieces, tol);
-                        }
-                        r.check(check::FACETS, covered, || FailureDetail::new(&location, format!("the facet is not covered by its neighbour {j} nor by the regions around it"), "a piece of the facet in no region", "covered"));
-                    }
-                    None => {
-                        let mut c = DVector::zeros(lifted_a.ncols());
-                        for k in 0..p {
-                            c[k] = poly.a[(row, k)];
-                        }
-                        let best = maximize(&c, &lifted_a, &lifted_b, tol).unwrap_or(f64::NEG_INFINITY);
-                        let scale = Tolerances::row_scale(poly.a.row(row).norm(), poly.b[row]);
-                        r.check(check::BOUNDARY, best - poly.b[row] <= tol.kkt * scale, || FailureDetail::new(&location, "the facet has no neighbour but feasible parameters lie beyond it", format!("max a theta over Theta_f = {best:.6e}"), format!("<= b = {:.6e}", poly.b[row])));
-                    }
+        .enumerate()
+        .flat_map_iter(|(k, &i)| {
+            let bi = boxes_ref[i].as_ref().expect("filtered");
+            let mut found = Vec::new();
+            for &j in &order_ref[k + 1..] {
+                if lo(j) > bi.hi[0] - tol.min_radius {
+                    break;
+                }
+                if boxes_ref[j]
+                    .as_ref()
+                    .is_some_and(|bj| bi.meets(bj, -tol.min_radius))
+                {
+                    found.push((i.min(j), i.max(j)));
                 }
             }
-            r
+            found
         })
         .collect();
-    for r in facet_reports {
-        report.merge(r);
-    }
-    // 3. Overlap of candidate pairs.
-    let pairs: Vec<(usize, usize)> = (0..regions.len())
-        .flat_map(|i| ((i + 1)..regions.len()).map(move |j| (i, j)))
-        .filter(|&(i, j)| {
-            boxes[i]
-                .as_ref()
-                .zip(boxes[j].as_ref())
-                .is_some_and(|(a, b)| boxes_meet(a, b, -tol.min_radius))
-        })
-        .collect();
-    let overlaps: Vec<Report> = pairs
+    let per_pair = (regions.len().max(1) as f64) / (pairs.len().max(1) as f64);
+    let credited = AtomicUsize::new(0);
+    let overlaps: Vec<(Report, Certificates)> = pairs
         .par_iter()
-        .map(|&(i, j)| {
+        .enumerate()
+        .map(|(k, &pair)| {
             let mut r = Report::new();
-            let (a, b) = stack(&[
-                (&regions[i].polytope.a, &regions[i].polytope.b),
-                (&regions[j].polytope.a, &regions[j].polytope.b),
-            ]);
-            let radius =
-                chebyshev_ball(&a, &b, LP_CAP, tol.lp_feasibility).map_or(0.0, |(_, rad)| rad);
-            r.check(check::OVERLAP, !tol.is_full_dimensional(radius), || {
+            let mut c = Certificates::default();
+            check_overlap(partition, pair, &boxes, tol, backend, &mut r, &mut c);
+            // Progress counts a region's worth of pairs as one step.
+            let due = ((k + 1) as f64 * per_pair) as usize;
+            while credited.load(Ordering::Relaxed) < due.min(regions.len()) {
+                if credited.fetch_add(1, Ordering::Relaxed) < regions.len() {
+                    progress.step();
+                }
+            }
+            (r, c)
+        })
+        .collect();
+    for (r, c) in overlaps {
+        report.merge(r);
+        certs.merge(c);
+    }
+    if options.exact {
+        for (check, t) in &certs.0 {
+            report.check(check::EXACT, t.tolerance == 0, || {
                 FailureDetail::new(
-                    format!("regions {i} and {j}"),
-                    "the interiors of two regions intersect",
-                    format!("Chebyshev radius of the intersection {radius:.3e}"),
-                    format!("<= {:.1e}", tol.min_radius),
+                    *check,
+                    "claims hold only within tolerance: no certificate survived the exact re-check",
+                    format!("{} of {} claims", t.tolerance, t.exact + t.tolerance),
+                    "every claim exactly certified (--exact)",
                 )
             });
-            r
-        })
-        .collect();
-    for r in overlaps {
-        report.merge(r);
+        }
     }
-    Ok(())
+    Ok(certs)
 }

@@ -10,6 +10,8 @@
 //! |---|---|
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
 //! | [`certified`] | LP-certified partition checks: re-derivation, facet coverage, boundary, overlap |
+//! | [`lp`] | the judge's LPs (Clarabel or HiGHS through good_lp, or the core kernel), with multipliers |
+//! | [`exact`] | rational re-checks of the LP certificates (bounds, radii, balls) |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`partition`] | sampled partition checks and region transitions of traces |
 //! | [`paths`] | seeded random OASS paths as traces |
@@ -19,7 +21,9 @@
 
 pub mod certified;
 pub mod error;
+pub mod exact;
 pub mod homotopy;
+pub mod lp;
 pub mod partition;
 pub mod paths;
 pub mod point;

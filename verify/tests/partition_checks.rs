@@ -181,8 +181,13 @@ fn trace_transitions_match_the_partition() {
 
 fn certified(p: &Partition) -> Report {
     let mut report = Report::new();
-    empc_verify::certified::check_partition_certified(p, &Tolerances::default(), &mut report)
-        .unwrap();
+    empc_verify::certified::check_partition_certified(
+        p,
+        &Tolerances::default(),
+        &Default::default(),
+        &mut report,
+    )
+    .unwrap();
     report
 }
 

@@ -1,4 +1,4 @@
-//! `empc bench regions DIR`: times the region enumeration on every mpqp-v1
+//! `empc bench regions DIR` (and `empc bench verify`, in bench_verify.rs): times the region enumeration on every mpqp-v1
 //! file of a directory and compares with the reference seconds recorded in
 //! each file (`truth.ppopt_fastest_seconds`, PPOPT's fastest correct run).
 //! Prints per problem: regions (and the file's consensus count), median wall
@@ -28,6 +28,9 @@ pub struct BenchArgs {
 pub enum BenchTarget {
     /// Region enumeration on every mpqp-v1 file of a directory.
     Regions(BenchRegionsArgs),
+    /// `verify --certify` on mpqp-v1 files: seconds, claims, exact
+    /// certificates; `--compare` times both LP backends on the judge's LPs.
+    Verify(crate::commands::bench_verify::BenchVerifyArgs),
 }
 
 #[derive(Args)]
@@ -64,6 +67,7 @@ struct Row {
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     match args.target {
         BenchTarget::Regions(a) => regions(a),
+        BenchTarget::Verify(a) => crate::commands::bench_verify::run(a),
     }
 }
 

@@ -1,6 +1,7 @@
 //! One module per subcommand: an `Args` struct (clap derive) and `run`.
 
 pub mod bench;
+pub mod bench_verify;
 pub mod condense;
 pub mod demo;
 pub mod example;

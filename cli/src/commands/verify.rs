@@ -19,12 +19,14 @@ use clap::Args;
 use empc::trace::Trace;
 use empc::{MpqpFile, Tolerances};
 use empc_regions::{explore_file, ExploreOptions, Partition};
-use empc_verify::certified::check_partition_certified;
+use empc_verify::certified::{check_partition_certified, CertifyOptions};
+use empc_verify::lp::Backend;
 use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
 use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
 use rayon::prelude::*;
 
+use crate::commands::bench_verify::{certificate_table, ProgressLine};
 use crate::output::{bad_input, failed, print_json, CliError, EXIT_CHECK_FAILED};
 
 #[derive(Args)]
@@ -47,6 +49,13 @@ pub struct VerifyArgs {
     /// Also run the LP-certified partition checks.
     #[arg(long)]
     pub certify: bool,
+    /// With --certify: fail unless every certified claim is proven in exact
+    /// rational arithmetic (not only within the LP tolerance).
+    #[arg(long, requires = "certify")]
+    pub exact: bool,
+    /// LP solver of the certified checks: clarabel, kernel or highs (cargo feature).
+    #[arg(long, default_value_t = Backend::default())]
+    pub backend: Backend,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -153,6 +162,7 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     }
 
     // 4. Partition checks.
+    let mut certificates = None;
     if let Some(p) = &partition {
         let options = SampleOptions {
             samples: args.samples,
@@ -163,14 +173,34 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
         };
         check_partition_sampled(p, &tol, &options, &mut report).map_err(failed)?;
         if args.certify {
-            check_partition_certified(p, &tol, &mut report).map_err(failed)?;
+            let progress = ProgressLine::new("certified checks");
+            let notify = |done: usize, total: usize| progress.tick(done, total);
+            let options = CertifyOptions {
+                backend: args.backend,
+                exact: args.exact,
+                progress: Some(&notify),
+            };
+            let certs =
+                check_partition_certified(p, &tol, &options, &mut report).map_err(failed)?;
+            progress.finish();
+            if !args.json {
+                println!("{}", certificate_table(&certs));
+            }
+            certificates = Some(certs);
         }
     }
 
     let seconds = started.elapsed().as_secs_f64();
     let total: usize = report.checks().values().map(|c| c.checked).sum();
     if args.json {
-        print_json(&report.to_json())?;
+        let mut json = report.to_json();
+        if let (Some(c), Some(obj)) = (&certificates, json.as_object_mut()) {
+            obj.insert(
+                "certificates".into(),
+                serde_json::to_value(c).map_err(failed)?,
+            );
+        }
+        print_json(&json)?;
     } else {
         println!("{report}");
         println!(

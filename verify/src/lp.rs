@@ -1,0 +1,251 @@
+//! The judge's linear programs, through good_lp.
+//!
+//! Every LP of the certified checks has the form
+//!
+//! ```text
+//! minimize c'x   subject to   A x <= b,   x free,
+//! ```
+//!
+//! and its solution carries the multipliers y >= 0 of the rows (the LP dual:
+//! `A'y = -c`, `b'y = -value` at optimality), which [`crate::exact`] turns
+//! into certificates checked in rational arithmetic. The LP solver is thus
+//! trusted for nothing that is claimed exactly: a wrong dual fails the exact
+//! re-check and the claim is reported as holding only within tolerance.
+//!
+//! Three backends, compared by `empc bench verify --compare`
+//! (docs/certificates.md): Clarabel through good_lp (interior point), HiGHS
+//! through good_lp (dual simplex; cargo feature `highs` of this crate, which
+//! builds HiGHS from source) and the core's dense dual simplex `empc::lp`
+//! (the explorer's kernel, so not independent of the producer; vertex
+//! solutions with at most `x.len()` multipliers, which make clean
+//! certificates).
+
+use good_lp::solvers::{DualValues, SolutionWithDual};
+use good_lp::{variable, Expression, ProblemVariables, ResolutionError, Solution, SolverModel};
+use nalgebra::{DMatrix, DVector};
+
+/// The LP solver behind the certified checks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// HiGHS' dual simplex, one thread per LP (good_lp feature `highs`,
+    /// this crate's feature `highs`; without it every solve fails).
+    Highs,
+    /// Clarabel's interior point method (good_lp feature `clarabel`).
+    #[default]
+    Clarabel,
+    /// The core's dense dual simplex (`empc::lp`), the explorer's own
+    /// kernel: fast, but not independent of the explorer; its claims are
+    /// worth what their exact certificates prove.
+    Kernel,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Highs => "highs",
+            Backend::Clarabel => "clarabel",
+            Backend::Kernel => "kernel",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "highs" => Ok(Backend::Highs),
+            "clarabel" => Ok(Backend::Clarabel),
+            "kernel" => Ok(Backend::Kernel),
+            other => Err(format!(
+                "unknown LP backend {other:?} (highs, clarabel, kernel)"
+            )),
+        }
+    }
+}
+
+/// An optimal solution with the rows' multipliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LpSolution {
+    pub x: DVector<f64>,
+    pub value: f64,
+    /// y >= 0 with `A'y ~= -c`, one per row of A (clipped at zero).
+    pub duals: DVector<f64>,
+}
+
+/// The end of one LP solve.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LpOutcome {
+    Optimal(LpSolution),
+    /// No x satisfies `A x <= b`.
+    Infeasible,
+    /// The objective is unbounded below.
+    Unbounded,
+    /// The backend gave up (numerical trouble); the reason is kept.
+    Failed(String),
+}
+
+/// Minimizes `c'x` subject to `A x <= b` with x free (module docs).
+pub fn minimize(
+    backend: Backend,
+    c: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> LpOutcome {
+    if backend == Backend::Kernel {
+        return kernel(c, a, b);
+    }
+    let (m, d) = a.shape();
+    let mut vars = ProblemVariables::new();
+    let x: Vec<_> = (0..d).map(|_| vars.add(variable())).collect();
+    let objective: Expression = x.iter().zip(c.iter()).map(|(&v, &ci)| ci * v).sum();
+    let rows: Vec<_> = (0..m)
+        .map(|i| {
+            let lhs: Expression = x
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| a[(i, j)] != 0.0)
+                .map(|(j, &v)| a[(i, j)] * v)
+                .sum();
+            lhs.leq(b[i])
+        })
+        .collect();
+    let unsolved = vars.minimise(objective);
+    // The dual sign of a `<=` row of a minimization is <= 0 in both
+    // backends' conventions (d value / d b); y is its negation.
+    macro_rules! finish {
+        ($model:expr) => {{
+            let mut model = $model;
+            let refs: Vec<_> = rows.into_iter().map(|r| model.add_constraint(r)).collect();
+            match model.solve() {
+                Ok(mut solution) => {
+                    let xs = DVector::from_iterator(d, x.iter().map(|&v| solution.value(v)));
+                    let duals = solution.compute_dual();
+                    let y = DVector::from_iterator(
+                        m,
+                        refs.iter().map(|r| (-duals.dual(r.clone())).max(0.0)),
+                    );
+                    let value = c.dot(&xs);
+                    LpOutcome::Optimal(LpSolution {
+                        x: xs,
+                        value,
+                        duals: y,
+                    })
+                }
+                Err(ResolutionError::Infeasible) => LpOutcome::Infeasible,
+                Err(ResolutionError::Unbounded) => LpOutcome::Unbounded,
+                Err(e) => LpOutcome::Failed(e.to_string()),
+            }
+        }};
+    }
+    match backend {
+        #[cfg(feature = "highs")]
+        Backend::Highs => finish!(unsolved
+            .using(good_lp::solvers::highs::highs)
+            .set_threads(1)
+            .set_parallel(good_lp::solvers::highs::HighsParallelType::Off)
+            .set_presolve(good_lp::solvers::highs::HighsPresolveType::Off)),
+        #[cfg(not(feature = "highs"))]
+        Backend::Highs => LpOutcome::Failed("built without the feature highs".into()),
+        Backend::Clarabel => finish!(unsolved.using(good_lp::solvers::clarabel::clarabel)),
+        Backend::Kernel => kernel(c, a, b),
+    }
+}
+
+/// Pivot and optimality tolerance of the kernel backend (absolute; the
+/// judge's LP rows are of unit norm or close to it).
+const KERNEL_TOLERANCE: f64 = 1e-10;
+
+fn kernel(c: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>) -> LpOutcome {
+    match empc::lp::minimize_with_duals(c, a, b, KERNEL_TOLERANCE) {
+        (empc::lp::LpOutcome::Optimal { x, value }, Some(duals)) => {
+            LpOutcome::Optimal(LpSolution { x, value, duals })
+        }
+        (empc::lp::LpOutcome::Optimal { .. }, None) => LpOutcome::Failed("no multipliers".into()),
+        (empc::lp::LpOutcome::Infeasible, _) => LpOutcome::Infeasible,
+        (empc::lp::LpOutcome::Unbounded, _) => LpOutcome::Unbounded,
+    }
+}
+
+/// `max q'x` over `A x <= b`: `Ok(value, x, duals)`, `Err` with the outcome
+/// otherwise. The duals certify `q = A'y`, `value <= b'y`.
+pub fn maximize(
+    backend: Backend,
+    q: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> LpOutcome {
+    match minimize(backend, &(-q), a, b) {
+        LpOutcome::Optimal(mut s) => {
+            s.value = -s.value;
+            LpOutcome::Optimal(s)
+        }
+        other => other,
+    }
+}
+
+/// The Chebyshev LP of `A x <= b`: variables (x, r), rows
+/// `a_i x + |a_i| r <= b_i` and `r <= cap`; maximizes r. The solution's x
+/// is (center, radius), its duals certify an upper bound on the radius
+/// (`exact::radius_bound`). Rows of zero norm keep their `0 <= b_i`.
+pub fn chebyshev(backend: Backend, a: &DMatrix<f64>, b: &DVector<f64>, cap: f64) -> LpOutcome {
+    let (m, p) = a.shape();
+    let mut ext = DMatrix::zeros(m + 1, p + 1);
+    let mut rhs = DVector::zeros(m + 1);
+    for i in 0..m {
+        for j in 0..p {
+            ext[(i, j)] = a[(i, j)];
+        }
+        ext[(i, p)] = a.row(i).norm();
+        rhs[i] = b[i];
+    }
+    ext[(m, p)] = 1.0;
+    rhs[m] = cap;
+    let mut c = DVector::zeros(p + 1);
+    c[p] = 1.0;
+    maximize(backend, &c, &ext, &rhs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (DMatrix<f64>, DVector<f64>) {
+        let a = DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]);
+        (a, DVector::from_vec(vec![2., 2., 0., 0.]))
+    }
+
+    #[test]
+    fn both_backends_solve_a_box_with_duals() {
+        let (a, b) = square();
+        let q = DVector::from_vec(vec![1.0, 1.0]);
+        for backend in [Backend::Clarabel, Backend::Kernel] {
+            let LpOutcome::Optimal(s) = maximize(backend, &q, &a, &b) else {
+                panic!("{backend:?}")
+            };
+            assert!((s.value - 4.0).abs() < 1e-6, "{backend:?} {}", s.value);
+            let back = a.transpose() * &s.duals;
+            assert!((back - &q).amax() < 1e-6, "{backend:?} duals {}", s.duals);
+        }
+    }
+
+    #[test]
+    fn infeasible_and_chebyshev() {
+        let (a, mut b) = square();
+        let LpOutcome::Optimal(s) = chebyshev(Backend::default(), &a, &b, 1e6) else {
+            panic!()
+        };
+        assert!((s.x[2] - 1.0).abs() < 1e-9);
+        b[0] = -1.0;
+        let q = DVector::from_vec(vec![1.0, 0.0]);
+        assert_eq!(
+            maximize(Backend::default(), &q, &a, &b),
+            LpOutcome::Infeasible
+        );
+    }
+}
