@@ -8,7 +8,7 @@
 //!
 //! | module | role |
 //! |---|---|
-//! | [`lp`] | dense simplex on the dual, tuned for LPs with few variables |
+//! | [`lp`] | the core's dense simplex on the dual (`empc::lp`), tuned for LPs with few variables |
 //! | [`polytope`] | `Polytope` with row origins: Chebyshev ball, facets, redundancy, 2D vertices |
 //! | [`precondition`] | unit rows of `[G w S]` before enumeration, H's conditioning, multipliers mapped back |
 //! | [`qp`] | cold-start primal active-set QP solve at one theta |
@@ -31,7 +31,8 @@ pub mod combinatorial;
 pub mod error;
 pub mod explore;
 pub mod export_c;
-pub mod lp;
+/// The core's LP kernel, re-exported where the explorer's modules find it.
+pub use empc::lp;
 pub mod partition;
 pub mod polytope;
 pub mod precondition;

@@ -1,4 +1,4 @@
-//! `empc bench regions DIR`: times the region enumeration on every mpqp-v1
+//! `empc bench regions DIR` (and `empc bench verify`, in bench_verify.rs): times the region enumeration on every mpqp-v1
 //! file of a directory and compares with the reference seconds recorded in
 //! each file (`truth.ppopt_fastest_seconds`, PPOPT's fastest correct run).
 //! Prints per problem: regions (and the file's consensus count), median wall
@@ -32,6 +32,9 @@ pub enum BenchTarget {
     Regions(BenchRegionsArgs),
     /// Point location: search tree, adjacency walk and linear scan.
     Locate(super::bench_locate::BenchLocateArgs),
+    /// `verify --certify` on mpqp-v1 files: seconds, claims, exact
+    /// certificates; `--compare` times both LP backends on the judge's LPs.
+    Verify(crate::commands::bench_verify::BenchVerifyArgs),
 }
 
 #[derive(Args)]
@@ -69,6 +72,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     match args.target {
         BenchTarget::Regions(a) => regions(a),
         BenchTarget::Locate(a) => super::bench_locate::run(a),
+        BenchTarget::Verify(a) => crate::commands::bench_verify::run(a),
     }
 }
 
