@@ -91,7 +91,7 @@ fn traffic2d_n3_rows_times_1e6_give_all_nine_regions() {
 fn every_other_row_times_1e6_is_no_dependent_row_failure() {
     // Before: "QP solve failed ... (degenerate cycling or dependent equality
     // rows)" on traffic2d-N3, which has no equality rows.
-    let factor = |i: usize| if i % 2 == 0 { 1e6 } else { 1.0 };
+    let factor = |i: usize| if i.is_multiple_of(2) { 1e6 } else { 1.0 };
     for name in ["traffic2d-N3", "rand4x2-s4-N2", "ppopt-gen-x4-t2-m10-s1"] {
         let file = shared(name);
         let original = explore(&file).unwrap();

@@ -188,7 +188,7 @@ mod tests {
         write_bytes(&path, "one").unwrap();
         write_bytes(&path, "two").unwrap();
         assert_eq!(fs::read_to_string(&path).unwrap(), "two");
-        assert!(leftovers(&path.parent().unwrap().to_path_buf()).is_empty());
+        assert!(leftovers(path.parent().unwrap()).is_empty());
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -32,7 +32,7 @@ pub fn precondition(qp: &Mpqp, tol: &Tolerances) -> Result<Preconditioned, Regio
     let eig = qp.h().clone().symmetric_eigenvalues();
     let condition = eig.max() / eig.min();
     let limit = 1.0 / tol.linear_independence;
-    if !(condition <= limit) {
+    if condition.is_nan() || condition > limit {
         return Err(RegionsError::Inaccurate {
             field: "H",
             reason: format!(

@@ -151,7 +151,7 @@ pub fn primal_active_set_solve(
                 continue;
             }
             let t = num / gp[i];
-            if t < 1.0 && blocking.map_or(true, |(_, bt)| t < bt) {
+            if t < 1.0 && blocking.is_none_or(|(_, bt)| t < bt) {
                 blocking = Some((i, t));
             }
         }

@@ -39,12 +39,15 @@ pub struct BaselineRow {
     pub work: String,
 }
 
+/// A cold solve of QP(theta) returning its work count.
+pub type ColdSolve<'a> = Box<dyn FnMut(&DVector<f64>) -> Result<usize, String> + 'a>;
+
 /// A further cold solver: its name, what its work count counts, and a solve
 /// returning that count.
 pub struct ExtraSolver<'a> {
     pub name: String,
     pub work: String,
-    pub solve: Box<dyn FnMut(&DVector<f64>) -> Result<usize, String> + 'a>,
+    pub solve: ColdSolve<'a>,
 }
 
 /// Times `solve` `repetitions` times: (min, mean) in ms, and its last result.

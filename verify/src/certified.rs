@@ -270,13 +270,16 @@ fn contained(
     Ok(all_exact)
 }
 
+/// A polytope's rows `a theta <= b` with the origin of each row.
+type RowsWithOrigins = (DMatrix<f64>, DVector<f64>, Vec<RowOrigin>);
+
 /// The critical region of the active set, rows normalized. `Err` names a
 /// row that no theta satisfies.
 fn derived_polytope(
     qp: &Mpqp,
     region: &CriticalRegion,
     tol: &Tolerances,
-) -> Result<(DMatrix<f64>, DVector<f64>, Vec<RowOrigin>), String> {
+) -> Result<RowsWithOrigins, String> {
     let law = &region.law;
     let p = qp.p();
     let mut rows: Vec<(DVector<f64>, f64, RowOrigin)> = Vec::new();

@@ -170,7 +170,9 @@ pub fn affine_law(
         let (lo, hi) = sv.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &s| {
             (lo.min(s), hi.max(s))
         });
-        if !(lo * lo > tol.linear_independence * hi * hi) {
+        if (lo * lo).partial_cmp(&(tol.linear_independence * hi * hi))
+            != Some(std::cmp::Ordering::Greater)
+        {
             return Err(singular());
         }
     }
@@ -476,8 +478,8 @@ mod tests {
     fn qp(r: f64, v: f64) -> Mpqp {
         let data = MpqpData {
             h: DMatrix::from_row_slice(2, 2, &[2.0 * v * v, 0.5 * v * v, 0.5 * v * v, 1.0 * v * v]),
-            f: DVector::from_vec(vec![-1.0 * v, -2.0 * v]),
-            f_theta: DMatrix::from_row_slice(2, 1, &[-1.0 * v, 0.5 * v]),
+            f: DVector::from_vec(vec![-v, -2.0 * v]),
+            f_theta: DMatrix::from_row_slice(2, 1, &[-v, 0.5 * v]),
             g: DMatrix::from_row_slice(3, 2, &[r * v, 0.0, v, v, 0.0, -r * v]),
             w: DVector::from_vec(vec![r, 2.0, r]),
             s_theta: DMatrix::from_row_slice(3, 1, &[r, 0.0, 0.0]),

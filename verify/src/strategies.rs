@@ -102,7 +102,7 @@ pub fn make_degenerate(data: &mut MpqpData, seed: u64) {
     if m < 2 || n < 2 {
         return;
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xdec0_de);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x00de_c0de);
     let repeated = data.g.row(0) * 2.0;
     let repeated_rhs = data.w[0] * 2.0;
     let repeated_s = data.s_theta.row(0) * 2.0;
