@@ -122,7 +122,7 @@ fn cases(dir: &Path) -> Vec<Case> {
             base: vec![pair("--paths", "1"), pair("--samples", "10")],
             positional: vec![problem.clone()],
             numeric: vec!["--paths", "--samples", "--seed"],
-            other: vec!["--partition", "--trace"],
+            other: vec!["--partition", "--trace", "--backend"],
         },
         Case {
             command: vec!["oass"],

@@ -113,14 +113,31 @@ fn formulation_study_at_horizon_2() {
         .args(["study", "formulations", "--horizons", "2", "--json"])
         .output()
         .unwrap();
+    // Exit 0 only when every formulation enumerated completely; an
+    // incomplete one is marked in its row and makes the run exit 1.
+    let code = run.status.code();
     assert!(
-        run.status.success(),
+        code == Some(0) || code == Some(1),
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4 * 3 * 2 * 2 * 2 * 2);
+    let incomplete = rows
+        .iter()
+        .filter(|r| {
+            !matches!(
+                r["outcome"]["kind"].as_str(),
+                Some("complete" | "empty_feasible_set")
+            )
+        })
+        .count();
+    assert_eq!(
+        code == Some(0),
+        incomplete == 0,
+        "exit {code:?}, {incomplete} incomplete"
+    );
     let base = rows
         .iter()
         .find(|r| {

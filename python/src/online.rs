@@ -293,7 +293,9 @@ impl PyOnlineSolver {
             steps.extend(h.steps);
             match h.status {
                 Status::Reached => {}
-                Status::BudgetSpent { .. } => {
+                // (No time budget is set from Python, so a deadline stop
+                // is a spent budget too.)
+                Status::BudgetSpent { .. } | Status::DeadlinePassed { .. } => {
                     return Ok(self.solution(
                         "budget_spent",
                         changes,

@@ -168,12 +168,13 @@ impl PyPartition {
     }
 }
 
-/// z at theta by the explicit law: the region holding theta (point location
-/// by a walk over the adjacency graph), then its law. None outside.
+/// z at theta by the explicit law: the region holding theta (the search
+/// tree when the partition has one, else a walk over the adjacency graph),
+/// then its law. None outside.
 fn evaluate_one(partition: &Partition, theta: &DVector<f64>) -> Option<DVector<f64>> {
     partition
-        .locate(theta)
-        .map(|id| partition.regions[id].primal(theta))
+        .evaluate(theta, &Tolerances::default())
+        .map(|e| e.z)
 }
 
 #[pymethods]
@@ -222,7 +223,7 @@ impl PyPartition {
     /// partition.
     fn locate(&self, theta: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
         let theta = arrays::vector("theta", theta, Dim::Is(self.p()))?;
-        Ok(self.inner.locate(&theta))
+        Ok(self.inner.locate(&theta, &Tolerances::default()))
     }
 
     /// z at theta (shape (p,)) by the explicit law, shape (n,); None where

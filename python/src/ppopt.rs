@@ -100,7 +100,7 @@ pub fn compare<'py>(
     let mut hit = BTreeSet::new();
     let mut unmatched = 0;
     for r in &foreign {
-        match partition.locate_linear(&r.center) {
+        match partition.locate_linear(&r.center, &Tolerances::default()) {
             Some(id) => {
                 hit.insert(id);
             }

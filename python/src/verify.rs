@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use empc::trace::Trace;
 use empc::Tolerances;
 use empc_regions::{explore_file, ExploreOptions};
-use empc_verify::certified::check_partition_certified;
+use empc_verify::certified::{check_partition_certified, CertifyOptions};
 use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
 use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
@@ -208,7 +208,7 @@ pub fn verify(
             check_partition_sampled(p, &tol, &options, &mut report)?;
             if certify {
                 cancel.checkpoint();
-                check_partition_certified(p, &tol, &mut report)?;
+                check_partition_certified(p, &tol, &CertifyOptions::default(), &mut report)?;
             }
         }
         Ok(report)
