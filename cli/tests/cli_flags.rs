@@ -165,6 +165,7 @@ fn cases(dir: &Path) -> Vec<Case> {
                 "--horizon",
                 "--sweep",
                 "--ns",
+                "--baselines",
             ],
             other: vec!["--network", "--scenario", "--strategy", "--output"],
         },

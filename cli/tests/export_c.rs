@@ -6,7 +6,6 @@
 //! "outside" answers must match, and on the first 1,000 points its law must
 //! equal that of the linear scan.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -155,18 +154,14 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
         input.push_str(&line.join(" "));
         input.push('\n');
     }
-    let mut child = Command::new(&binary)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
+    // The thetas go in through a file: writing them all to a pipe while the
+    // driver fills its stdout pipe would deadlock both.
+    let input_path = binary.with_extension("thetas");
+    std::fs::write(&input_path, input).unwrap();
+    let out = Command::new(&binary)
+        .stdin(Stdio::from(std::fs::File::open(&input_path).unwrap()))
+        .output()
         .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();

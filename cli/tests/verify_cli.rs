@@ -132,7 +132,9 @@ fn malformed_trace_is_bad_input() {
     let (code, _, stderr) = empc(&["verify", &p, "--trace", &t]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
-        stderr.starts_with("error: ") && stderr.contains("empc-trace-v1"),
+        stderr.starts_with("error: ")
+            && stderr.contains("not-json.json")
+            && stderr.contains("not valid JSON"),
         "{stderr}"
     );
     let mut bad = trace();

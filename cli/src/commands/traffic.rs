@@ -71,8 +71,8 @@ pub struct TrafficArgs {
     pub json: bool,
     /// Also re-time the run's QPs with the paper's baselines (cold homotopy,
     /// cold primal active set, cold Clarabel, oass), each QP this many
-    /// times (at least 5); 0 for none.
-    #[arg(long, default_value_t = 0)]
+    /// times (5 to 1000); 0 for none.
+    #[arg(long, default_value_t = 0, value_parser = bounded::<0, 1000>)]
     pub baselines: usize,
 }
 
