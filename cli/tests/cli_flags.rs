@@ -224,7 +224,16 @@ fn cases(dir: &Path) -> Vec<Case> {
             command: vec!["example"],
             base: vec![pair("-o", &out("example2.json"))],
             positional: vec!["traffic2d".into()],
-            numeric: vec!["--horizon", "--grid"],
+            numeric: vec![
+                "--horizon",
+                "--grid",
+                "--variables",
+                "--rows",
+                "--parameters",
+                "--states",
+                "--inputs",
+                "--seed",
+            ],
             other: vec!["--variant", "--output", "--spec"],
         },
         Case {
