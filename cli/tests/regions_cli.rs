@@ -9,19 +9,7 @@ use std::process::Command;
 use serde_json::{json, Value};
 
 fn problem() -> Value {
-    json!({
-        "format": "mpqp-v1",
-        "name": "clip",
-        "description": "z = min(theta, 1) componentwise",
-        "H": [[1.0, 0.0], [0.0, 1.0]],
-        "f": [0.0, 0.0],
-        "F": [[-1.0, 0.0], [0.0, -1.0]],
-        "G": [[1.0, 0.0], [0.0, 1.0]],
-        "w": [1.0, 1.0],
-        "S": [[0.0, 0.0], [0.0, 0.0]],
-        "theta_A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
-        "theta_b": [3.0, 3.0, 3.0, 3.0]
-    })
+    empc_testkit::clip_problem()
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -7,21 +7,8 @@ use std::process::Command;
 
 use serde_json::{json, Value};
 
-/// min 1/2|z|^2 - theta'z s.t. z <= 1, theta in [-3, 3]^2: z = min(theta, 1).
 fn problem() -> Value {
-    json!({
-        "format": "mpqp-v1",
-        "name": "clip",
-        "description": "z = min(theta, 1) componentwise",
-        "H": [[1.0, 0.0], [0.0, 1.0]],
-        "f": [0.0, 0.0],
-        "F": [[-1.0, 0.0], [0.0, -1.0]],
-        "G": [[1.0, 0.0], [0.0, 1.0]],
-        "w": [1.0, 1.0],
-        "S": [[0.0, 0.0], [0.0, 0.0]],
-        "theta_A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
-        "theta_b": [3.0, 3.0, 3.0, 3.0]
-    })
+    empc_testkit::clip_problem()
 }
 
 /// theta from (0, 0) to (2, 0.5): z1 reaches 1 at tau = 1/2 (row 0 added),
