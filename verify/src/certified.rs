@@ -221,10 +221,8 @@ fn bounded(
     if let Some(bx) = bx {
         if bx.support(q) <= beta {
             if let Some(eb) = &bx.exact {
-                let qr: Option<Vec<exact::Rational>> =
-                    q.iter().map(|&v| exact::rational(v)).collect();
-                if let Some(qr) = qr {
-                    if exact::at_most(&eb.support_of(&qr), beta) {
+                if let Some(qd) = exact::dyadics(q.iter().copied()) {
+                    if exact::at_most(&eb.support_of(&qd).into(), beta) {
                         return Ok(true);
                     }
                 }

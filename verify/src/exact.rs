@@ -1,57 +1,296 @@
-//! Exact re-checks of LP certificates in rational arithmetic.
+//! Exact re-checks of LP certificates in binary-rational arithmetic.
 //!
-//! Every f64 of the file is an exact binary rational; the claims of the
-//! certified checks are statements about these rationals, and the
-//! certificates below prove them without rounding (num-rational over
-//! num-bigint). The LP solver only proposes the certificate.
+//! Every f64 of the file is an exact binary rational `m 2^e` (a
+//! [`Dyadic`]); the claims of the certified checks are statements about
+//! these numbers, and the certificates below prove them without rounding.
+//! Sums and products of dyadics are dyadic, so the arithmetic needs no gcd
+//! (num-bigint mantissas); the one division, of a bound by a positive
+//! weight, is kept as a fraction ([`Bound`]) and compared by
+//! cross-multiplication. The LP solver only proposes the certificate.
 //!
 //! 1. An upper bound `max { q'x : A x <= b } <= beta` (containment of a facet
 //!    or a region in a half-space; a bounding box): multipliers y >= 0 with
 //!    `A'y = q` give `q'x = y'A x <= b'y` (weak LP duality). The rows y
-//!    supports are solved exactly for y (Gaussian elimination); when that
-//!    fails (a degenerate or inexact dual) the float y is kept, its residual
-//!    `e = q - A'y` is computed exactly and bounded over an exactly
-//!    certified bounding box of the set: `q'x <= b'y + max_box e'x`.
+//!    supports are solved exactly for y (fraction-free Gauss-Jordan
+//!    elimination on integers); when that fails (a degenerate or inexact
+//!    dual) the float y is kept, its residual `e = q - A'y` is computed
+//!    exactly and bounded over an exactly certified bounding box of the set:
+//!    `q'x <= b'y + max_box e'x`.
 //! 2. No ball of radius R in `{A x <= b}` (two regions do not overlap;
 //!    the Chebyshev radius is not larger than claimed): y >= 0 with `A'y = 0`
 //!    gives, for a ball (x, r) inside, `r sum_i y_i |a_i| <= b'y`, so
-//!    `r <= b'y / sum_i y_i l_i` with rational lower bounds `l_i <= |a_i|`
+//!    `r <= b'y / sum_i y_i l_i` with dyadic lower bounds `l_i <= |a_i|`
 //!    (Motzkin's transposition theorem, as a Farkas-type ray).
 //! 3. A ball inside `{A x <= b}` (a region is full-dimensional): for each row
 //!    `b_i - a_i c >= 0` and `(b_i - a_i c)^2 >= r^2 |a_i|^2`, no square root.
 
+use std::cmp::Ordering;
+use std::ops::{Add, Mul, Neg, Sub};
+
 use nalgebra::{DMatrix, DVector};
 use num_bigint::BigInt;
-use num_rational::BigRational;
+use num_integer::Integer;
 use num_traits::{Signed, ToPrimitive, Zero};
 
-pub type Rational = BigRational;
-
-/// The exact value of a finite f64 (`None` for NaN and infinities).
-pub fn rational(x: f64) -> Option<Rational> {
-    Rational::from_float(x)
+/// An exact binary rational `m 2^e`.
+#[derive(Debug, Clone)]
+pub struct Dyadic {
+    m: BigInt,
+    e: i64,
 }
 
-fn rationals(v: impl Iterator<Item = f64>) -> Option<Vec<Rational>> {
-    v.map(rational).collect()
+impl Dyadic {
+    pub fn zero() -> Self {
+        Dyadic {
+            m: BigInt::zero(),
+            e: 0,
+        }
+    }
+
+    pub fn one() -> Self {
+        Dyadic {
+            m: BigInt::from(1),
+            e: 0,
+        }
+    }
+
+    /// The exact value of a finite f64 (`None` for NaN and infinities).
+    pub fn from_f64(x: f64) -> Option<Self> {
+        if !x.is_finite() {
+            return None;
+        }
+        if x == 0.0 {
+            return Some(Self::zero());
+        }
+        let bits = x.to_bits();
+        let biased = ((bits >> 52) & 0x7ff) as i64;
+        let fraction = bits & ((1u64 << 52) - 1);
+        let (mut mantissa, mut e) = if biased == 0 {
+            (fraction, -1074)
+        } else {
+            (fraction | (1u64 << 52), biased - 1075)
+        };
+        let tz = mantissa.trailing_zeros();
+        mantissa >>= tz;
+        e += i64::from(tz);
+        let m = BigInt::from(mantissa);
+        Some(Dyadic {
+            m: if x < 0.0 { -m } else { m },
+            e,
+        })
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.m.is_zero()
+    }
+
+    pub fn is_negative(&self) -> bool {
+        self.m.is_negative()
+    }
+
+    pub fn is_positive(&self) -> bool {
+        self.m.is_positive()
+    }
+
+    /// A float near the value (not rounded in a known direction).
+    pub fn to_f64(&self) -> f64 {
+        scaled_f64(&self.m, self.e)
+    }
+
+    /// The integer `m 2^(e - base)` for `base <= e`.
+    fn integer_at(&self, base: i64) -> BigInt {
+        &self.m << usize::try_from(self.e - base).unwrap_or(0)
+    }
 }
 
-/// A box `lo <= x <= hi` proven to contain a set.
+/// `m 2^e` as a float, without overflow in the intermediate steps.
+fn scaled_f64(m: &BigInt, e: i64) -> f64 {
+    let bits = m.bits() as i64;
+    let shift = (bits - 64).max(0);
+    let top = (m >> usize::try_from(shift).unwrap_or(0))
+        .to_f64()
+        .unwrap_or(0.0);
+    let mut k = e + shift;
+    let mut f = top;
+    while k > 1000 && f.is_finite() && f != 0.0 {
+        f *= 2f64.powi(1000);
+        k -= 1000;
+    }
+    while k < -1000 && f != 0.0 {
+        f *= 2f64.powi(-1000);
+        k += 1000;
+    }
+    f * 2f64.powi(k as i32)
+}
+
+impl Add for &Dyadic {
+    type Output = Dyadic;
+    fn add(self, o: &Dyadic) -> Dyadic {
+        if self.m.is_zero() {
+            return o.clone();
+        }
+        if o.m.is_zero() {
+            return self.clone();
+        }
+        let e = self.e.min(o.e);
+        Dyadic {
+            m: self.integer_at(e) + o.integer_at(e),
+            e,
+        }
+    }
+}
+
+impl Sub for &Dyadic {
+    type Output = Dyadic;
+    fn sub(self, o: &Dyadic) -> Dyadic {
+        self + &(-o)
+    }
+}
+
+impl Mul for &Dyadic {
+    type Output = Dyadic;
+    fn mul(self, o: &Dyadic) -> Dyadic {
+        if self.m.is_zero() || o.m.is_zero() {
+            return Dyadic::zero();
+        }
+        Dyadic {
+            m: &self.m * &o.m,
+            e: self.e + o.e,
+        }
+    }
+}
+
+impl Neg for &Dyadic {
+    type Output = Dyadic;
+    fn neg(self) -> Dyadic {
+        Dyadic {
+            m: -&self.m,
+            e: self.e,
+        }
+    }
+}
+
+impl PartialEq for Dyadic {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+
+impl Eq for Dyadic {}
+
+impl PartialOrd for Dyadic {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for Dyadic {
+    fn cmp(&self, o: &Self) -> Ordering {
+        let d = self - o;
+        if d.m.is_positive() {
+            Ordering::Greater
+        } else if d.m.is_negative() {
+            Ordering::Less
+        } else {
+            Ordering::Equal
+        }
+    }
+}
+
+/// `sum_i x_i y_i`.
+fn dot<'a>(x: impl Iterator<Item = &'a Dyadic>, y: impl Iterator<Item = &'a Dyadic>) -> Dyadic {
+    x.zip(y).fold(Dyadic::zero(), |s, (a, b)| &s + &(a * b))
+}
+
+/// The exact values of floats (`None` if one is not finite).
+pub fn dyadics(v: impl IntoIterator<Item = f64>) -> Option<Vec<Dyadic>> {
+    v.into_iter().map(Dyadic::from_f64).collect()
+}
+
+fn row_of(a: &DMatrix<f64>, i: usize) -> Option<Vec<Dyadic>> {
+    dyadics((0..a.ncols()).map(|j| a[(i, j)]))
+}
+
+/// An exact value `num / den` with `den > 0`: a bound proven by a
+/// certificate.
+#[derive(Debug, Clone)]
+pub struct Bound {
+    num: Dyadic,
+    den: Dyadic,
+}
+
+impl From<Dyadic> for Bound {
+    fn from(num: Dyadic) -> Self {
+        Bound {
+            num,
+            den: Dyadic::one(),
+        }
+    }
+}
+
+impl Bound {
+    /// `num / den`; `None` unless `den > 0`.
+    fn ratio(num: Dyadic, den: Dyadic) -> Option<Self> {
+        den.is_positive().then_some(Bound { num, den })
+    }
+
+    /// A float `>= ` the value, within a few ulps (`None` when it overflows).
+    pub fn up(&self) -> Option<f64> {
+        let mut f = self.num.to_f64() / self.den.to_f64();
+        if !f.is_finite() {
+            let e = self.num.e - self.den.e;
+            f = scaled_f64(&self.num.m, e) / self.den.m.to_f64().unwrap_or(f64::NAN);
+        }
+        for _ in 0..64 {
+            if !f.is_finite() {
+                return None;
+            }
+            if at_most(self, f) {
+                return Some(f);
+            }
+            f = next_up(f);
+        }
+        None
+    }
+}
+
+/// The next float above a finite `f` (`f64::next_up`, above this crate's MSRV).
+fn next_up(f: f64) -> f64 {
+    if f == 0.0 {
+        return f64::from_bits(1);
+    }
+    let bits = f.to_bits();
+    f64::from_bits(if f > 0.0 { bits + 1 } else { bits - 1 })
+}
+
+/// `x <= y` for a bound and a finite f64.
+pub fn at_most(x: &Bound, y: f64) -> bool {
+    Dyadic::from_f64(y).is_some_and(|y| x.num <= &y * &x.den)
+}
+
+/// A box `lo <= x <= hi` proven to contain a set; its corners are floats
+/// (exact dyadics), rounded outward from the certified bounds.
 #[derive(Debug, Clone)]
 pub struct ExactBox {
-    pub lo: Vec<Rational>,
-    pub hi: Vec<Rational>,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
 }
 
 impl ExactBox {
-    /// `max { e'x : lo <= x <= hi }`.
-    pub fn support_of(&self, e: &[Rational]) -> Rational {
-        let mut s = Rational::zero();
+    /// `max { e'x : lo <= x <= hi }`, exactly.
+    pub fn support_of(&self, e: &[Dyadic]) -> Dyadic {
+        let mut s = Dyadic::zero();
         for (j, ej) in e.iter().enumerate() {
-            if ej.is_positive() {
-                s += ej * &self.hi[j];
+            let corner = if ej.is_positive() {
+                self.hi[j]
             } else if ej.is_negative() {
-                s += ej * &self.lo[j];
+                self.lo[j]
+            } else {
+                continue;
+            };
+            // The corners were finite when the box was made.
+            if let Some(c) = Dyadic::from_f64(corner) {
+                s = &s + &(ej * &c);
             }
         }
         s
@@ -59,20 +298,28 @@ impl ExactBox {
 }
 
 /// Solves `M y = t` (M given by columns, each of length k) exactly by
-/// Gaussian elimination; columns without pivot get y = 0. `None` when the
-/// system has no solution.
-fn solve_columns(columns: &[Vec<Rational>], t: &[Rational]) -> Option<Vec<Rational>> {
+/// fraction-free Gauss-Jordan elimination (Bareiss): each equation is
+/// scaled to integers, every entry stays an integer minor of the system, and
+/// the division by the previous pivot is exact. Columns without pivot get
+/// y = 0. Returns the numerators and the common denominator (> 0); `None`
+/// when the system has no solution.
+fn solve_columns(columns: &[Vec<Dyadic>], t: &[Dyadic]) -> Option<(Vec<BigInt>, BigInt)> {
     let k = t.len();
     let s = columns.len();
-    // Augmented row-major matrix k x (s + 1).
-    let mut m: Vec<Vec<Rational>> = (0..k)
+    let mut m: Vec<Vec<BigInt>> = (0..k)
         .map(|r| {
-            let mut row: Vec<Rational> = columns.iter().map(|c| c[r].clone()).collect();
-            row.push(t[r].clone());
-            row
+            let entries: Vec<&Dyadic> = columns.iter().map(|c| &c[r]).chain([&t[r]]).collect();
+            let base = entries
+                .iter()
+                .filter(|v| !v.is_zero())
+                .map(|v| v.e)
+                .min()
+                .unwrap_or(0);
+            entries.iter().map(|v| v.integer_at(base)).collect()
         })
         .collect();
     let mut pivots: Vec<(usize, usize)> = Vec::new();
+    let mut previous = BigInt::from(1);
     let mut row = 0;
     for col in 0..s {
         if row == k {
@@ -83,29 +330,40 @@ fn solve_columns(columns: &[Vec<Rational>], t: &[Rational]) -> Option<Vec<Ration
         };
         m.swap(row, r);
         let p = m[row][col].clone();
-        for j in col..=s {
-            m[row][j] = &m[row][j] / &p;
-        }
         for r in 0..k {
-            if r != row && !m[r][col].is_zero() {
-                let f = m[r][col].clone();
-                for j in col..=s {
-                    let v = &f * &m[row][j];
-                    m[r][j] -= v;
+            if r == row {
+                continue;
+            }
+            let f = m[r][col].clone();
+            for j in 0..=s {
+                let v = &p * &m[r][j] - &f * &m[row][j];
+                let (q, rem) = v.div_rem(&previous);
+                if !rem.is_zero() {
+                    return None; // cannot happen in exact arithmetic
                 }
+                m[r][j] = q;
             }
         }
+        previous = p;
         pivots.push((row, col));
         row += 1;
     }
     if (row..k).any(|r| !m[r][s].is_zero()) {
         return None;
     }
-    let mut y = vec![Rational::zero(); s];
+    let mut y = vec![BigInt::zero(); s];
     for (r, c) in pivots {
         y[c] = m[r][s].clone();
     }
-    Some(y)
+    if previous.is_negative() {
+        previous = -previous;
+        y.iter_mut().for_each(|v| *v = -&*v);
+    }
+    Some((y, previous))
+}
+
+fn integer(i: &BigInt) -> Dyadic {
+    Dyadic { m: i.clone(), e: 0 }
 }
 
 /// Rows the multipliers support, largest first (at most `limit`).
@@ -128,35 +386,32 @@ pub fn linear_bound(
     q: &DVector<f64>,
     duals: &DVector<f64>,
     bounding_box: Option<&ExactBox>,
-) -> Option<Rational> {
-    let (_, d) = a.shape();
-    let qr = rationals(q.iter().copied())?;
+) -> Option<Bound> {
+    let d = a.ncols();
+    let qd = dyadics(q.iter().copied())?;
     let rows = support(duals, 2 * d);
-    let row_of = |i: usize| rationals((0..d).map(|j| a[(i, j)]));
-    // Exact multipliers on the support.
-    let columns: Option<Vec<Vec<Rational>>> = rows.iter().map(|&i| row_of(i)).collect();
-    let columns = columns?;
-    if let Some(y) = solve_columns(&columns, &qr) {
-        if y.iter().all(|v| !v.is_negative()) {
-            let mut bound = Rational::zero();
-            for (&i, yi) in rows.iter().zip(&y) {
-                bound += yi * rational(b[i])?;
-            }
-            return Some(bound);
+    let columns: Vec<Vec<Dyadic>> = rows.iter().map(|&i| row_of(a, i)).collect::<Option<_>>()?;
+    let rhs = dyadics(rows.iter().map(|&i| b[i]))?;
+    // Exact multipliers on the support: y = nums / den.
+    if let Some((nums, den)) = solve_columns(&columns, &qd) {
+        if nums.iter().all(|v| !v.is_negative()) {
+            let value = dot(
+                nums.iter().map(integer).collect::<Vec<_>>().iter(),
+                rhs.iter(),
+            );
+            return Bound::ratio(value, integer(&den));
         }
     }
     // The float multipliers, their exact residual bounded over the box.
     let bx = bounding_box?;
-    let mut e = qr;
-    let mut bound = Rational::zero();
-    for (&i, col) in rows.iter().zip(&columns) {
-        let yi = rational(duals[i])?;
+    let y = dyadics(rows.iter().map(|&i| duals[i]))?;
+    let mut e = qd;
+    for (yi, col) in y.iter().zip(&columns) {
         for j in 0..d {
-            e[j] -= &yi * &col[j];
+            e[j] = &e[j] - &(yi * &col[j]);
         }
-        bound += &yi * rational(b[i])?;
     }
-    Some(bound + bx.support_of(&e))
+    Some((&dot(y.iter(), rhs.iter()) + &bx.support_of(&e)).into())
 }
 
 /// An exactly certified bounding box of `{A x <= b}` from the 2d LPs of its
@@ -172,29 +427,23 @@ pub fn bounding_box(
     for j in 0..d {
         let mut e = DVector::zeros(d);
         e[j] = 1.0;
-        hi.push(linear_bound(a, b, &e, &duals[2 * j], None)?);
-        lo.push(-linear_bound(a, b, &(-e), &duals[2 * j + 1], None)?);
+        hi.push(linear_bound(a, b, &e, &duals[2 * j], None)?.up()?);
+        lo.push(-linear_bound(a, b, &(-e), &duals[2 * j + 1], None)?.up()?);
     }
     Some(ExactBox { lo, hi })
 }
 
-/// `|a_i|^2` exactly.
-fn squared_norm(row: &[Rational]) -> Rational {
-    row.iter().fold(Rational::zero(), |s, v| s + v * v)
-}
-
-/// A rational `l <= sqrt(s)`, within a few ulps of it.
-fn sqrt_below(s: &Rational) -> Rational {
-    let mut f = s.to_f64().unwrap_or(0.0).sqrt();
-    loop {
-        let Some(l) = rational(f) else {
-            return Rational::zero();
-        };
-        if &(&l * &l) <= s {
+/// A dyadic `l <= sqrt(s)`, within a few ulps of it.
+fn sqrt_below(s: &Dyadic) -> Dyadic {
+    let mut f = s.to_f64().max(0.0).sqrt();
+    while f > 0.0 && f.is_finite() {
+        let Some(l) = Dyadic::from_f64(f) else { break };
+        if &l * &l <= *s {
             return l;
         }
         f *= 1.0 - 4.0 * f64::EPSILON;
     }
+    Dyadic::zero()
 }
 
 /// Item 2 of the module docs: an exact upper bound on the radius of every
@@ -207,7 +456,7 @@ pub fn radius_bound(
     cap: f64,
     duals: &DVector<f64>,
     bounding_box: Option<&ExactBox>,
-) -> Option<Rational> {
+) -> Option<Bound> {
     let (m, d) = a.shape();
     let rows = support(duals, 2 * (d + 1));
     // Columns (a_i, 1) for the rows of A, (0, 1) for the cap.
@@ -216,60 +465,46 @@ pub fn radius_bound(
     let mut rhs = Vec::with_capacity(rows.len());
     for &i in &rows {
         if i < m {
-            let mut col = rationals((0..d).map(|j| a[(i, j)]))?;
-            lower_norms.push(sqrt_below(&squared_norm(&col)));
-            col.push(Rational::from_integer(BigInt::from(1)));
+            let mut col = row_of(a, i)?;
+            lower_norms.push(sqrt_below(&dot(col.iter(), col.iter())));
+            col.push(Dyadic::one());
             columns.push(col);
-            rhs.push(rational(b[i])?);
+            rhs.push(Dyadic::from_f64(b[i])?);
         } else {
-            let mut col = vec![Rational::zero(); d];
-            col.push(Rational::from_integer(BigInt::from(1)));
+            let mut col = vec![Dyadic::zero(); d];
+            col.push(Dyadic::one());
             columns.push(col);
-            lower_norms.push(Rational::from_integer(BigInt::from(1)));
-            rhs.push(rational(cap)?);
+            lower_norms.push(Dyadic::one());
+            rhs.push(Dyadic::from_f64(cap)?);
         }
     }
-    let mut target = vec![Rational::zero(); d];
-    target.push(Rational::from_integer(BigInt::from(1)));
-    let finish = |y: &[Rational], residual_term: Rational| {
-        let weight = y
-            .iter()
-            .zip(&lower_norms)
-            .fold(Rational::zero(), |s, (yi, l)| s + yi * l);
-        if !weight.is_positive() {
-            return None;
-        }
-        let value = y
-            .iter()
-            .zip(&rhs)
-            .fold(residual_term, |s, (yi, bi)| s + yi * bi);
-        Some(value / weight)
-    };
-    if let Some(y) = solve_columns(&columns, &target) {
-        if y.iter().all(|v| !v.is_negative()) {
-            return finish(&y, Rational::zero());
+    let mut target = vec![Dyadic::zero(); d];
+    target.push(Dyadic::one());
+    if let Some((nums, _)) = solve_columns(&columns, &target) {
+        if nums.iter().all(|v| !v.is_negative()) {
+            // The common denominator cancels in value / weight.
+            let y: Vec<Dyadic> = nums.iter().map(integer).collect();
+            return Bound::ratio(dot(y.iter(), rhs.iter()), dot(y.iter(), lower_norms.iter()));
         }
     }
     // Float multipliers: A'y = e (should be 0); sum y_i a_i x = e'x, so the
     // bound gains max_box(-e'x).
     let bx = bounding_box?;
-    let y: Vec<Rational> = rows
-        .iter()
-        .map(|&i| rational(duals[i]))
-        .collect::<Option<_>>()?;
-    let mut e = vec![Rational::zero(); d];
+    let y = dyadics(rows.iter().map(|&i| duals[i]))?;
+    let mut e = vec![Dyadic::zero(); d];
     for (yi, col) in y.iter().zip(&columns) {
         for j in 0..d {
-            e[j] -= yi * &col[j];
+            e[j] = &e[j] - &(yi * &col[j]);
         }
     }
-    finish(&y, bx.support_of(&e))
+    let value = &dot(y.iter(), rhs.iter()) + &bx.support_of(&e);
+    Bound::ratio(value, dot(y.iter(), lower_norms.iter()))
 }
 
 /// Item 3 of the module docs: the ball (center, radius) lies in `{A x <= b}`.
 pub fn ball_inside(a: &DMatrix<f64>, b: &DVector<f64>, center: &DVector<f64>, radius: f64) -> bool {
     let (m, d) = a.shape();
-    let (Some(c), Some(r)) = (rationals(center.iter().copied()), rational(radius)) else {
+    let (Some(c), Some(r)) = (dyadics(center.iter().copied()), Dyadic::from_f64(radius)) else {
         return false;
     };
     if r.is_negative() || center.len() != d {
@@ -277,29 +512,94 @@ pub fn ball_inside(a: &DMatrix<f64>, b: &DVector<f64>, center: &DVector<f64>, ra
     }
     let r2 = &r * &r;
     (0..m).all(|i| {
-        let Some(row) = rationals((0..d).map(|j| a[(i, j)])) else {
+        let (Some(row), Some(bi)) = (row_of(a, i), Dyadic::from_f64(b[i])) else {
             return false;
         };
-        let Some(bi) = rational(b[i]) else {
-            return false;
-        };
-        let slack = row.iter().zip(&c).fold(bi, |s, (aij, cj)| s - aij * cj);
-        !slack.is_negative() && &slack * &slack >= &r2 * squared_norm(&row)
+        let slack = &bi - &dot(row.iter(), c.iter());
+        !slack.is_negative() && &slack * &slack >= &r2 * &dot(row.iter(), row.iter())
     })
 }
-
-/// `x <= y` for a rational and a finite f64.
-pub fn at_most(x: &Rational, y: f64) -> bool {
-    rational(y).is_some_and(|y| *x <= y)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use num_rational::BigRational;
+    use proptest::prelude::*;
 
     fn square() -> (DMatrix<f64>, DVector<f64>) {
         let a = DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]);
         (a, DVector::from_vec(vec![2., 2., 0., 0.]))
+    }
+
+    fn rational(d: &Dyadic) -> BigRational {
+        let two = BigRational::from_integer(BigInt::from(2));
+        let scale = num_traits::pow::Pow::pow(&two, d.e as i32);
+        BigRational::from_integer(d.m.clone()) * scale
+    }
+
+    fn float() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -1e3..1e3f64,
+            (-1.0..1.0f64, -300..300i32).prop_map(|(m, e)| m * 2f64.powi(e)),
+            Just(0.0),
+            Just(f64::MIN_POSITIVE / 8.0),
+        ]
+    }
+
+    proptest! {
+        // num-rational (with gcd) is the independent oracle of the dyadic
+        // arithmetic.
+        #[test]
+        fn dyadic_arithmetic_is_exact(x in float(), y in float(), z in float()) {
+            let (dx, dy, dz) = (
+                Dyadic::from_f64(x).unwrap(),
+                Dyadic::from_f64(y).unwrap(),
+                Dyadic::from_f64(z).unwrap(),
+            );
+            let (rx, ry, rz) = (
+                BigRational::from_float(x).unwrap(),
+                BigRational::from_float(y).unwrap(),
+                BigRational::from_float(z).unwrap(),
+            );
+            prop_assert_eq!(rational(&dx), rx.clone());
+            let d = &(&dx * &dy) - &(&dz + &dx);
+            let r = &rx * &ry - (&rz + &rx);
+            prop_assert_eq!(rational(&d), r.clone());
+            prop_assert_eq!(dx.cmp(&dy), rx.cmp(&ry));
+            let b = Bound::ratio(d.clone(), &(&dy * &dy) + &Dyadic::one()).unwrap();
+            let exact = r / (&ry * &ry + BigRational::from_integer(BigInt::from(1)));
+            let up = b.up().unwrap();
+            prop_assert!(BigRational::from_float(up).unwrap() >= exact);
+            prop_assert!(at_most(&b, up));
+        }
+
+        // Fraction-free elimination against a float solve of a random
+        // nonsingular system (entries small integers over powers of two).
+        #[test]
+        fn elimination_solves_exactly(entries in proptest::collection::vec(-8i32..8, 12), shift in -40i32..40) {
+            let v = |i: usize| f64::from(entries[i]) * 2f64.powi(shift);
+            let columns: Vec<Vec<Dyadic>> = (0..3)
+                .map(|c| (0..3).map(|r| Dyadic::from_f64(v(3 * c + r) + if r == c { 20.0 * 2f64.powi(shift) } else { 0.0 }).unwrap()).collect())
+                .collect();
+            let t: Vec<Dyadic> = (9..12).map(|i| Dyadic::from_f64(v(i)).unwrap()).collect();
+            let (nums, den) = solve_columns(&columns, &t).expect("nonsingular");
+            prop_assert!(den.is_positive());
+            // M (nums / den) = t, exactly: M nums = den t.
+            for r in 0..3 {
+                let lhs = dot(columns.iter().map(|c| &c[r]), nums.iter().map(integer).collect::<Vec<_>>().iter());
+                prop_assert_eq!(lhs, &integer(&den) * &t[r]);
+            }
+        }
+    }
+
+    #[test]
+    fn dependent_and_inconsistent_systems() {
+        let d = |x: f64| Dyadic::from_f64(x).unwrap();
+        // Columns (1, 2) and (2, 4): rank 1; t = (3, 6) solvable, (3, 7) not.
+        let columns = vec![vec![d(1.0), d(2.0)], vec![d(2.0), d(4.0)]];
+        let (y, den) = solve_columns(&columns, &[d(3.0), d(6.0)]).unwrap();
+        assert_eq!(y[1], BigInt::zero());
+        assert_eq!(&integer(&y[0]), &(&integer(&den) * &d(3.0)));
+        assert!(solve_columns(&columns, &[d(3.0), d(7.0)]).is_none());
     }
 
     #[test]
@@ -317,8 +617,8 @@ mod tests {
         assert!(linear_bound(&a, &b, &q, &bad, None).is_none());
         // ... and with one, the residual (0, 1) is bounded by the box.
         let bx = ExactBox {
-            lo: vec![rational(0.0).unwrap(); 2],
-            hi: vec![rational(2.0).unwrap(); 2],
+            lo: vec![0.0; 2],
+            hi: vec![2.0; 2],
         };
         assert!(at_most(
             &linear_bound(&a, &b, &q, &bad, Some(&bx)).unwrap(),
@@ -338,5 +638,19 @@ mod tests {
         assert!(!ball_inside(&a, &b, &c, 1.0 + 1e-15));
         let off = DVector::from_vec(vec![1.0 + 1e-15, 1.0]);
         assert!(!ball_inside(&a, &b, &off, 1.0));
+    }
+
+    #[test]
+    fn bounding_box_rounds_outward() {
+        // x <= 1/3 in floats: the box's hi is a float >= the exact bound.
+        let a = DMatrix::from_row_slice(2, 1, &[3.0, -1.0]);
+        let b = DVector::from_vec(vec![1.0, 0.0]);
+        let hi = DVector::from_vec(vec![1.0 / 3.0, 0.0]);
+        let lo = DVector::from_vec(vec![0.0, 1.0]);
+        let bx = bounding_box(&a, &b, &[hi, lo]).unwrap();
+        let exact = BigRational::new(BigInt::from(1), BigInt::from(3));
+        assert!(BigRational::from_float(bx.hi[0]).unwrap() >= exact);
+        assert!(bx.hi[0] - 1.0 / 3.0 < 1e-15);
+        assert_eq!(bx.lo[0], 0.0);
     }
 }
