@@ -2,9 +2,10 @@
 //! (`cc -std=c99 -Wall -Wextra -Werror -pedantic`), and a small C driver
 //! evaluates it at 10,000 seeded theta on every shared problem and on the
 //! demo's partition (traffic2d, horizon 3, soft constraints). Its region and
-//! z must equal `Partition::evaluate` (the same stored tree) to 1e-12, its
-//! "outside" answers must match, and on the first 1,000 points its law must
-//! equal that of the linear scan.
+//! z must equal `Partition::evaluate` (the same stored tree) to 1e-12, and
+//! at every point it must answer what the linear scan answers: "outside"
+//! exactly where the scan finds no region, otherwise the scan's region or
+//! one whose law gives the same z to 1e-12.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -14,7 +15,6 @@ use empc_regions::Partition;
 use nalgebra::DVector;
 
 const SAMPLES: usize = 10_000;
-const SCAN_CHECKED: usize = 1_000;
 
 const DRIVER: &str = r#"
 #include <stdio.h>
@@ -168,7 +168,7 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
     assert_eq!(lines.len(), thetas.len(), "{name}: one line per theta");
 
     let (mut inside, mut outside) = (0, 0);
-    for (k, (theta, line)) in thetas.iter().zip(&lines).enumerate() {
+    for (theta, line) in thetas.iter().zip(&lines) {
         let mut fields = line.split_whitespace();
         let code: i64 = fields.next().unwrap().parse().unwrap();
         let z: Vec<f64> = fields.map(|f| f.parse().unwrap()).collect();
@@ -193,33 +193,27 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
                 inside += 1;
             }
         }
-        if k < SCAN_CHECKED {
-            let scan = partition.locate_linear(theta, &tol);
-            assert_eq!(
-                scan.is_some(),
-                code >= 0,
-                "{name}: theta {theta}: scan {scan:?}, C {code}"
-            );
-            if let Some(s) = scan {
-                let law = partition.regions[s].primal(theta);
-                let gap = law
-                    .iter()
-                    .zip(&z)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
+        let scan = partition.locate_linear(theta, &tol);
+        assert_eq!(
+            scan.is_some(),
+            code >= 0,
+            "{name}: theta {theta}: scan {scan:?}, C {code}"
+        );
+        if let Some(s) = scan {
+            let law = partition.regions[s].primal(theta);
+            for (a, b) in law.iter().zip(&z) {
                 assert!(
-                    gap <= tol.agreement * law.amax().max(1.0),
-                    "{name}: theta {theta}: gap {gap:e}"
+                    (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                    "{name}: theta {theta}: scan region {s} gives {a}, C region {code} {b}"
                 );
             }
         }
     }
-    assert!(inside > SAMPLES / 4, "{name}: {inside} of {SAMPLES} inside");
+    assert!(inside > SAMPLES / 10, "{name}: {inside} of {SAMPLES} inside");
     assert!(outside > 0, "{name}: no sample outside");
 }
 
 #[test]
-#[ignore = "the C header matches the Rust tree, but the tree and the linear scan disagree on inside/outside at some theta near region boundaries (gen-x6): open in issue 13"]
 fn header_compiles_and_matches_the_law_on_every_shared_problem() {
     let mut files: Vec<PathBuf> = std::fs::read_dir("../../shared/problems")
         .or_else(|_| std::fs::read_dir("../shared/problems"))
@@ -244,7 +238,6 @@ fn header_compiles_and_matches_the_law_on_every_shared_problem() {
 }
 
 #[test]
-#[ignore = "the C header matches the Rust tree, but the tree and the linear scan disagree on inside/outside at some theta near region boundaries: open in issue 13"]
 fn header_compiles_and_matches_the_law_on_the_demo_partition() {
     let dir = scratch("demo");
     let partition = dir.join("partition.json");

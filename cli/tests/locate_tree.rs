@@ -59,7 +59,7 @@ fn locate_by_the_tree_stored_or_not_and_outside() {
     assert_eq!(summary["regions"], 4);
     assert!(summary["tree"]["depth"].as_u64().unwrap() >= 2, "{summary}");
     let text = std::fs::read_to_string(&stored).unwrap();
-    assert!(text.contains("empc-search-tree-v1"));
+    assert!(text.contains("empc-search-tree-v2"));
     for file in [&plain, &stored] {
         for (theta, z) in [
             ("2,-1", [1.0, -1.0]),

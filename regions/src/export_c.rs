@@ -10,12 +10,14 @@
 //! ```
 //!
 //! that walks the tree (one dot product of length p per level), tests the
-//! leaf's candidate regions in order, writes z and returns the region index
-//! (>= 0), or `PREFIX_OUTSIDE` (-1, z untouched) when theta lies outside the
-//! feasible parameter set. The logic is that of [`SearchTree::locate`]: the
-//! same comparisons in the same order, the containment tolerance folded
-//! into each row's right-hand side (`b + primal_feasibility * row_scale`;
-//! with `float`, the tolerance is at least `f32::EPSILON`).
+//! leaf's candidate regions, writes z of the one where theta lies deepest
+//! and returns its index (>= 0), or `PREFIX_OUTSIDE` (-1, z untouched) when
+//! no candidate holds theta (theta outside the feasible parameter set). The
+//! logic is that of [`SearchTree::locate`]: the same arithmetic in the same
+//! order, each row carrying its containment limit (`-primal_feasibility *
+//! row_scale`, the most negative slack accepted; with `float`, the
+//! tolerance is at least `f32::EPSILON`) and its norm (depth is slack over
+//! norm).
 
 use std::fmt::Write;
 
@@ -186,7 +188,7 @@ pub fn c_header(
         "0",
     );
 
-    // 3. The regions: rows with the tolerance folded in, then the laws.
+    // 3. The regions: rows with their limits and norms, then the laws.
     let tolerance = if options.float {
         tol.primal_feasibility.max(f64::from(f32::EPSILON))
     } else {
@@ -197,13 +199,21 @@ pub fn c_header(
     for r in &partition.regions {
         let poly = &r.polytope;
         for i in 0..poly.len() {
-            let scale = Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]);
-            let rhs = poly.b[i] + tolerance * scale;
-            rows.push(w.reals(poly.a.row(i).iter().copied().chain(std::iter::once(rhs))));
+            let norm = poly.a.row(i).norm();
+            let limit = -tolerance * Tolerances::row_scale(norm, poly.b[i]);
+            rows.push(
+                w.reals(
+                    poly.a
+                        .row(i)
+                        .iter()
+                        .copied()
+                        .chain([poly.b[i], limit, norm]),
+                ),
+            );
         }
         starts.push(rows.len().to_string());
     }
-    w.out.push_str("/* Region r is { theta : a'theta <= b } over rows _region_start[r] .. _region_start[r + 1] - 1. */\n");
+    w.out.push_str("/* Region r is { theta : a'theta <= b } over rows _region_start[r] .. _region_start[r + 1] - 1;\n * a row is {a, b, limit, |a|}: theta is held when b - a'theta >= limit on every row. */\n");
     w.array(
         "int",
         "region_start",
@@ -212,12 +222,13 @@ pub fn c_header(
         "0",
     );
     let row_count = rows.len().max(1);
+    let zero_region_row = w.reals(std::iter::repeat_n(0.0, p + 3));
     w.array(
         &real,
         "region_rows",
-        &format!("[{row_count}][{}]", p + 1),
+        &format!("[{row_count}][{}]", p + 3),
         rows,
-        &zero_row,
+        &zero_region_row,
     );
     let gains: Vec<String> = partition
         .regions
@@ -261,7 +272,8 @@ pub fn c_header(
          {{\n\
          \x20   int node = 0;\n\
          \x20   int k, i, j;\n\
-         \x20   {real} s;\n\
+         \x20   int best = {upper}_OUTSIDE, best_bounded = 0;\n\
+         \x20   {real} s, best_depth = 0;\n\
          \x20   /* 1. Descend the tree. */\n\
          \x20   while ({prefix}_nodes[node][0] >= 0) {{\n\
          \x20       const {real} *h = {prefix}_planes[{prefix}_nodes[node][0]];\n\
@@ -271,30 +283,47 @@ pub fn c_header(
          \x20       }}\n\
          \x20       node = s <= h[{upper}_N_PARAMS] ? {prefix}_nodes[node][1] : {prefix}_nodes[node][2];\n\
          \x20   }}\n\
-         \x20   /* 2. The first candidate of the leaf that holds theta. */\n\
+         \x20   /* 2. Of the leaf's candidates holding theta, the one where theta lies deepest\n\
+         \x20    * (the smallest slack over norm; unbounded when no row has a normal). */\n\
          \x20   for (k = {prefix}_nodes[node][1]; k < {prefix}_nodes[node][2]; ++k) {{\n\
          \x20       const int r = {prefix}_leaf_regions[k];\n\
-         \x20       int inside = 1;\n\
+         \x20       int inside = 1, bounded = 0;\n\
+         \x20       {real} depth = 0;\n\
          \x20       for (i = {prefix}_region_start[r]; inside && i < {prefix}_region_start[r + 1]; ++i) {{\n\
+         \x20           const {real} *row = {prefix}_region_rows[i];\n\
          \x20           s = 0;\n\
          \x20           for (j = 0; j < {upper}_N_PARAMS; ++j) {{\n\
-         \x20               s += {prefix}_region_rows[i][j] * theta[j];\n\
+         \x20               s += row[j] * theta[j];\n\
          \x20           }}\n\
-         \x20           inside = s <= {prefix}_region_rows[i][{upper}_N_PARAMS];\n\
-         \x20       }}\n\
-         \x20       if (inside) {{\n\
-         \x20           /* 3. Its law. */\n\
-         \x20           for (i = 0; i < {upper}_N_OUTPUTS; ++i) {{\n\
-         \x20               s = 0;\n\
-         \x20               for (j = 0; j < {upper}_N_PARAMS; ++j) {{\n\
-         \x20                   s += {prefix}_gain[r][i][j] * theta[j];\n\
+         \x20           s = row[{upper}_N_PARAMS] - s;\n\
+         \x20           if (s < row[{upper}_N_PARAMS + 1]) {{\n\
+         \x20               inside = 0;\n\
+         \x20           }} else if (row[{upper}_N_PARAMS + 2] > 0) {{\n\
+         \x20               s = s / row[{upper}_N_PARAMS + 2];\n\
+         \x20               if (!bounded || s < depth) {{\n\
+         \x20                   depth = s;\n\
+         \x20                   bounded = 1;\n\
          \x20               }}\n\
-         \x20               z[i] = s + {prefix}_offset[r][i];\n\
          \x20           }}\n\
-         \x20           return r;\n\
+         \x20       }}\n\
+         \x20       if (inside && (best < 0 || (best_bounded && (!bounded || depth > best_depth)))) {{\n\
+         \x20           best = r;\n\
+         \x20           best_bounded = bounded;\n\
+         \x20           best_depth = depth;\n\
          \x20       }}\n\
          \x20   }}\n\
-         \x20   return {upper}_OUTSIDE;\n\
+         \x20   if (best < 0) {{\n\
+         \x20       return {upper}_OUTSIDE;\n\
+         \x20   }}\n\
+         \x20   /* 3. Its law. */\n\
+         \x20   for (i = 0; i < {upper}_N_OUTPUTS; ++i) {{\n\
+         \x20       s = 0;\n\
+         \x20       for (j = 0; j < {upper}_N_PARAMS; ++j) {{\n\
+         \x20           s += {prefix}_gain[best][i][j] * theta[j];\n\
+         \x20       }}\n\
+         \x20       z[i] = s + {prefix}_offset[best][i];\n\
+         \x20   }}\n\
+         \x20   return best;\n\
          }}\n\n#endif /* {upper}_H */\n",
     );
     w.out

@@ -17,7 +17,7 @@
 //!                  "primal": {"K", "k"}, "dual": {"L", "l"},
 //!                  "neighbors", "chebyshev": {"center", "radius"} } ],
 //!   "stats": { "regions", "lps", "qps", "seconds", "threads", ... },
-//!   "search_tree": { "format": "empc-search-tree-v1", ... } }   (optional)
+//!   "search_tree": { "format": "empc-search-tree-v2", ... } }   (optional)
 //! ```
 //!
 //! [`Partition::evaluate`] uses the search tree ([`crate::tree`]) when the

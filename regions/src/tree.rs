@@ -6,25 +6,39 @@
 //! Every internal node holds one hyperplane `a'theta = b` (unit normal) of
 //! some region's facet; a query goes to the `le` child when
 //! `a'theta <= b` and to the `gt` child otherwise. A leaf holds the candidate
-//! regions that meet its cell; the query is tested against their rows in
-//! order (the final containment test), and the first that holds theta within
-//! `primal_feasibility` wins. No candidate holding theta means theta lies
-//! outside the feasible parameter set.
+//! regions that meet its cell; the answer is the rule of the linear scan
+//! ([`crate::partition::Partition::locate_linear`]) applied to them: of the
+//! candidates that hold theta within `primal_feasibility`, the one where
+//! theta lies deepest (the largest smallest scaled slack; the first on a
+//! tie). No candidate holding theta means theta lies outside the feasible
+//! parameter set.
+//!
+//! For the tree to answer what the scan answers, a leaf must hold the scan's
+//! answer for every theta of its cell. Inside the partition that is the
+//! region holding theta, so a region goes to every side of a split where it
+//! has a piece thicker than round-off. The scan also accepts theta up to
+//! the tolerance outside the outermost regions, so across a facet with no
+//! neighbour (the boundary of the feasible parameter set, or an unresolved
+//! facet) a region is classified as if that facet lay `primal_feasibility`
+//! (times the row's scale, as the scan measures it) further out.
 //!
 //! Construction (top down, one node at a time):
 //!
 //! 1. The hyperplane pool: every region row, scaled to unit norm and signed
-//!    so that its largest component is positive, deduplicated up to scale.
-//!    Each region remembers which pooled hyperplanes bound it and on which side.
-//! 2. A bounding box of each region (2p LPs), for cheap side tests.
+//!    so that its largest component is positive, deduplicated up to
+//!    round-off ([`POOL_ULPS`] units of the last place). Each region
+//!    remembers which pooled hyperplanes bound it and on which side.
+//! 2. A bounding box of each region (2p LPs, over the region widened across
+//!    its boundary facets), for cheap side tests.
 //! 3. At a node with candidate regions N: score sampled hyperplanes (the rows
 //!    of a stride sample of N) on a sample of N by the cheap tests (the
 //!    region's own row, its box; inconclusive counts as both sides), ranking
 //!    by Tondel's criterion: the larger child first, then the total.
-//! 4. Classify all of N exactly for the best few: own row, then box, then two
-//!    LPs over the region intersected with the node's cell (its path of
-//!    half-spaces). A region whose part on one side is thinner than the LP
-//!    tolerance does not go to that side; one that misses the cell is dropped.
+//! 4. Classify all of N exactly for the best few: own row (not a boundary
+//!    facet), then box, then LPs over the (widened) region intersected with
+//!    the node's cell (its path of half-spaces). A region goes to a side
+//!    where its part is thicker than round-off; one that misses the cell is
+//!    dropped.
 //! 5. Split with the best exact hyperplane if its larger child is smaller
 //!    than N; otherwise N becomes a leaf.
 //!
@@ -47,7 +61,18 @@ use crate::lp::{self, LpOutcome};
 use crate::region::CriticalRegion;
 
 /// The format tag of the tree inside a partition file (`search_tree`).
-pub const TREE_FORMAT: &str = "empc-search-tree-v1";
+/// Version 2: leaves answer by the scan's deepest-region rule and hold the
+/// regions widened across boundary facets. Version 1 trees (merged parallel
+/// hyperplanes with different offsets, first-match leaves) are rejected.
+pub const TREE_FORMAT: &str = "empc-search-tree-v2";
+
+/// Hyperplanes within this many units of the last place of each other (in
+/// the unit normal, and in the offset relative to its binade) share a pool
+/// entry; the same many ulps are the thickness below which a region's piece
+/// beyond a hyperplane counts as round-off (step 4). Rows of one geometric
+/// facet computed by two regions differ by far less; distinct facets by far
+/// more.
+const POOL_ULPS: f64 = 4096.0;
 
 /// Regions of a node sampled to score hyperplanes (step 3).
 const SAMPLE_REGIONS: usize = 96;
@@ -123,6 +148,8 @@ pub struct SearchTree {
     region_rows: Vec<f64>,
     /// Per region row: `Tolerances::row_scale` of the row.
     region_scales: Vec<f64>,
+    /// Per region row: the norm of its normal (0 for a constant row).
+    region_norms: Vec<f64>,
     /// Start row of each region; one more entry than regions.
     region_start: Vec<u32>,
 }
@@ -200,13 +227,16 @@ impl SearchTree {
         }
         let mut region_rows = Vec::new();
         let mut region_scales = Vec::new();
+        let mut region_norms = Vec::new();
         let mut region_start = vec![0u32];
         for r in regions {
             let poly = &r.polytope;
             for i in 0..poly.len() {
+                let norm = poly.a.row(i).norm();
                 region_rows.extend(poly.a.row(i).iter());
                 region_rows.push(poly.b[i]);
-                region_scales.push(Tolerances::row_scale(poly.a.row(i).norm(), poly.b[i]));
+                region_scales.push(Tolerances::row_scale(norm, poly.b[i]));
+                region_norms.push(norm);
             }
             region_start.push(region_scales.len() as u32);
         }
@@ -220,6 +250,7 @@ impl SearchTree {
             leaf_regions,
             region_rows,
             region_scales,
+            region_norms,
             region_start,
         };
         tree.stats = tree.structure_stats();
@@ -279,9 +310,13 @@ impl SearchTree {
         &self.stats
     }
 
-    /// The region holding theta (`theta.len() == dim`), or `None` when no
-    /// candidate of theta's leaf holds it within `tol.primal_feasibility`
-    /// (theta outside the feasible parameter set). Allocation-free.
+    /// The region holding theta (`theta.len() == dim`) by the scan's rule
+    /// among the leaf's candidates: of those holding theta within
+    /// `tol.primal_feasibility`, the one where theta lies deepest (the first
+    /// on a tie). `None` when no candidate holds theta (theta outside the
+    /// feasible parameter set). The tree covers the tolerance band of the
+    /// `primal_feasibility` it was built with; a looser one at query time
+    /// may answer `None` where the scan finds a region. Allocation-free.
     pub fn locate(&self, theta: &[f64], tol: &Tolerances) -> Option<usize> {
         debug_assert_eq!(theta.len(), self.dim);
         let stride = self.dim + 1;
@@ -289,16 +324,16 @@ impl SearchTree {
         loop {
             let [plane, le, gt] = *self.flat_nodes.get(node)?;
             if plane == LEAF {
-                return self.leaf_regions[le as usize..gt as usize]
-                    .iter()
-                    .map(|&id| id as usize)
-                    .find(|&id| {
-                        self.region_rows_of(id).all(|i| {
-                            let row = &self.region_rows[i * stride..(i + 1) * stride];
-                            let slack = row[self.dim] - dot(&row[..self.dim], theta);
-                            !tol.is_violated(slack, self.region_scales[i])
-                        })
-                    });
+                let mut best: Option<(usize, f64)> = None;
+                for &id in &self.leaf_regions[le as usize..gt as usize] {
+                    let id = id as usize;
+                    if let Some(depth) = self.depth_in(id, theta, tol) {
+                        if best.is_none_or(|(_, d)| depth > d) {
+                            best = Some((id, depth));
+                        }
+                    }
+                }
+                return best.map(|(id, _)| id);
             }
             let h = &self.flat_planes[plane as usize * stride..(plane as usize + 1) * stride];
             node = if dot(&h[..self.dim], theta) <= h[self.dim] {
@@ -307,6 +342,26 @@ impl SearchTree {
                 gt as usize
             };
         }
+    }
+
+    /// The smallest scaled slack of theta in region `id` (as
+    /// `Polytope::interior_distance`), or `None` when a row is violated
+    /// beyond `tol.primal_feasibility` (as `Polytope::contains`).
+    fn depth_in(&self, id: usize, theta: &[f64], tol: &Tolerances) -> Option<f64> {
+        let stride = self.dim + 1;
+        let mut depth = f64::INFINITY;
+        for i in self.region_rows_of(id) {
+            let row = &self.region_rows[i * stride..(i + 1) * stride];
+            let slack = row[self.dim] - dot(&row[..self.dim], theta);
+            if tol.is_violated(slack, self.region_scales[i]) {
+                return None;
+            }
+            let norm = self.region_norms[i];
+            if norm > 0.0 {
+                depth = depth.min(slack / norm);
+            }
+        }
+        Some(depth)
     }
 
     /// The tree as the `search_tree` value of a partition file.
@@ -329,6 +384,16 @@ impl SearchTree {
     ) -> Result<Self, RegionsError> {
         match value.get("format") {
             Some(Value::String(s)) if s == TREE_FORMAT => {}
+            Some(Value::String(s)) if s == "empc-search-tree-v1" => {
+                return Err(format_error(
+                    "format",
+                    format!(
+                        "\"{s}\" trees were built by a construction that merged parallel \
+                         hyperplanes and can give wrong regions; rebuild with `empc export tree` \
+                         (format \"{TREE_FORMAT}\")"
+                    ),
+                ))
+            }
             Some(other) => {
                 return Err(format_error(
                     "format",
@@ -437,25 +502,60 @@ struct Builder<'a> {
     dim: usize,
     /// Pooled hyperplanes, `dim + 1` numbers each.
     planes: Vec<f64>,
-    /// Per region: (pooled hyperplane, region lies on its `le` side).
+    /// Per region: (pooled hyperplane, region lies on its `le` side), for
+    /// rows that have a neighbour (a boundary facet is widened, so the
+    /// region reaches past its own row there).
     own: Vec<Vec<(usize, bool)>>,
-    /// Per region: lower and upper corner of its bounding box.
+    /// Per region row: the norm of its normal (1 for a constant row) and
+    /// its right-hand side divided by that norm, widened across a boundary
+    /// facet by the scan's tolerance plus the LP's.
+    rows: Vec<Vec<(f64, f64)>>,
+    /// Per region: lower and upper corner of its (widened) bounding box.
     boxes: Vec<(Vec<f64>, Vec<f64>)>,
     lps: usize,
 }
 
+/// The pool key of a unit hyperplane: the normal on a grid of [`POOL_ULPS`]
+/// ulps of 1, the offset on that grid times its binade (so that parallel
+/// hyperplanes with different offsets never share a key).
+fn pool_key(a: &[f64], b: f64) -> Vec<i64> {
+    let quantum = POOL_ULPS * f64::EPSILON;
+    let binade = b.abs().max(1.0).log2().ceil().exp2();
+    a.iter()
+        .map(|x| (x / quantum).round() as i64)
+        .chain(std::iter::once((b / (quantum * binade)).round() as i64))
+        .collect()
+}
+
+/// Round-off thickness at offset `b` (step 4).
+fn round_off(b: f64) -> f64 {
+    POOL_ULPS * f64::EPSILON * b.abs().max(1.0)
+}
+
 impl<'a> Builder<'a> {
-    /// Steps 1 and 2: the hyperplane pool and the boxes.
+    /// Steps 1 and 2: the hyperplane pool, the widened rows and the boxes.
     fn new(regions: &'a [CriticalRegion], tol: &'a Tolerances) -> Self {
         let dim = regions.first().map_or(0, |r| r.polytope.dim());
         let mut planes = Vec::new();
         let mut keys: HashMap<Vec<i64>, usize> = HashMap::new();
         let mut own = Vec::with_capacity(regions.len());
+        let mut rows = Vec::with_capacity(regions.len());
         for r in regions {
             let poly = &r.polytope;
             let mut mine = Vec::with_capacity(poly.len());
+            let mut scaled = Vec::with_capacity(poly.len());
             for i in 0..poly.len() {
                 let norm = poly.a.row(i).norm();
+                let boundary = r.neighbors.get(i).is_none_or(Option::is_none);
+                let unit = if norm > 0.0 { norm } else { 1.0 };
+                let mut rhs = poly.b[i] / unit;
+                if boundary {
+                    // What the scan accepts beyond the row, and the LP's own
+                    // tolerance on top: a superset only costs candidates.
+                    let scan = tol.primal_feasibility * Tolerances::row_scale(norm, poly.b[i]);
+                    rhs += scan / unit + tol.lp_feasibility * rhs.abs().max(1.0);
+                }
+                scaled.push((unit, rhs));
                 if norm <= tol.linear_independence {
                     continue;
                 }
@@ -469,30 +569,37 @@ impl<'a> Builder<'a> {
                     a.iter_mut().for_each(|x| *x = -*x);
                     b = -b;
                 }
-                // Hyperplanes equal up to `tol.active` share a key (up to the
-                // rounding boundary, where a duplicate is merely kept).
-                let quantum = tol.active;
-                let key: Vec<i64> = a
-                    .iter()
-                    .map(|x| (x / quantum).round() as i64)
-                    .chain(std::iter::once(
-                        (b / (quantum * b.abs().max(1.0))).round() as i64
-                    ))
-                    .collect();
                 let next = planes.len() / (dim + 1);
-                let index = *keys.entry(key).or_insert_with(|| {
+                let index = *keys.entry(pool_key(&a, b)).or_insert_with(|| {
                     planes.extend_from_slice(&a);
                     planes.push(b);
                     next
                 });
-                mine.push((index, le));
+                if !boundary {
+                    mine.push((index, le));
+                }
             }
             mine.sort_unstable();
-            mine.dedup_by_key(|(h, _)| *h);
-            own.push(mine);
+            // A hyperplane claimed on both sides (two rows a round-off apart)
+            // tells nothing: the exact test decides.
+            let mut claims: Vec<(usize, bool)> = Vec::with_capacity(mine.len());
+            let mut k = 0;
+            while k < mine.len() {
+                let h = mine[k].0;
+                let end = mine[k..].iter().take_while(|c| c.0 == h).count() + k;
+                if mine[k..end].iter().all(|c| c.1 == mine[k].1) {
+                    claims.push(mine[k]);
+                }
+                k = end;
+            }
+            own.push(claims);
+            rows.push(scaled);
         }
-        let boxes: Vec<(Vec<f64>, Vec<f64>, usize)> =
-            regions.par_iter().map(|r| bounding_box(r, tol)).collect();
+        let boxes: Vec<(Vec<f64>, Vec<f64>, usize)> = regions
+            .par_iter()
+            .zip(&rows)
+            .map(|(r, scaled)| bounding_box(r, scaled, tol))
+            .collect();
         let lps = boxes.iter().map(|b| b.2).sum();
         Self {
             regions,
@@ -500,6 +607,7 @@ impl<'a> Builder<'a> {
             dim,
             planes,
             own,
+            rows,
             boxes: boxes.into_iter().map(|(lo, hi, _)| (lo, hi)).collect(),
             lps,
         }
@@ -513,8 +621,9 @@ impl<'a> Builder<'a> {
         )
     }
 
-    /// The cheap tests of steps 3 and 4: own row, then box. `None` when
-    /// inconclusive.
+    /// The cheap tests of steps 3 and 4: own row, then box (which holds the
+    /// widened region with a margin, so a side it clears is certain).
+    /// `None` when inconclusive.
     fn cheap_side(&self, region: usize, h: usize) -> Option<Side> {
         if let Ok(k) = self.own[region].binary_search_by_key(&h, |&(p, _)| p) {
             return Some(if self.own[region][k].1 {
@@ -534,27 +643,29 @@ impl<'a> Builder<'a> {
             min += u.min(v);
             max += u.max(v);
         }
-        let eps = self.tol.lp_feasibility * b.abs().max(1.0);
-        if max - b <= eps {
+        if max <= b - round_off(b) {
             Some(Side::Le)
-        } else if min - b >= -eps {
+        } else if min > b + round_off(b) {
             Some(Side::Gt)
         } else {
             None
         }
     }
 
-    /// Step 4: the exact side of a region within the cell given by `path`.
+    /// Step 4: the exact side of a (widened) region within the cell given by
+    /// `path`: a side counts when the region's part there is thicker than
+    /// round-off.
     fn exact_side(&self, region: usize, h: usize, path: &[(usize, bool)], lps: &mut usize) -> Side {
         if let Some(side) = self.cheap_side(region, h) {
             return side;
         }
         let (a, b) = self.plane(h);
         let poly = &self.regions[region].polytope;
+        let scaled = &self.rows[region];
         let rows = poly.len();
         let entry = |j: usize, r: usize| -> f64 {
             if j < rows {
-                poly.a[(j, r)]
+                poly.a[(j, r)] / scaled[j].0
             } else {
                 let (h2, le) = path[j - rows];
                 let v = self.plane(h2).0[r];
@@ -567,7 +678,7 @@ impl<'a> Builder<'a> {
         };
         let rhs = |j: usize| -> f64 {
             if j < rows {
-                poly.b[j]
+                scaled[j].1
             } else {
                 let (h2, le) = path[j - rows];
                 let v = self.plane(h2).1;
@@ -594,7 +705,7 @@ impl<'a> Builder<'a> {
         let Some(max) = extreme(-1.0) else {
             return Side::Neither;
         };
-        let eps = self.tol.lp_feasibility * b.abs().max(1.0);
+        let eps = round_off(b);
         match (min < b - eps, max > b + eps) {
             (true, false) => Side::Le,
             (false, true) => Side::Gt,
@@ -725,9 +836,14 @@ impl<'a> Builder<'a> {
     }
 }
 
-/// Step 2: the bounding box of a region by 2p LPs (infinite where the region
-/// is unbounded), and the LP count.
-fn bounding_box(region: &CriticalRegion, tol: &Tolerances) -> (Vec<f64>, Vec<f64>, usize) {
+/// Step 2: the bounding box of a region by 2p LPs over its unit rows,
+/// widened across boundary facets (infinite where the region is unbounded),
+/// and the LP count.
+fn bounding_box(
+    region: &CriticalRegion,
+    scaled: &[(f64, f64)],
+    tol: &Tolerances,
+) -> (Vec<f64>, Vec<f64>, usize) {
     let poly = &region.polytope;
     let p = poly.dim();
     let mut lo = vec![f64::NEG_INFINITY; p];
@@ -739,8 +855,8 @@ fn bounding_box(region: &CriticalRegion, tol: &Tolerances) -> (Vec<f64>, Vec<f64
             let outcome = lp::minimize_with(
                 &c,
                 poly.len(),
-                |i, k| poly.a[(i, k)],
-                |i| poly.b[i],
+                |i, k| poly.a[(i, k)] / scaled[i].0,
+                |i| scaled[i].1,
                 tol.lp_feasibility,
             );
             // Widened by the LP tolerance, so that the box holds the region.
