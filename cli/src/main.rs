@@ -4,7 +4,6 @@
 mod atomic;
 mod commands;
 mod errors;
-mod html;
 mod output;
 mod progress;
 

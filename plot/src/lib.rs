@@ -26,7 +26,8 @@
 //! A computed partition becomes a scene through
 //! [`PartitionScene::from_partition`] (with slices for p > 2), a trace
 //! becomes an overlay through [`path_from_trace`], and the traffic study's
-//! run records become charts through [`traffic`].
+//! run records become charts through [`traffic`]. The teaching page (an
+//! HTML file that walks OASS across the partition) is [`html`].
 //!
 //! ```
 //! use empc_plot::{render_svg, Breakpoint, BreakpointKind, PathOverlay, PathStyle, PlotOptions, SceneBuilder};
@@ -57,6 +58,7 @@ pub mod colors;
 mod draw;
 pub mod from_partition;
 pub mod geometry;
+pub mod html;
 pub mod labels;
 mod legend;
 pub mod overlay;

@@ -1,5 +1,5 @@
 //! `empc html partition.json [--trace trace.json ...] [--ns K] -o oass.html`:
-//! the teaching page (see `crate::html`): the 2D partition, point queries,
+//! the teaching page (see `empc_plot::html`): the 2D partition, point queries,
 //! straight homotopy paths with their facet crossings, saved OASS traces
 //! with the verifier's verdict, and the real-time variant's sample
 //! intervals. The file is self-contained and opens from disk.
@@ -9,16 +9,11 @@ use std::process::ExitCode;
 
 use clap::Args;
 use empc::Tolerances;
-use empc_verify::VerifyError;
+use empc_plot::html::{self, PageError, PageOptions, View, MAX_NS};
 
 use crate::atomic;
 use crate::errors::{self, plural};
-use crate::html::data::View;
-use crate::html::{self, colors, data, PageData};
 use crate::output::{bad_input, bounded, failed, parse_vector, CliError, EXIT_CHECK_FAILED};
-
-/// Largest --ns (the page draws every interval).
-const MAX_NS: usize = 1_000;
 
 #[derive(Args)]
 pub struct HtmlArgs {
@@ -92,7 +87,6 @@ fn view(args: &HtmlArgs, p: usize) -> Result<View, CliError> {
 }
 
 pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
-    let tol = Tolerances::default();
     atomic::refuse_overwriting_inputs(
         "-o",
         &args.output,
@@ -101,52 +95,31 @@ pub fn run(args: HtmlArgs) -> Result<ExitCode, CliError> {
     let partition = errors::read_partition(&args.partition)?;
     let p = partition.problem.problem.p();
     let view = view(&args, p)?;
-    if partition.regions.is_empty() {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: the partition has no regions",
-            args.partition.display()
-        )));
-    }
     let mut traces = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
-        let trace = errors::read_trace(path)?;
-        let name = file_name(path);
-        if trace.theta_from.len() == p
-            && trace.theta_to.len() == p
-            && !(view.contains(&trace.theta_from, &tol) && view.contains(&trace.theta_to, &tol))
-        {
-            return Err(bad_input(anyhow::anyhow!(
-                "{}: the trace's path leaves the plane of --slice/--at (its fixed coordinates differ from --at)",
-                path.display()
-            )));
-        }
-        let entry =
-            data::trace_data(&partition, trace, &name, args.ns, &tol).map_err(|e| match e {
-                VerifyError::Problem(_) => bad_input(anyhow::Error::new(e).context(format!(
-                    "{}: the trace does not fit the partition's problem",
-                    path.display()
-                ))),
-                other => failed(other),
-            })?;
-        println!("{name}: {}", entry.verdict.summary);
-        traces.push(entry);
+        traces.push((file_name(path), errors::read_trace(path)?));
     }
-    let title = args.title.clone().unwrap_or_else(|| {
-        let name = &partition.problem.name;
-        if name.is_empty() {
-            "OASS across the critical regions".to_string()
-        } else {
-            format!("OASS across the critical regions of {name}")
-        }
-    });
-    let page = PageData {
-        title,
-        partition: partition.to_value(),
-        colors: colors::region_colors(&partition),
+    let options = PageOptions {
+        title: args.title.clone(),
         ns: args.ns,
-        traces,
-        view,
+        view: Some(view),
+        tolerances: Tolerances::default(),
     };
+    let page = html::build_page(&partition, traces, &options).map_err(|e| {
+        // Name the file the user gave, not only the name the page lists.
+        let message = match &e {
+            PageError::NoRegions => format!("{}: {e}", args.partition.display()),
+            _ => e.to_string(),
+        };
+        if e.is_bad_input() {
+            bad_input(anyhow::anyhow!(errors::one_line(&message)))
+        } else {
+            failed(anyhow::anyhow!(errors::one_line(&message)))
+        }
+    })?;
+    for t in &page.traces {
+        println!("{}: {}", t.name, t.verdict.summary);
+    }
     let text = html::render(&page);
     atomic::write_bytes(&args.output, text)?;
     println!(

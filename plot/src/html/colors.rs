@@ -1,9 +1,9 @@
 //! Region colours of the page: the plots' qualitative palette
-//! (`empc_plot::colors::REGION_PALETTE`) assigned by the plots'
+//! (`crate::colors::REGION_PALETTE`) assigned by the plots'
 //! greedy colouring of the adjacency graph, so that a region has the same
 //! colour on the page as in `empc plot` pictures and neighbours differ.
 
-use empc_plot::colors::{greedy_coloring, REGION_PALETTE};
+use crate::colors::{greedy_coloring, REGION_PALETTE};
 use empc_regions::Partition;
 
 /// One CSS colour (`#rrggbb`) per region.
