@@ -371,7 +371,9 @@ impl MpcSpec {
         )
     }
 
-    /// Human-readable label of every row of the condensed G, in order.
+    /// Human-readable label of every row of the condensed G, in order, in the
+    /// words of the spec's names: `green 1 + green 2 <= 60 at step 0`,
+    /// `queue 1 (N-S) >= 0 at step 2 (soft)`, `slack of row 15 >= 0`.
     pub fn row_labels(&self) -> Vec<String> {
         let mut labels = Vec::new();
         let xn = |i: usize| {
@@ -409,9 +411,11 @@ impl MpcSpec {
             );
         }
         if self.states.soft.is_some() {
-            let soft = labels.len() - self.horizon * self.rows_per_step().0;
+            let inputs = self.horizon * self.rows_per_step().0;
+            let soft = labels.len() - inputs;
             for j in 0..soft {
-                labels.push(format!("slack {j} >= 0"));
+                labels[inputs + j].push_str(" (soft)");
+                labels.push(format!("slack of row {} >= 0", inputs + j));
             }
         }
         labels
@@ -429,18 +433,41 @@ fn push_labels(
 ) {
     if let Some(u) = upper {
         for (i, v) in u.iter().enumerate() {
-            out.push(format!("{}({k}) <= {v}", name(i)));
+            out.push(format!("{} <= {v} at step {k}", name(i)));
         }
     }
     if let Some(l) = lower {
         for (i, v) in l.iter().enumerate() {
-            out.push(format!("{}({k}) >= {v}", name(i)));
+            out.push(format!("{} >= {v} at step {k}", name(i)));
         }
     }
-    for (j, r) in rows.iter().enumerate() {
+    for r in rows {
         let op = if r.equality { "=" } else { "<=" };
-        out.push(format!("{what}-row {j} at step {k} {op} {}", r.bound));
+        let lhs = linear_text(&r.coefficients, name).unwrap_or_else(|| format!("0 {what}"));
+        out.push(format!("{lhs} {op} {} at step {k}", r.bound));
     }
+}
+
+/// `c1 v1 + c2 v2 ...` with the signs folded in and unit coefficients left
+/// out (`green 1 + green 2`, `0.5 queue 1 - queue 2`); None when every
+/// coefficient is zero.
+fn linear_text(coefficients: &[f64], name: &dyn Fn(usize) -> String) -> Option<String> {
+    let mut text = String::new();
+    for (i, &c) in coefficients.iter().enumerate().filter(|(_, c)| **c != 0.0) {
+        let sign = match (text.is_empty(), c < 0.0) {
+            (true, true) => "-",
+            (true, false) => "",
+            (false, true) => " - ",
+            (false, false) => " + ",
+        };
+        let magnitude = if c.abs() == 1.0 {
+            String::new()
+        } else {
+            format!("{} ", c.abs())
+        };
+        text.push_str(&format!("{sign}{magnitude}{}", name(i)));
+    }
+    (!text.is_empty()).then_some(text)
 }
 
 /// Stacked rows `C v <= d` of one step (upper, lower, polyhedral) and which are equalities.
@@ -676,6 +703,27 @@ mod tests {
         let x2 = model.step(&x1, &u.rows(1, 1).into_owned());
         let p2 = &pred.phi[2] * &x0 + &pred.gamma[2] * &u + &pred.c[2];
         assert!((p2 - x2).amax() < 1e-12);
+    }
+
+    #[test]
+    fn row_labels_read_as_inequalities_in_the_spec_names() {
+        let spec = crate::examples::traffic2d(2, crate::examples::Traffic2dVariant::Base, true);
+        let labels = spec.row_labels();
+        assert_eq!(labels.len(), condense(&spec).unwrap().m());
+        assert_eq!(labels[0], "green 1 <= 55 at step 0");
+        assert_eq!(labels[3], "green 2 >= 5 at step 0");
+        assert_eq!(labels[4], "green 1 + green 2 <= 60 at step 0");
+        assert_eq!(labels[9], "green 1 + green 2 <= 60 at step 1");
+        assert_eq!(labels[10], "queue 1 (N-S) <= 140 at step 1 (soft)");
+        assert_eq!(labels[13], "queue 2 (W-E) >= 0 at step 1 (soft)");
+        assert_eq!(labels[18], "slack of row 10 >= 0");
+        let name = |i: usize| format!("v{i}");
+        assert_eq!(
+            linear_text(&[0.5, -1.0, 0.0, -2.0], &name).as_deref(),
+            Some("0.5 v0 - v1 - 2 v3")
+        );
+        assert_eq!(linear_text(&[-1.0], &name).as_deref(), Some("-v0"));
+        assert_eq!(linear_text(&[0.0], &name), None);
     }
 
     #[test]
