@@ -65,8 +65,10 @@ pub struct TraceStep {
 }
 
 /// A whole homotopy from `theta_from` to `theta_to`.
+///
+/// Unknown keys are ignored when reading, as in the other file formats;
+/// [`Trace::from_json_str_with_warnings`] lists them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Trace {
     /// Always [`TRACE_FORMAT`].
     pub format: String,
@@ -159,12 +161,25 @@ impl Trace {
 
     /// Reads a trace file (validation against a problem is the caller's).
     pub fn read(path: impl AsRef<Path>) -> Result<Self, ProblemError> {
+        Self::read_with_warnings(path).map(|(trace, _)| trace)
+    }
+
+    /// Parses the JSON text of a trace: duplicate keys are an error, and a
+    /// file of another format is named by its `format` before any field of
+    /// the trace is looked for. Unknown keys are ignored (see
+    /// [`Trace::from_json_str_with_warnings`]).
+    pub fn from_json_str(text: &str) -> Result<Self, ProblemError> {
+        Self::from_json_str_with_warnings(text).map(|(trace, _)| trace)
+    }
+
+    /// Reads a trace file with the warnings of [`Trace::from_json_str_with_warnings`].
+    pub fn read_with_warnings(path: impl AsRef<Path>) -> Result<(Self, Vec<String>), ProblemError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| ProblemError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        Self::from_json_str(&text).map_err(|e| match e {
+        Self::from_json_str_with_warnings(&text).map_err(|e| match e {
             ProblemError::Parse { what, reason } => ProblemError::Parse {
                 what: format!("{}: {what}", path.display()),
                 reason,
@@ -173,11 +188,12 @@ impl Trace {
         })
     }
 
-    /// Parses the JSON text of a trace: duplicate keys are an error, and a
-    /// file of another format is named by its `format` before any field of
-    /// the trace is looked for.
-    pub fn from_json_str(text: &str) -> Result<Self, ProblemError> {
+    /// As [`Trace::from_json_str`], with a warning per unknown key (at the
+    /// top level, in `initial` and in the steps; a key repeated over many
+    /// steps is one warning), worded like the problem file's.
+    pub fn from_json_str_with_warnings(text: &str) -> Result<(Self, Vec<String>), ProblemError> {
         let value = crate::mpqp_file::parse_json_lenient(text)?;
+        let warnings = unknown_keys(&value);
         match value.get("format") {
             Some(serde_json::Value::String(s)) if s == TRACE_FORMAT => {}
             Some(other) => {
@@ -193,10 +209,11 @@ impl Trace {
                 })
             }
         }
-        serde_json::from_value(value).map_err(|e| ProblemError::Parse {
+        let trace = serde_json::from_value(value).map_err(|e| ProblemError::Parse {
             what: TRACE_FORMAT.into(),
             reason: crate::mpqp_file::describe_value_error(&e.to_string()),
-        })
+        })?;
+        Ok((trace, warnings))
     }
 
     /// Writes the trace as pretty JSON.
@@ -211,6 +228,60 @@ impl Trace {
             reason: e.to_string(),
         })
     }
+}
+
+/// Keys of a trace, of its `initial` point and of a step.
+const TRACE_KEYS: [&str; 7] = [
+    "format",
+    "solver",
+    "problem",
+    "theta_from",
+    "theta_to",
+    "initial",
+    "steps",
+];
+const POINT_KEYS: [&str; 3] = ["active_set", "z", "lambda"];
+const STEP_KEYS: [&str; 6] = ["tau_from", "tau_to", "active_set", "z", "lambda", "event"];
+
+/// One warning per unknown key of the document (see
+/// [`Trace::from_json_str_with_warnings`]).
+fn unknown_keys(value: &serde_json::Value) -> Vec<String> {
+    let unknown = |v: Option<&serde_json::Value>, known: &[&str]| -> Vec<String> {
+        v.and_then(serde_json::Value::as_object)
+            .map(|o| {
+                o.keys()
+                    .filter(|k| !known.contains(&k.as_str()))
+                    .cloned()
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut warnings: Vec<String> = unknown(Some(value), &TRACE_KEYS)
+        .into_iter()
+        .map(|k| format!("unknown top-level key `{k}` ignored (a typo?)"))
+        .collect();
+    warnings.extend(
+        unknown(value.get("initial"), &POINT_KEYS)
+            .into_iter()
+            .map(|k| format!("unknown key `{k}` in `initial` ignored (a typo?)")),
+    );
+    // Per key, the steps that carry it.
+    let mut in_steps: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
+    let steps = value.get("steps").and_then(serde_json::Value::as_array);
+    for (k, step) in steps.into_iter().flatten().enumerate() {
+        for key in unknown(Some(step), &STEP_KEYS) {
+            in_steps.entry(key).or_default().push(k);
+        }
+    }
+    for (key, at) in in_steps {
+        let place = match at.as_slice() {
+            [one] => format!("`steps[{one}]`"),
+            [first, ..] => format!("`steps[{first}]` and {} more steps", at.len() - 1),
+            [] => continue,
+        };
+        warnings.push(format!("unknown key `{key}` in {place} ignored (a typo?)"));
+    }
+    warnings
 }
 
 #[cfg(test)]
@@ -262,6 +333,28 @@ mod tests {
         let back: Trace = serde_json::from_str(&text).unwrap();
         assert_eq!(back, t);
         back.validate(2, 1).unwrap();
+    }
+
+    #[test]
+    fn unknown_keys_are_warned_about_not_rejected() {
+        let mut v = serde_json::to_value(sample()).unwrap();
+        v["colour"] = serde_json::json!("blue");
+        v["initial"]["note"] = serde_json::json!(1);
+        v["steps"][0]["why"] = serde_json::json!("x");
+        v["steps"][1]["why"] = serde_json::json!("y");
+        let (trace, warnings) = Trace::from_json_str_with_warnings(&v.to_string()).unwrap();
+        assert_eq!(trace, sample());
+        assert_eq!(
+            warnings,
+            vec![
+                "unknown top-level key `colour` ignored (a typo?)",
+                "unknown key `note` in `initial` ignored (a typo?)",
+                "unknown key `why` in `steps[0]` and 1 more steps ignored (a typo?)",
+            ]
+        );
+        let (_, none) =
+            Trace::from_json_str_with_warnings(&serde_json::to_string(&sample()).unwrap()).unwrap();
+        assert!(none.is_empty());
     }
 
     #[test]

@@ -98,11 +98,13 @@ pub fn read_partition(path: &Path) -> Result<Partition, CliError> {
     Ok(partition)
 }
 
-/// Reads a trace file, with the same errors.
+/// Reads a trace file, with the same errors and warnings.
 pub fn read_trace(path: &Path) -> Result<Trace, CliError> {
     let text = read_text(path)?;
-    Trace::from_json_str(&text)
-        .map_err(|e| file_error(path, &text, FileKind::Trace, &e.to_string()))
+    let (trace, warnings) = Trace::from_json_str_with_warnings(&text)
+        .map_err(|e| file_error(path, &text, FileKind::Trace, &e.to_string()))?;
+    warn_unknown(path, &warnings);
+    Ok(trace)
 }
 
 fn read_text(path: &Path) -> Result<String, CliError> {

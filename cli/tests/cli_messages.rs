@@ -196,6 +196,51 @@ fn unknown_keys_warn_everywhere_and_a_near_miss_gets_did_you_mean() {
             run.stderr
         );
     }
+    // Traces warn the same way, in every command that reads them.
+    let (problem, partition) = tiny_with_partition(&dir);
+    let trace = tiny_trace(&dir, &problem);
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    doc["colour"] = json!("blue");
+    doc["steps"][0]["note"] = json!("x");
+    let extra_trace = write(&dir, "extra-trace.json", &doc.to_string());
+    let t = extra_trace.to_str().unwrap();
+    let (problem, partition) = (problem.to_str().unwrap(), partition.to_str().unwrap());
+    let page = dir.join("page.html");
+    let picture = dir.join("picture.svg");
+    for args in [
+        vec!["verify", problem, "--trace", t],
+        vec![
+            "html",
+            partition,
+            "--trace",
+            t,
+            "-o",
+            page.to_str().unwrap(),
+        ],
+        vec![
+            "plot",
+            partition,
+            "--trace",
+            t,
+            "-o",
+            picture.to_str().unwrap(),
+        ],
+    ] {
+        let run = empc(&args);
+        assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+        for needle in [
+            "extra-trace.json: unknown top-level key `colour` ignored",
+            "extra-trace.json: unknown key `note` in `steps[0]` ignored",
+        ] {
+            assert!(
+                run.stderr
+                    .contains(&format!("warning: {}", dir.join(needle).display())),
+                "{args:?}: {}",
+                run.stderr
+            );
+        }
+    }
     let mut typo = tiny();
     let a = typo.as_object_mut().unwrap().remove("theta_A").unwrap();
     typo["thetaA"] = a;
