@@ -26,7 +26,8 @@ fn paper_writes_every_section() {
         "## 3.2 Toy network, random scenario",
         "MPC 1024 / 835",
         "## 4. Choosing n_s",
-        "n_s sweep, ours_predicted",
+        "n_s sweep, real-time, predicted targets",
+        "| real-time (",
     ] {
         assert!(report.contains(needle), "missing `{needle}`");
     }

@@ -24,6 +24,8 @@ pub(super) const NO_VALUE: RGBColor = RGBColor(200, 200, 200);
 pub(super) const BOUNDARY: RGBColor = RGBColor(70, 70, 70);
 pub(super) const INFEASIBLE_FILL: RGBColor = RGBColor(232, 232, 232);
 pub(super) const HATCH: RGBColor = RGBColor(150, 150, 150);
+/// The marker of a path that stops because the QP turns infeasible.
+pub(super) const INFEASIBLE_STOP: RGBColor = RGBColor(200, 0, 0);
 
 pub(super) fn svg(scene: &PartitionScene, options: &PlotOptions) -> Result<String, PlotError> {
     let mut text = String::new();
@@ -686,7 +688,7 @@ mod tests {
     #[test]
     fn long_titles_shrink_to_fit() {
         super::super::ensure_fonts().unwrap();
-        let title = "MPC-ours: a homotopy per sample interval (54 regions)";
+        let title = "real-time (6 intervals): a homotopy per sample interval (54 regions)";
         let size = fit_size(title, 36.0, FontStyle::Bold, 600.0);
         assert!(size < 36.0 && measure_styled(title, size, FontStyle::Bold).0 <= 601.0);
         assert_eq!(fit_size("short", 36.0, FontStyle::Bold, 600.0), 36.0);

@@ -108,6 +108,114 @@ fn axis_label(problem: &MpqpFile, i: usize) -> String {
     }
 }
 
+/// What each row of G means: the problem's `meta.row_labels` when it has one
+/// per row (files of `empc condense` and `empc example`), else the row's
+/// inequality written out, `-0.48 z1 + z2 <= 102 - θ1` (as the teaching
+/// page words it).
+pub fn row_meanings(problem: &MpqpFile) -> Vec<String> {
+    let qp = &problem.problem;
+    let labels: Option<Vec<String>> = problem
+        .meta
+        .as_ref()
+        .and_then(|m| m.get("row_labels"))
+        .and_then(|l| l.as_array())
+        .filter(|l| l.len() == qp.m())
+        .and_then(|l| l.iter().map(|v| v.as_str().map(String::from)).collect());
+    if let Some(labels) = labels {
+        return labels;
+    }
+    let theta_name =
+        |j: usize| meta_name(problem, "states", "", j).unwrap_or(format!("\u{3b8}{}", j + 1));
+    let z_name = |j: usize| format!("z{}", j + 1);
+    (0..qp.m())
+        .map(|i| {
+            let g: Vec<f64> = qp.g().row(i).iter().copied().collect();
+            let s: Vec<f64> = qp.s_theta().row(i).iter().copied().collect();
+            let lhs = linear_text(&g, &z_name, 4).unwrap_or_else(|| "0".into());
+            let w = qp.w()[i];
+            let rhs = match linear_text(&s, &theta_name, 3) {
+                None => short_number(w),
+                Some(param) if w == 0.0 => param,
+                Some(param) => match param.strip_prefix('-') {
+                    Some(rest) => format!("{} - {rest}", short_number(w)),
+                    None => format!("{} + {param}", short_number(w)),
+                },
+            };
+            let op = if qp.equality_rows().any(|e| e == i) {
+                "="
+            } else {
+                "<="
+            };
+            format!("{lhs} {op} {rhs}")
+        })
+        .collect()
+}
+
+/// At most `limit` terms `c1 v1 + c2 v2 ...`, signs folded in, unit
+/// coefficients left out; None when every coefficient is (nearly) zero.
+fn linear_text(coeffs: &[f64], name: &dyn Fn(usize) -> String, limit: usize) -> Option<String> {
+    let terms: Vec<(usize, f64)> = coeffs
+        .iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, c)| c.abs() > 1e-12)
+        .collect();
+    if terms.is_empty() {
+        return None;
+    }
+    let mut text = String::new();
+    for (k, &(j, c)) in terms.iter().take(limit).enumerate() {
+        text.push_str(match (k == 0, c < 0.0) {
+            (true, true) => "-",
+            (true, false) => "",
+            (false, true) => " - ",
+            (false, false) => " + ",
+        });
+        if (c.abs() - 1.0).abs() > 1e-12 {
+            text.push_str(&short_number(c.abs()));
+            text.push(' ');
+        }
+        text.push_str(&name(j));
+    }
+    if terms.len() > limit {
+        text.push_str(&format!(" + ... ({} more)", terms.len() - limit));
+    }
+    Some(text)
+}
+
+/// Four significant digits, no exponent for everyday sizes.
+fn short_number(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    if x.abs() >= 1e5 || x.abs() < 1e-3 {
+        return format!("{x:.2e}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    let text = format!("{x:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// The title's name of a slice: the fixed coordinates and the axes,
+/// `slice θ2 = 5, θ4 = 1 (axes θ1, θ3)`.
+fn slice_name(slice: &Slice) -> String {
+    let (i, j) = slice.axes;
+    let fixed: Vec<String> = (0..slice.at.len())
+        .filter(|&k| k != i && k != j)
+        .map(|k| format!("\u{3b8}{} = {}", k + 1, short_number(slice.at[k])))
+        .collect();
+    format!(
+        "slice {} (axes \u{3b8}{}, \u{3b8}{})",
+        fixed.join(", "),
+        i + 1,
+        j + 1
+    )
+}
+
 /// The 2D half-planes of `a theta <= b` in the plane of the slice.
 fn sliced_rows(
     a: &nalgebra::DMatrix<f64>,
@@ -262,7 +370,7 @@ impl PartitionScene {
             if whole_plane {
                 format!("{name}: {} critical regions", cells.len())
             } else {
-                format!("{name}: {} regions in the slice", cells.len())
+                format!("{name}: {}, {} regions", slice_name(&slice), cells.len())
             }
         });
         Ok(PartitionScene {
@@ -275,6 +383,7 @@ impl PartitionScene {
             outline,
             infeasible,
             paths: Vec::new(),
+            row_meanings: row_meanings(problem),
         })
     }
 }
@@ -324,6 +433,36 @@ fn region_shading(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_and_slices_read_short() {
+        assert_eq!(
+            (
+                short_number(60.0),
+                short_number(-0.48),
+                short_number(102.345)
+            ),
+            ("60".into(), "-0.48".into(), "102.3".into())
+        );
+        assert_eq!(short_number(2.0e6), "2.00e6");
+        let name = |j: usize| format!("z{}", j + 1);
+        assert_eq!(
+            linear_text(&[1.0, 1.0, 0.0], &name, 4).as_deref(),
+            Some("z1 + z2")
+        );
+        assert_eq!(
+            linear_text(&[-0.48, 2.0, 1.0], &name, 2).as_deref(),
+            Some("-0.48 z1 + 2 z2 + ... (1 more)")
+        );
+        let slice = Slice {
+            axes: (0, 2),
+            at: DVector::from_vec(vec![0.0, 5.0, 1.0, 1.5]),
+        };
+        assert_eq!(
+            slice_name(&slice),
+            "slice \u{3b8}2 = 5, \u{3b8}4 = 1.5 (axes \u{3b8}1, \u{3b8}3)"
+        );
+    }
 
     #[test]
     fn slice_rows_move_fixed_coordinates_to_the_right() {

@@ -195,18 +195,39 @@ pub fn place_annotation_rings(
     obstacles: &[Rect],
     frame: Rect,
 ) -> Rect {
-    let mut best: Option<(f64, Rect)> = None;
-    for &gap in gaps {
-        let (cost, rect) = best_on_ring(anchor, size, gap, obstacles, frame);
+    place_annotation_avoiding(anchor, size, gaps, obstacles, &[], frame).0
+}
+
+/// The placement rule of path annotations: the eight positions around the
+/// anchor on each ring of `gaps` in turn (nearest first), each costed by
+/// its overlap with placed text and markers, a penalty per path segment
+/// crossing it (a quarter of its own area: text on a line is still
+/// readable, text on text is not) and a heavy one for leaving the frame.
+/// The first free position wins; when none is free, the cheapest. Returns
+/// the box and the index of its ring (beyond the first, the caller draws a
+/// leader line to the anchor).
+pub fn place_annotation_avoiding(
+    anchor: Point,
+    size: (f64, f64),
+    gaps: &[f64],
+    obstacles: &[Rect],
+    segments: &[[Point; 2]],
+    frame: Rect,
+) -> (Rect, usize) {
+    let mut best: Option<(f64, Rect, usize)> = None;
+    for (ring, &gap) in gaps.iter().enumerate() {
+        let (cost, rect) = best_on_ring(anchor, size, gap, obstacles, segments, frame);
         if cost == 0.0 {
-            return rect;
+            return (rect, ring);
         }
-        if best.is_none_or_worse(cost) {
-            best = Some((cost, rect));
+        if best.map_or(true, |b| cost < b.0) {
+            best = Some((cost, rect, ring));
         }
     }
-    best.map(|(_, r)| r)
-        .unwrap_or([anchor[0], anchor[1], anchor[0] + size.0, anchor[1] + size.1])
+    best.map(|(_, r, ring)| (r, ring)).unwrap_or((
+        [anchor[0], anchor[1], anchor[0] + size.0, anchor[1] + size.1],
+        0,
+    ))
 }
 
 trait Worse {
@@ -229,6 +250,7 @@ fn best_on_ring(
     (w, h): (f64, f64),
     gap: f64,
     obstacles: &[Rect],
+    segments: &[[Point; 2]],
     frame: Rect,
 ) -> (f64, Rect) {
     let d = gap;
@@ -256,7 +278,11 @@ fn best_on_ring(
             + (frame[1] - rect[1]).max(0.0)
             + (rect[3] - frame[3]).max(0.0);
         let overlap: f64 = obstacles.iter().map(|o| overlap_area(rect, *o)).sum();
-        let cost = overlap + outside * (w + h);
+        let crossings = segments
+            .iter()
+            .filter(|s| segment_hits_rect(s[0], s[1], rect))
+            .count();
+        let cost = overlap + crossings as f64 * 0.25 * w * h + outside * (w + h) * h;
         if cost == 0.0 {
             return (0.0, rect);
         }
@@ -389,5 +415,46 @@ mod tests {
         // Near the right edge the first choice (right of the anchor) is out.
         let r = place_annotation([495.0, 250.0], (40.0, 16.0), 8.0, &[], frame);
         assert!(r[2] <= frame[2], "{r:?}");
+    }
+
+    #[test]
+    fn crowded_annotations_move_out_to_a_free_ring() {
+        let frame = [0.0, 0.0, 500.0, 500.0];
+        // The anchor is boxed in by text all around the first ring, and a
+        // path runs through it horizontally.
+        let anchor = [250.0, 250.0];
+        let mut obstacles = vec![];
+        for (dx, dy) in [
+            (-60.0, -40.0),
+            (-60.0, 0.0),
+            (-60.0, 22.0),
+            (20.0, -40.0),
+            (20.0, 0.0),
+            (20.0, 22.0),
+            (-20.0, -40.0),
+            (-20.0, 22.0),
+        ] {
+            obstacles.push([
+                anchor[0] + dx,
+                anchor[1] + dy,
+                anchor[0] + dx + 40.0,
+                anchor[1] + dy + 18.0,
+            ]);
+        }
+        let path = [[[0.0, 250.0], [500.0, 250.0]]];
+        let (r, ring) = place_annotation_avoiding(
+            anchor,
+            (40.0, 16.0),
+            &[8.0, 30.0, 60.0],
+            &obstacles,
+            &path,
+            frame,
+        );
+        assert!(ring > 0, "{r:?}");
+        assert!(
+            obstacles.iter().all(|o| overlap_area(r, *o) == 0.0),
+            "{r:?}"
+        );
+        assert!(!segment_hits_rect(path[0][0], path[0][1], r), "{r:?}");
     }
 }

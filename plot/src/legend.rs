@@ -8,12 +8,14 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::colors::{self, ValueRange, PATH_PALETTE, REGION_PALETTE};
 use super::draw::{
-    circle, dashes, err, hatch, ipt, measure, text_style, DrawResult, Metrics, BOUNDARY,
-    INFEASIBLE_FILL, NO_VALUE,
+    circle, dashes, err, fill, hatch, ipt, measure, text_style, DrawResult, Metrics, BOUNDARY,
+    INFEASIBLE_FILL, INFEASIBLE_STOP, NO_VALUE,
 };
 use super::geometry::Point;
 use super::svg_tags::SvgTags;
-use super::{ColorMode, PartitionScene, PathStyle, PlotOptions, FONT_FAMILY};
+use super::{
+    BreakpointKind, ColorMode, PartitionScene, PathStyle, PlotError, PlotOptions, FONT_FAMILY,
+};
 
 pub(super) struct LegendInput<'a> {
     pub(super) scene: &'a PartitionScene,
@@ -77,14 +79,20 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
                 }
             }
             ColorMode::Value { .. } => {
-                area.draw(&Rectangle::new(
-                    [
-                        ipt([x, y - swatch / 2.0]),
-                        ipt([x + swatch, y + swatch / 2.0]),
-                    ],
-                    colors::viridis(0.5).filled(),
-                ))
-                .map_err(err)?;
+                // Low, middle and high of the colour bar, as the palette
+                // swatch shows three palette colours.
+                let third = swatch / 3.0;
+                for (k, t) in [0.1, 0.5, 0.9].into_iter().enumerate() {
+                    let x0 = x + k as f64 * third;
+                    area.draw(&Rectangle::new(
+                        [
+                            ipt([x0, y - swatch / 2.0]),
+                            ipt([x0 + third, y + swatch / 2.0]),
+                        ],
+                        colors::viridis(t).filled(),
+                    ))
+                    .map_err(err)?;
+                }
             }
         }
         area.draw(&Rectangle::new(
@@ -162,10 +170,18 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
                 * m.legend
                 * 1.2;
     }
-    if scene.paths.iter().any(|p| !p.breakpoints.is_empty()) {
-        let r = m.px(7.0);
-        circle(area, [x + swatch / 2.0, y], r, PATH_PALETTE[0], tags, None)?;
-        circle(area, [x + swatch / 2.0, y], r * 0.5, WHITE, tags, None)?;
+    let has = |kind: BreakpointKind| {
+        scene
+            .paths
+            .iter()
+            .flat_map(|p| &p.breakpoints)
+            .any(|b| b.kind == kind)
+    };
+    let r = m.px(7.0);
+    let center = [x + swatch / 2.0, y];
+    if has(BreakpointKind::Change) {
+        circle(area, center, r, PATH_PALETTE[0], tags, None)?;
+        circle(area, center, r * 0.5, WHITE, tags, None)?;
         text("breakpoint:", [text_x, y], m.legend)?;
         y += m.legend * 1.2;
         text("+r row r enters,", [text_x, y], m.legend * 0.9)?;
@@ -173,6 +189,35 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         text("\u{2212}r row r leaves", [text_x, y], m.legend * 0.9)?;
         y += row;
     }
+    if has(BreakpointKind::Infeasible) {
+        let c = [x + swatch / 2.0, y];
+        let square = [
+            [c[0] - r, c[1] - r],
+            [c[0] + r, c[1] - r],
+            [c[0] + r, c[1] + r],
+            [c[0] - r, c[1] + r],
+        ];
+        fill(area, &square, INFEASIBLE_STOP, tags, None)?;
+        text("path stops: QP infeasible", [text_x, y], m.legend)?;
+        y += m.legend * 1.2;
+        text("beyond (blocking rows)", [text_x, y], m.legend * 0.9)?;
+        y += row;
+    }
+    if has(BreakpointKind::Interrupted) {
+        let c = [x + swatch / 2.0, y];
+        let diamond = [
+            [c[0], c[1] - r],
+            [c[0] + r, c[1]],
+            [c[0], c[1] + r],
+            [c[0] - r, c[1]],
+        ];
+        fill(area, &diamond, PATH_PALETTE[0], tags, None)?;
+        text("path stops: change", [text_x, y], m.legend)?;
+        y += m.legend * 1.2;
+        text("budget spent", [text_x, y], m.legend * 0.9)?;
+        y += row;
+    }
+    y = row_key(area, input, m, [x, y], right, height as f64)?;
     if let (ColorMode::Value { name }, Some(range)) = (&input.options.color, input.values) {
         y += m.legend * 0.5;
         header(name, y)?;
@@ -195,16 +240,15 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
             BLACK.stroke_width(1),
         ))
         .map_err(err)?;
-        for k in 0..=4 {
-            let t = k as f64 / 4.0;
-            let v = range.min + t * (range.max - range.min);
+        for v in round_ticks(range) {
+            let t = range.unit(v);
             let ty = y + (1.0 - t) * bar_h;
             area.draw(&PathElement::new(
                 vec![ipt([x + swatch, ty]), ipt([x + swatch + m.px(6.0), ty])],
                 BLACK.stroke_width(1),
             ))
             .map_err(err)?;
-            text(&format_tick(v, range), [text_x, ty], m.tick * 0.9)?;
+            text(&format_round_tick(v, range), [text_x, ty], m.tick * 0.9)?;
         }
         y += bar_h + row;
         if scene.cells.iter().any(|c| c.value.is_none()) {
@@ -240,17 +284,109 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A tick value with as many decimals as the range needs.
-fn format_tick(v: f64, range: ValueRange) -> String {
-    let span = (range.max - range.min).abs().max(v.abs() * 1e-12);
-    if span == 0.0 || v.abs() >= 1e5 || (v != 0.0 && v.abs() < 1e-3) {
-        return format!("{v:.3e}");
+/// "Every row the breakpoints cite and what it means": one entry per row,
+/// `24: queue 2 (W-E) >= 0 at step 1`, wrapped to the panel, as many as fit
+/// above `bottom` (the rest counted). Returns the y below the list.
+fn row_key<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    input: &LegendInput,
+    m: &Metrics,
+    [x, mut y]: Point,
+    right: f64,
+    bottom: f64,
+) -> Result<f64, PlotError> {
+    let meanings = &input.scene.row_meanings;
+    let mut rows: Vec<usize> = input
+        .scene
+        .paths
+        .iter()
+        .flat_map(|p| &p.breakpoints)
+        .flat_map(|b| b.rows.iter().copied())
+        .filter(|&r| r < meanings.len())
+        .collect();
+    rows.sort_unstable();
+    rows.dedup();
+    if rows.is_empty() {
+        return Ok(y);
     }
-    if v.fract() == 0.0 && range.min.fract() == 0.0 && range.max.fract() == 0.0 {
-        // Integer data (counts) on integer ticks.
-        return format!("{v:.0}");
+    let size = m.legend * 0.8;
+    let line = size * 1.2;
+    let style = |s: f64| text_style(s, BLACK, HPos::Left, VPos::Center);
+    area.draw(&Text::new(
+        "rows at the breakpoints:".to_string(),
+        ipt([x, y]),
+        style(size),
+    ))
+    .map_err(err)?;
+    y += line;
+    let indent = m.px(12.0);
+    for (k, &r) in rows.iter().enumerate() {
+        let lines = wrap(&format!("{r}: {}", meanings[r]), right - x - indent, size);
+        // Room for this entry and, when more follow, the count line.
+        let needed = lines.len() as f64 * line + if k + 1 < rows.len() { line } else { 0.0 };
+        if y + needed > bottom - m.legend * 0.5 {
+            let rest = rows.len() - k;
+            let note = format!("... and {rest} more (row numbers as in G)");
+            area.draw(&Text::new(note, ipt([x, y]), style(size)))
+                .map_err(err)?;
+            return Ok(y + line);
+        }
+        for (i, l) in lines.iter().enumerate() {
+            let at = [if i == 0 { x } else { x + indent }, y];
+            area.draw(&Text::new(l.clone(), ipt(at), style(size)))
+                .map_err(err)?;
+            y += line;
+        }
     }
-    let decimals = (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize;
+    Ok(y + m.legend * 0.5)
+}
+
+/// Tick values of a colour bar at round numbers: multiples of 1, 2, 2.5 or
+/// 5 times a power of ten, 3 to 6 of them inside the range (the range's
+/// ends when it is a single value).
+fn round_ticks(range: ValueRange) -> Vec<f64> {
+    let span = range.max - range.min;
+    if span.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !span.is_finite() {
+        return vec![range.min];
+    }
+    let raw = span / 4.0;
+    let power = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .into_iter()
+        .map(|f| f * power)
+        .find(|s| span / s <= 5.0)
+        .unwrap_or(10.0 * power);
+    // A relative slack so that an end on a multiple is kept despite
+    // rounding; clamping moves such an end by rounding error only.
+    let first = (range.min / step - 1e-9).ceil();
+    let last = (range.max / step + 1e-9).floor();
+    (first as i64..=last as i64)
+        .map(|k| (k as f64 * step).clamp(range.min, range.max))
+        // -0.0 reads as 0.
+        .map(|v| if v == 0.0 { 0.0 } else { v })
+        .collect()
+}
+
+/// A round tick value: as many decimals as the tick spacing needs,
+/// thousands without an exponent, an exponent only for very large or very
+/// small values.
+fn format_round_tick(v: f64, range: ValueRange) -> String {
+    let ticks = round_ticks(range);
+    let step = ticks
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .next()
+        .unwrap_or(v.abs().max(1.0));
+    if v != 0.0 && (v.abs() >= 1e7 || v.abs() < 1e-4) {
+        return format!("{v:.2e}");
+    }
+    let decimals = (-(step.log10().floor())).clamp(0.0, 6.0) as usize;
+    // 2.5-steps need one more decimal than their power of ten.
+    let decimals = if (step / 10f64.powi(-(decimals as i32)) - 2.5).abs() < 1e-9 {
+        decimals + 1
+    } else {
+        decimals
+    };
     format!("{v:.decimals$}")
 }
 
@@ -281,19 +417,26 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ticks_and_wrapping() {
-        let r = ValueRange { min: 0.0, max: 0.5 };
-        assert_eq!(format_tick(0.25, r), "0.25");
-        let r = ValueRange { min: 0.0, max: 4.0 };
-        assert_eq!(
-            (format_tick(4.0, r), format_tick(1.5, r)),
-            ("4".into(), "1.5".into())
-        );
-        let r = ValueRange {
-            min: 0.0,
-            max: 300.0,
+    fn colour_bar_ticks_are_round() {
+        let text = |min: f64, max: f64| -> Vec<String> {
+            let r = ValueRange { min, max };
+            round_ticks(r)
+                .iter()
+                .map(|&v| format_round_tick(v, r))
+                .collect()
         };
-        assert_eq!(format_tick(150.0, r), "150");
+        assert_eq!(text(0.0, 0.5), ["0.0", "0.1", "0.2", "0.3", "0.4", "0.5"]);
+        assert_eq!(text(0.0, 4.0), ["0", "1", "2", "3", "4"]);
+        assert_eq!(text(-13.7, 287.2), ["0", "100", "200"]);
+        assert_eq!(text(1234.5, 9876.5), ["2000", "4000", "6000", "8000"]);
+        assert_eq!(text(0.0, 10.0), ["0", "2", "4", "6", "8", "10"]);
+        assert_eq!(text(0.0, 12.0), ["0.0", "2.5", "5.0", "7.5", "10.0"]);
+        assert_eq!(text(3.0, 3.0), ["3"]);
+        for (min, max) in [(0.013, 0.0871), (-5.5, -0.2), (17.0, 1.9e6), (0.0, 1e-6)] {
+            let ticks = round_ticks(ValueRange { min, max });
+            assert!((2..=6).contains(&ticks.len()), "{min}..{max}: {ticks:?}");
+            assert!(ticks.iter().all(|t| (min..=max).contains(t)), "{ticks:?}");
+        }
         super::super::ensure_fonts().unwrap();
         let lines = wrap(
             "too small to label: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10",

@@ -41,7 +41,7 @@
 //!     .path(PathOverlay {
 //!         name: "OASS homotopy".into(),
 //!         points: vec![[0.5, 0.5], [1.5, 0.5]],
-//!         breakpoints: vec![Breakpoint { at: [1.0, 0.5], text: "+3".into(), kind: BreakpointKind::Change }],
+//!         breakpoints: vec![Breakpoint { at: [1.0, 0.5], text: "+3".into(), kind: BreakpointKind::Change, rows: vec![3] }],
 //!         style: PathStyle::Homotopy,
 //!         start_label: Some("x(t)".into()),
 //!         end_label: Some("x(t+1)".into()),
@@ -194,6 +194,10 @@ pub struct Breakpoint {
     /// The annotation, e.g. `+7` (row 7 entered) or `-3, +5`.
     pub text: String,
     pub kind: BreakpointKind,
+    /// The rows the annotation cites (entering, leaving, or blocking an
+    /// infeasible QP): the legend says what each means when the scene has
+    /// `row_meanings`.
+    pub rows: Vec<usize>,
 }
 
 /// A path drawn over the partition.
@@ -226,6 +230,10 @@ pub struct PartitionScene {
     /// Parts of the parameter set where the QP has no feasible point.
     pub infeasible: Vec<Vec<[f64; 2]>>,
     pub paths: Vec<PathOverlay>,
+    /// What row r of the constraints means (`green 1 + green 2 <= 60 at
+    /// step 0`), by row index; the legend lists the rows the breakpoints
+    /// cite. Empty: no list.
+    pub row_meanings: Vec<String>,
 }
 
 /// How regions are filled.

@@ -68,22 +68,29 @@ pub fn path_from_trace(
         if points.last() != Some(&here) {
             points.push(here);
         }
-        let (text, kind) = match &step.event {
-            TraceEvent::Added { row } => (format!("+{row}"), BreakpointKind::Change),
-            TraceEvent::Removed { row } => (format!("-{row}"), BreakpointKind::Change),
+        let (text, kind, rows) = match &step.event {
+            TraceEvent::Added { row } => (format!("+{row}"), BreakpointKind::Change, vec![*row]),
+            TraceEvent::Removed { row } => (format!("-{row}"), BreakpointKind::Change, vec![*row]),
             TraceEvent::Infeasible { rows } => {
-                let rows: Vec<String> = rows.iter().map(|r| r.to_string()).collect();
-                (
-                    format!("infeasible ({})", rows.join(", ")),
-                    BreakpointKind::Infeasible,
-                )
+                let list: Vec<String> = rows.iter().map(|r| r.to_string()).collect();
+                let text = match list.len() {
+                    0 => "infeasible beyond here".to_string(),
+                    1 => format!("infeasible beyond here (row {})", list[0]),
+                    _ => format!("infeasible beyond here (rows {})", list.join(", ")),
+                };
+                (text, BreakpointKind::Infeasible, rows.clone())
             }
-            TraceEvent::Interrupted => ("stop".to_string(), BreakpointKind::Interrupted),
+            TraceEvent::Interrupted => (
+                "stopped (budget spent)".to_string(),
+                BreakpointKind::Interrupted,
+                Vec::new(),
+            ),
             TraceEvent::Reached => continue,
         };
         match (last_tau, breakpoints.last_mut()) {
             (Some(t), Some(bp)) if t == step.tau_to => {
                 bp.text = format!("{}, {text}", bp.text);
+                bp.rows.extend(rows);
                 // An ending outranks a change at the same point.
                 if kind != BreakpointKind::Change {
                     bp.kind = kind;
@@ -93,17 +100,27 @@ pub fn path_from_trace(
                 at: here,
                 text,
                 kind,
+                rows,
             }),
         }
         last_tau = Some(step.tau_to);
     }
+    // A path that stops early never reaches theta_to: the stop's own label
+    // marks where it ends, not the target's.
+    let stopped = breakpoints
+        .last()
+        .is_some_and(|b| b.kind != BreakpointKind::Change);
     Ok(PathOverlay {
         name: options.name.clone(),
         points,
         breakpoints,
         style: options.style,
         start_label: options.start_label.clone(),
-        end_label: options.end_label.clone(),
+        end_label: if stopped {
+            None
+        } else {
+            options.end_label.clone()
+        },
     })
 }
 
@@ -196,6 +213,7 @@ pub(crate) mod tests {
         assert_eq!(path.breakpoints.len(), 2);
         assert_eq!(path.breakpoints[0].text, "+3");
         assert_eq!(path.breakpoints[1].text, "-3, +5");
+        assert_eq!(path.breakpoints[1].rows, vec![3, 5]);
         assert_eq!(path.breakpoints[1].at, [5.0, 10.0]);
     }
 
@@ -211,7 +229,17 @@ pub(crate) mod tests {
         let path = path_from_trace(&t, &TraceOverlayOptions::default()).unwrap();
         assert_eq!(path.points.last(), Some(&[7.5, 15.0]));
         assert_eq!(path.breakpoints[1].kind, BreakpointKind::Infeasible);
-        assert_eq!(path.breakpoints[1].text, "infeasible (1, 2)");
+        assert_eq!(
+            path.breakpoints[1].text,
+            "infeasible beyond here (rows 1, 2)"
+        );
+        assert_eq!(path.breakpoints[1].rows, vec![1, 2]);
+        // The path stops short of theta_to: no target label at its end.
+        let labelled = TraceOverlayOptions {
+            end_label: Some("x(t+1)".into()),
+            ..Default::default()
+        };
+        assert_eq!(path_from_trace(&t, &labelled).unwrap().end_label, None);
         let bad = TraceOverlayOptions {
             axes: (0, 2),
             ..Default::default()

@@ -2,14 +2,18 @@
 //! head, the real-time variant's sample intervals as dashed lines with a
 //! marker at each interval end, breakpoint markers (ring: active-set change,
 //! square: infeasible ahead, diamond: interrupted), and their annotations
-//! placed clear of region labels and of each other.
+//! placed by the rule of [`labels::place_annotation_avoiding`]: clear of
+//! region labels, markers and each other, off the paths where possible,
+//! moved out on a leader line when the first ring is full.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::colors::PATH_PALETTE;
-use super::draw::{circle, dashes, err, fill, ipt, measure_styled, DrawResult, Frame, Metrics};
+use super::draw::{
+    circle, dashes, err, fill, ipt, measure_styled, DrawResult, Frame, Metrics, INFEASIBLE_STOP,
+};
 use super::geometry::Point;
 use super::labels::{self, Rect};
 use super::svg_tags::SvgTags;
@@ -63,6 +67,14 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
             PathStyle::Homotopy => m.px(6.0),
             PathStyle::SampleInterval { .. } => m.px(4.5),
         };
+        let marker = |p: Point| {
+            [
+                p[0] - end_radius,
+                p[1] - end_radius,
+                p[0] + end_radius,
+                p[1] + end_radius,
+            ]
+        };
         if let Some(&start) = pts.first() {
             circle(
                 root,
@@ -72,6 +84,7 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
                 tags,
                 Some(r#"class="path-start""#.into()),
             )?;
+            obstacles.push(marker(start));
         }
         if let (PathStyle::SampleInterval { .. }, Some(&end)) = (path.style, pts.last()) {
             circle(
@@ -82,6 +95,7 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
                 tags,
                 Some(r#"class="path-end""#.into()),
             )?;
+            obstacles.push(marker(end));
         }
         for bp in &path.breakpoints {
             let at = frame.map(bp.at);
@@ -108,7 +122,7 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
                     fill(
                         root,
                         &square,
-                        RGBColor(200, 0, 0),
+                        INFEASIBLE_STOP,
                         tags,
                         Some(r#"class="breakpoint" data-kind="infeasible""#.into()),
                     )?;
@@ -135,6 +149,18 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
     // Point labels already written: a chain of paths names each joint once
     // (the end of one cycle's path is the start of the next).
     let mut written: Vec<(Point, String)> = Vec::new();
+    // Every path's segments, which annotations keep off where they can.
+    let segments: Vec<[Point; 2]> = scene
+        .paths
+        .iter()
+        .flat_map(|p| {
+            p.points
+                .windows(2)
+                .map(|w| [frame.map(w[0]), frame.map(w[1])])
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let gaps = [m.px(9.0), m.px(26.0), m.px(46.0), m.px(70.0)];
     for path in &scene.paths {
         let color = color_of(&path.name);
         let map = |p: &[f64; 2]| frame.map(*p);
@@ -164,14 +190,24 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
             };
             let (w, h) = measure_styled(&text, size, font_style);
             let pad = m.px(3.0);
-            let rect = labels::place_annotation(
+            let (rect, ring) = labels::place_annotation_avoiding(
                 at,
                 (w + 2.0 * pad, h + 2.0 * pad),
-                m.px(9.0),
+                &gaps,
                 obstacles,
+                &segments,
                 frame.px,
             );
             obstacles.push(rect);
+            if ring > 0 {
+                // Moved out to find room: a leader line says whose it is.
+                let end = [at[0].clamp(rect[0], rect[2]), at[1].clamp(rect[1], rect[3])];
+                root.draw(&PathElement::new(
+                    vec![ipt(at), ipt(end)],
+                    color.mix(0.7).stroke_width(1),
+                ))
+                .map_err(err)?;
+            }
             root.draw(&Rectangle::new(
                 [ipt([rect[0], rect[1]]), ipt([rect[2], rect[3]])],
                 WHITE.mix(0.85).filled(),

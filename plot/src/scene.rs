@@ -84,6 +84,13 @@ impl SceneBuilder {
         self
     }
 
+    /// What each constraint row means, by row index (see
+    /// [`PartitionScene::row_meanings`]).
+    pub fn row_meanings(mut self, meanings: Vec<String>) -> Self {
+        self.scene.row_meanings = meanings;
+        self
+    }
+
     pub fn path(mut self, path: PathOverlay) -> Self {
         self.scene.paths.push(path);
         self

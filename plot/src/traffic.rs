@@ -1,7 +1,8 @@
 //! The traffic study's figures from its run records
 //! (`empc::traffic::closed_loop::RunRecord`, one per strategy): active-set
-//! changes per control cycle for MPC, MPC-oass and MPC-ours (the paper's
-//! Figures 4 and 5; for MPC-ours the changes of the last sample interval,
+//! changes per control cycle for MPC, MPC-oass and the real-time variant
+//! (the paper's "ours"; its Figures 4 and 5; for the real-time variant the
+//! changes of the last sample interval,
 //! the ones that bound the real-time computation), the mean changes against
 //! the number of sample intervals n_s (Figure 2), CPU time per cycle on a
 //! logarithmic axis (the strategies differ by orders of magnitude, the
@@ -10,17 +11,21 @@
 use std::path::{Path, PathBuf};
 
 use empc::traffic::closed_loop::RunRecord;
+use empc::traffic::strategies::strategy_name;
 
 use super::charts::{render_chart_png, Chart, ChartKind, Series};
 use super::PlotError;
 
-/// The paper's name of a strategy key (`mpc`, `oass`, `ours`).
-pub fn strategy_label(strategy: &str) -> String {
-    match strategy {
-        "mpc" => "MPC".into(),
-        "oass" => "MPC-oass".into(),
-        "ours" => "MPC-ours (last interval)".into(),
-        other => other.into(),
+/// The name of a run's strategy in the charts: the paper's real-time
+/// variant (its "ours") as `real-time (n_s intervals), last interval`, whose
+/// counts and times are those of the last sample interval
+/// ([`empc::traffic::strategies::strategy_name`] for the others).
+pub fn strategy_label(record: &RunRecord) -> String {
+    let name = strategy_name(&record.strategy, Some(record.samples_per_cycle));
+    if record.samples_per_cycle > 1 {
+        format!("{name}, last interval")
+    } else {
+        name
     }
 }
 
@@ -32,13 +37,13 @@ pub fn changes_panels(scenario: &str, records: &[&RunRecord]) -> Vec<Chart> {
         .map(|r| {
             Chart::new(
                 ChartKind::Bar,
-                format!("{scenario} scenario: {}", strategy_label(&r.strategy)),
+                format!("{scenario} scenario: {}", strategy_label(r)),
                 "control cycle",
                 "active-set changes",
             )
             .with_x((0..r.changes.len()).map(|c| c as f64).collect())
             .with_series(Series::new(
-                strategy_label(&r.strategy),
+                strategy_label(r),
                 r.changes.iter().map(|&c| c as f64).collect(),
             ))
         })
@@ -57,7 +62,7 @@ pub fn changes_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
     chart.x = Some((0..n).map(|c| c as f64).collect());
     for r in records {
         chart.series.push(Series::new(
-            strategy_label(&r.strategy),
+            strategy_label(r),
             r.changes.iter().map(|&c| c as f64).collect(),
         ));
     }
@@ -78,7 +83,7 @@ pub fn cpu_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
     for r in records {
         chart
             .series
-            .push(Series::new(strategy_label(&r.strategy), r.cpu_ms.clone()));
+            .push(Series::new(strategy_label(r), r.cpu_ms.clone()));
     }
     chart
 }
@@ -110,7 +115,7 @@ pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
     vec![
         Chart::new(
             ChartKind::Line,
-            "MPC-ours: changes in the last sample interval",
+            "real-time: changes in the last sample interval",
             "sample intervals per cycle n_s",
             "mean changes",
         )
@@ -121,7 +126,7 @@ pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
         )),
         Chart::new(
             ChartKind::Line,
-            "MPC-ours: changes per cycle in total",
+            "real-time: changes per cycle in total",
             "sample intervals per cycle n_s",
             "mean changes",
         )
@@ -168,7 +173,7 @@ pub fn write_figures(
     for r in records {
         let title = format!(
             "{scenario} scenario, {}: queues at cycle ends",
-            strategy_label(&r.strategy)
+            strategy_label(r)
         );
         figures.push((
             format!("queues-{}.png", r.strategy),
@@ -217,12 +222,19 @@ mod tests {
     fn figures_from_records() {
         let mpc = record("mpc", vec![6, 5, 7, 6], vec![1.0, 0.9, 1.1, 1.0]);
         let oass = record("oass", vec![2, 0, 1, 0], vec![0.02, 0.01, 0.015, 0.01]);
-        let ours = record("ours", vec![0, 0, 1, 0], vec![0.002, 0.001, 0.003, 0.001]);
+        let mut ours = record("ours", vec![0, 0, 1, 0], vec![0.002, 0.001, 0.003, 0.001]);
+        ours.samples_per_cycle = 6;
         let records = [&mpc, &oass, &ours];
         let panels = changes_panels("constant", &records);
         assert_eq!(panels.len(), 3);
         assert_eq!(panels[1].series[0].name, "MPC-oass");
+        assert_eq!(
+            panels[2].series[0].name,
+            "real-time (6 intervals), last interval"
+        );
         let svg = render_chart_svg(&panels, 1200, 1200).unwrap();
+        assert!(svg.contains("constant scenario: real-time (6 intervals), last interval"));
+        assert!(!svg.contains("ours"));
         // Zero-change cycles draw zero-height bars: one bar per cycle.
         assert_eq!(svg.matches(r#"class="bar""#).count(), 12);
         let svg = render_chart_svg(

@@ -42,6 +42,7 @@ fn grid_scene(k: usize) -> PartitionScene {
             at: [i as f64, i as f64],
             text: format!("+{i}"),
             kind: BreakpointKind::Change,
+            rows: vec![i],
         })
         .collect();
     b.path(PathOverlay {

@@ -13,6 +13,7 @@ The problem is a multi-parametric QP (mpQP)::
 - ``OnlineSolver(mpqp)`` -> ``solve(theta)`` -> ``Solution`` (the online active
   set strategy, warm-started, with a change budget and the real-time split);
 - ``verify(mpqp, partition=None, traces=None, certify=False)`` -> ``Report``;
+- ``html(partition, traces=None, ns=1)`` -> the teaching page as an HTML string;
 - ``from_ppopt(program)``, ``to_ppopt(mpqp)`` and ``Partition.compare(solution)``
   for PPOPT users.
 
@@ -35,6 +36,7 @@ from ._empc import (
     Trace,
     __version__,
     example,
+    html,
     verify,
 )
 
@@ -49,6 +51,7 @@ __all__ = [
     "__version__",
     "example",
     "from_ppopt",
+    "html",
     "to_ppopt",
     "verify",
 ]

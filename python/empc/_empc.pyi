@@ -233,3 +233,17 @@ def verify(
     threads: int = 1,
 ) -> Report:
     """Checks a partition and OASS paths against KKT and Clarabel."""
+
+def html(
+    partition: Partition,
+    traces: Optional[Sequence[Union[Trace, PathLike]]] = None,
+    ns: int = 1,
+    slice: Optional[Tuple[int, int]] = None,
+    at: Optional[ArrayLike] = None,
+    title: Optional[str] = None,
+) -> str:
+    """The teaching page of a partition as a self-contained HTML string:
+    the partition, point queries, straight homotopy paths with their facet
+    crossings, each trace with the verifier's verdict (a failed trace shows
+    its verdict; no exception), and the real-time variant's ``ns`` sample
+    intervals. For p > 2, ``slice=(i, j)`` and ``at`` choose the plane."""

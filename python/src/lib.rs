@@ -3,6 +3,7 @@
 //! pyo3 bindings over the Rust crates: [`problem`] (`Mpqp`, `example`),
 //! [`partition`] (`Partition`, `Region`, enumeration), [`online`]
 //! (`OnlineSolver`, `Solution`, `Trace`), [`verify`] (`verify`, `Report`),
+//! [`html`] (`html`, the teaching page),
 //! [`ppopt`] (`Partition.compare`). numpy arrays in and out ([`arrays`]);
 //! Rust errors become Python exceptions ([`errors`]); long calls release the
 //! GIL and stop on Ctrl-C ([`interrupt`]). The pure-Python part
@@ -15,6 +16,7 @@ use pyo3::prelude::*;
 
 mod arrays;
 mod errors;
+mod html;
 mod interrupt;
 mod online;
 mod partition;
@@ -34,6 +36,7 @@ fn _empc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<verify::PyReport>()?;
     m.add_function(wrap_pyfunction!(problem::example, m)?)?;
     m.add_function(wrap_pyfunction!(verify::verify, m)?)?;
+    m.add_function(wrap_pyfunction!(html::html, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -28,12 +28,12 @@ pub struct PyTrace {
 
 #[pymethods]
 impl PyTrace {
-    /// Reads an empc-trace-v1 JSON file.
+    /// Reads an empc-trace-v1 JSON file (unknown keys: a UserWarning each).
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<Self> {
-        Ok(Self {
-            inner: Trace::read(&path).map_err(errors::problem)?,
-        })
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let (inner, warnings) = Trace::read_with_warnings(&path).map_err(errors::problem)?;
+        errors::warn_file(py, &path, &warnings)?;
+        Ok(Self { inner })
     }
     /// Writes the trace as empc-trace-v1 JSON.
     fn save(&self, path: PathBuf) -> PyResult<()> {

@@ -85,15 +85,17 @@ impl PyReport {
     }
 }
 
-/// A trace given as a Trace object or as a path to an empc-trace-v1 file.
-fn trace_of(obj: &Bound<'_, PyAny>) -> PyResult<(String, Trace)> {
+/// The `k`-th trace of a list (0-based), given as a Trace object (named
+/// `trace K+1`) or as a path to an empc-trace-v1 file (named by the path).
+pub(crate) fn trace_of(obj: &Bound<'_, PyAny>, k: usize) -> PyResult<(String, Trace)> {
     if let Ok(t) = obj.cast::<PyTrace>() {
-        return Ok(("trace".into(), t.get().inner.clone()));
+        return Ok((format!("trace {}", k + 1), t.get().inner.clone()));
     }
     let path: PathBuf = obj.extract().map_err(|_| {
         PyValueError::new_err("traces: expected a list of empc.Trace objects or file paths")
     })?;
-    let trace = Trace::read(&path).map_err(errors::problem)?;
+    let (trace, warnings) = Trace::read_with_warnings(&path).map_err(errors::problem)?;
+    errors::warn_file(obj.py(), &path, &warnings)?;
     Ok((path.display().to_string(), trace))
 }
 
@@ -126,7 +128,8 @@ pub fn verify(
     let given: Vec<(String, Trace)> = traces
         .unwrap_or_default()
         .iter()
-        .map(trace_of)
+        .enumerate()
+        .map(|(k, t)| trace_of(t, k))
         .collect::<PyResult<_>>()?;
     for (label, trace) in &given {
         empc_verify::validate_trace(qp, trace)

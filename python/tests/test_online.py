@@ -1,6 +1,8 @@
 """OnlineSolver against the shared sequences' reference optima (quadprog),
 the change budget and the real-time split."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -112,3 +114,20 @@ def test_traces_save_and_load(tmp_path):
     assert again.to_dict()["format"] == "empc-trace-v1"
     with pytest.raises(OSError):
         empc.Trace.load(tmp_path / "missing.json")
+
+
+def test_unknown_keys_of_a_trace_file_warn(tmp_path):
+    mpqp = empc.Mpqp.from_file(problem_path("traffic2d-N2"))
+    start, target = far_pair(mpqp.regions())
+    solver = empc.OnlineSolver(mpqp)
+    solver.solve(start)
+    path = tmp_path / "t.json"
+    solver.solve(target).traces[0].save(path)
+    doc = json.loads(path.read_text())
+    doc["colour"] = "blue"
+    path.write_text(json.dumps(doc))
+    with pytest.warns(UserWarning, match="unknown top-level key `colour` ignored"):
+        again = empc.Trace.load(path)
+    assert len(again) == len(doc["steps"])
+    with pytest.warns(UserWarning, match="colour"):
+        assert empc.verify(mpqp, traces=[path]).ok

@@ -12,13 +12,13 @@ use super::report::{
     rho_histogram, rho_table, strategy_tables, sweep_table, NamedSweep, StudyJson, Summary,
 };
 use super::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
-use super::strategies::{IntervalSettings, Strategy};
+use super::strategies::{strategy_name, IntervalSettings, Strategy};
 use super::study::{paper_samples, run_all, sweep};
 use crate::examples::{traffic2d, Traffic2dVariant};
 use crate::mpc::{condense_with, feasible_set_report};
 use crate::tolerances::Tolerances;
 
-/// The paper's Table 2 (ms): (max, avg) for mpc, oass, ours; constant then random.
+/// The paper's Table 2 (ms): (max, avg) for mpc, oass, the real-time variant; constant then random.
 pub const PAPER_TABLE2: [[(f64, f64); 3]; 2] = [
     [(1024.0, 835.0), (14.0, 0.437), (0.22, 0.1035)],
     [(1010.0, 861.0), (22.0, 0.49), (0.438, 0.1537)],
@@ -140,13 +140,18 @@ pub fn paper_report(
         "## 2. The 2D example in closed loop (horizon {})\n",
         settings.horizon_2d
     );
-    let _ = writeln!(md, "| strategy | ours, cycles 1-4 | paper |\n|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| strategy | measured, cycles 1-4 | paper |\n|---|---|---|"
+    );
     for (k, key) in ["mpc", "oass", "ours"].iter().enumerate() {
-        let c = &s2.strategies[*key].changes;
+        let record = &s2.strategies[*key];
+        let c = &record.changes;
         let _ = writeln!(
             md,
-            "| {key}{} | {:?} | {:?} |",
-            if k == 2 { " (last interval)" } else { "" },
+            "| {}{} | {:?} | {:?} |",
+            strategy_name(key, Some(record.samples_per_cycle)),
+            if k == 2 { ", last interval" } else { "" },
             &c[1..5.min(c.len())],
             PAPER_2D[k]
         );
@@ -178,8 +183,8 @@ pub fn paper_report(
         let sum = |k: &str| Summary::of(&study.strategies[k]);
         let (m, o, u) = (sum("mpc"), sum("oass"), sum("ours"));
         let p = PAPER_TABLE2[i];
-        let _ = writeln!(md, "\nThe paper's Table 2 (ms, max / avg): MPC {} / {}, MPC-oass {} / {}, MPC-ours {} / {}.", p[0].0, p[0].1, p[1].0, p[1].1, p[2].0, p[2].1);
-        let _ = writeln!(md, "Average-time ratios, ours vs paper: oass/mpc {:.3} vs {:.4}; ours/oass {:.3} vs {:.3}. Our cold start is a homotopy in the same compiled solver, so it is far less expensive relative to OASS than the paper's Matlab baseline; the last-interval work of the interval strategy falls further below OASS than in the paper ({:.2} changes on average against {:.2} for oass).\n", o.cpu_ms_mean / m.cpu_ms_mean, p[1].1 / p[0].1, u.cpu_ms_mean / o.cpu_ms_mean, p[2].1 / p[1].1, u.changes_mean, o.changes_mean);
+        let _ = writeln!(md, "\nThe paper's Table 2 (ms, max / avg): MPC {} / {}, MPC-oass {} / {}, real-time (its \"ours\") {} / {}.", p[0].0, p[0].1, p[1].0, p[1].1, p[2].0, p[2].1);
+        let _ = writeln!(md, "Average-time ratios, measured vs paper: oass/mpc {:.3} vs {:.4}; real-time/oass {:.3} vs {:.3}. Our cold start is a homotopy in the same compiled solver, so it is far less expensive relative to OASS than the paper's Matlab baseline; the last-interval work of the interval strategy falls further below OASS than in the paper ({:.2} changes on average against {:.2} for oass).\n", o.cpu_ms_mean / m.cpu_ms_mean, p[1].1 / p[0].1, u.cpu_ms_mean / o.cpu_ms_mean, p[2].1 / p[1].1, u.changes_mean, o.changes_mean);
         md.push_str(&rho_table(
             &rho_histogram(&study.strategies["ours"], &study.strategies["oass"]),
             Some(&PAPER_TABLE3[i]),
@@ -204,7 +209,11 @@ pub fn paper_report(
             &tol,
             &mut |_| {},
         )?;
-        let _ = writeln!(md, "n_s sweep, {strategy} (the paper's Figure 2):\n");
+        let _ = writeln!(
+            md,
+            "n_s sweep, {} (the paper's Figure 2):\n",
+            strategy_name(strategy.key(), None)
+        );
         md.push_str(&sweep_table(&rows));
         md.push('\n');
         sweeps.push((strategy.key().to_string(), rows));

@@ -1,6 +1,6 @@
 //! Tables of the traffic study (the paper's Section 4.3): active-set changes
 //! per cycle, CPU time per cycle (its Table 2), the histogram of
-//! rho = time(ours) / time(oass) in its four bins (its Table 3), the n_s sweep
+//! rho = time(real-time, last interval) / time(oass) in its four bins (its Table 3), the n_s sweep
 //! (its Figure 2), and traffic performance, as markdown; and the JSON object
 //! of `empc traffic --json`.
 
@@ -10,6 +10,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use super::closed_loop::RunRecord;
+use super::strategies::strategy_name;
 
 /// Per-strategy figures of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -106,7 +107,7 @@ pub fn strategy_tables(records: &[&RunRecord]) -> String {
         let _ = writeln!(
             out,
             "| {} | {} | {:.2} | {} | {:.2} | {:.4} | {:.4} | {:.4} |",
-            s.strategy,
+            strategy_name(&s.strategy, Some(s.samples_per_cycle)),
             s.samples_per_cycle,
             s.changes_mean,
             s.changes_max,
@@ -123,7 +124,7 @@ pub fn strategy_tables(records: &[&RunRecord]) -> String {
         let _ = writeln!(
             out,
             "| {} | {:.2} | {:.2} | {:.0} | {} | {:.2e} |",
-            s.strategy,
+            strategy_name(&s.strategy, Some(s.samples_per_cycle)),
             s.tts_veh_h,
             s.mean_queue,
             s.max_queue,
@@ -142,7 +143,7 @@ pub fn rho_table(shares: &[f64; 4], paper: Option<&[f64; 4]>) -> String {
         "1 < rho <= 1.5",
         "1.5 < rho",
     ];
-    let mut out = String::from("| bin | ours (% of cycles) | paper |\n|---|---|---|\n");
+    let mut out = String::from("| bin | measured (% of cycles) | paper |\n|---|---|---|\n");
     for (i, label) in labels.iter().enumerate() {
         let p = paper.map_or("-".to_string(), |p| format!("{:.0} %", p[i]));
         let _ = writeln!(out, "| {label} | {:.0} % | {p} |", shares[i]);
@@ -198,6 +199,9 @@ mod tests {
         assert!((s.changes_mean - 2.0).abs() < 1e-12);
         assert_eq!(control_difference(&ours, &oass), 0.0);
         let md = strategy_tables(&[&oass, &ours]);
-        assert!(md.contains("| oass | 1 | 2.00 | 4 |"), "{md}");
+        assert!(md.contains("| MPC-oass | 1 | 2.00 | 4 |"), "{md}");
+        // The paper's "ours" is named by what it is.
+        assert!(md.contains("| real-time (1 interval) | 1 |"), "{md}");
+        assert!(!md.contains("ours"), "{md}");
     }
 }

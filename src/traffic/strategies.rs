@@ -53,6 +53,26 @@ impl Strategy {
     }
 }
 
+/// The name of a strategy in tables and pictures, from its key: the
+/// paper's real-time variant (its "ours") is `real-time (30 intervals)`
+/// with its number of sample intervals n_s when known, the predicted-target
+/// variant `real-time, predicted targets (30 intervals)`; `mpc` and `oass`
+/// keep the paper's `MPC` and `MPC-oass`. Unknown keys stay as they are.
+pub fn strategy_name(key: &str, samples: Option<usize>) -> String {
+    let intervals = |base: &str| match samples {
+        Some(1) => format!("{base} (1 interval)"),
+        Some(n) => format!("{base} ({n} intervals)"),
+        None => base.to_string(),
+    };
+    match key.replace('-', "_").as_str() {
+        "mpc" => "MPC".into(),
+        "oass" => "MPC-oass".into(),
+        "ours" => intervals("real-time"),
+        "ours_predicted" => intervals("real-time, predicted targets"),
+        _ => key.to_string(),
+    }
+}
+
 impl fmt::Display for Strategy {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.key())
@@ -296,5 +316,22 @@ impl Controller for MpcController {
                 ))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strategies_are_named_in_words() {
+        assert_eq!(strategy_name("ours", Some(30)), "real-time (30 intervals)");
+        assert_eq!(strategy_name("ours", None), "real-time");
+        assert_eq!(
+            strategy_name("ours-predicted", Some(1)),
+            "real-time, predicted targets (1 interval)"
+        );
+        assert_eq!(strategy_name("oass", Some(1)), "MPC-oass");
+        assert_eq!(strategy_name("fixed", None), "fixed");
     }
 }

@@ -6,7 +6,7 @@
 //!    controllers of the paper: a cold start ("MPC"), the online active set
 //!    strategy from the previous cycle's optimum ("MPC-oass"), and the
 //!    real-time variant that follows the queues measured at n_s sample
-//!    intervals inside the cycle ("MPC-ours"),
+//!    intervals inside the cycle (the paper's "MPC-ours", here "real-time"),
 //! 3. verifies the partition (sampled) and every homotopy step against
 //!    Clarabel,
 //! 4. writes the partition, the traces, the plot and a markdown summary.
@@ -108,6 +108,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         "horizon": spec.horizon,
         "soft": true,
         "names": spec.names,
+        "row_labels": spec.row_labels(),
     }));
     let problem_path = args.output.join("problem.json");
     atomic::write_via_path(&problem_path, |tmp| file.write(tmp))?;
@@ -235,10 +236,13 @@ fn demo_scene(
     records: &[CycleRecord],
     realtime_paths: bool,
 ) -> Result<PartitionScene, empc_plot::PlotError> {
+    let intervals = records
+        .first()
+        .map_or(0, |r| r.traces.len().saturating_sub(1));
     let title = if realtime_paths {
-        "MPC-ours: a homotopy per sample interval"
+        format!("real-time ({intervals} intervals): a homotopy per sample interval")
     } else {
-        "MPC-oass: a homotopy per cycle"
+        "MPC-oass: a homotopy per cycle".to_string()
     };
     let options = SceneOptions {
         title: Some(format!("{title} ({} regions)", partition.regions.len())),
@@ -363,8 +367,8 @@ fn summary_markdown(
          - **measured queues**: the state x at the end of the cycle (vehicles on link 1 and link 2), the parameter theta of the cycle's QP;\n\
          - **MPC (cold)**: active-set changes of a cold start from the empty active set (the paper's plain MPC, which it starts from a random point);\n\
          - **MPC-oass**: changes of one homotopy from the previous cycle's optimum to this cycle's state (each region boundary crossed is one change);\n\
-         - **MPC-ours, per interval**: changes of the real-time variant in each sample interval, in order;\n\
-         - **MPC-ours, last interval**: the changes left at the end of the cycle, when the green times must be applied (the figure the real-time variant exists to make small);\n\
+         - **real-time, per interval**: changes of the real-time variant (the paper's \"MPC-ours\") in each sample interval, in order;\n\
+         - **real-time, last interval**: the changes left at the end of the cycle, when the green times must be applied (the figure the real-time variant exists to make small);\n\
          - **paper**: the paper's figure for the same column (Section 2.3 for MPC and MPC-oass, Section 3.2 for the last interval), shown only for the default horizon 3 and 4 cycles. \
          The paper's MPC counts come from a solver started at a random point and its demand differs, so only the order of magnitude and the trend compare.\n",
         args.cycles,
@@ -373,7 +377,8 @@ fn summary_markdown(
     );
     let _ = writeln!(
         s,
-        "| cycle | measured queues | MPC (cold) | paper | MPC-oass | paper | MPC-ours, per interval | MPC-ours, last interval | paper |"
+        "| cycle | measured queues | MPC (cold) | paper | MPC-oass | paper | real-time ({} intervals), per interval | real-time, last interval | paper |",
+        args.ns
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (c, r) in records.iter().enumerate() {

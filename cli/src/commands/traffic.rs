@@ -36,10 +36,10 @@ pub struct TrafficArgs {
     /// mpc, oass, ours, ours-predicted or all.
     #[arg(long, default_value = "all")]
     pub strategy: String,
-    /// Sample intervals per cycle for ours; `paper` picks n_a + 1 from an oass run.
+    /// Sample intervals per cycle of the real-time variant (`ours`, `ours-predicted`); `paper` picks n_a + 1 from an oass run.
     #[arg(long, default_value = "30")]
     pub ns: String,
-    /// Active-set changes allowed per intermediate interval (ours).
+    /// Active-set changes allowed per intermediate interval (the real-time variant).
     #[arg(long, default_value_t = 2, value_parser = bounded::<0, MAX_BUDGET>)]
     pub budget: usize,
     /// Source inflow of the constant scenario (veh/h, 0 to 100000).
@@ -59,7 +59,7 @@ pub struct TrafficArgs {
     /// Hard state constraints (infeasible cycles are then reported as errors).
     #[arg(long)]
     pub hard: bool,
-    /// Also sweep n_s = 1..=MAX for ours (the paper's Figure 2 uses 60;
+    /// Also sweep n_s = 1..=MAX for the real-time variant (the paper's Figure 2 uses 60;
     /// 1 to 1000).
     #[arg(long, value_parser = bounded::<1, MAX_NS>)]
     pub sweep: Option<usize>,
@@ -196,7 +196,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             ScenarioKind::Random => [56.0, 25.0, 5.0, 4.0],
         };
         md.push_str(
-            "\nrho = CPU(ours, last interval) / CPU(oass) per cycle (the paper's Table 3):\n\n",
+            "\nrho = CPU(real-time, last interval) / CPU(oass) per cycle (the paper's Table 3):\n\n",
         );
         md.push_str(&rho_table(&rho_histogram(ours, oass), Some(&paper)));
     }
@@ -219,7 +219,8 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             .map_err(traffic_err)?;
             bar.finish();
             md.push_str(&format!(
-                "\nn_s sweep ({strategy}; the paper's Figure 2):\n\n"
+                "\nn_s sweep ({}; the paper's Figure 2):\n\n",
+                empc::traffic::strategies::strategy_name(strategy.key(), None)
             ));
             md.push_str(&sweep_table(&rows));
             sweeps.push((strategy.key().to_string(), rows));
@@ -305,7 +306,7 @@ pub fn write_figures(
     let mut changes = Chart::new(
         ChartKind::Line,
         format!(
-            "{} scenario: active-set changes per cycle (ours: last interval)",
+            "{} scenario: active-set changes per cycle (real-time: last interval)",
             study.scenario
         ),
         "control cycle",
@@ -313,16 +314,17 @@ pub fn write_figures(
     );
     let mut cpu = Chart::new(
         ChartKind::Line,
-        "CPU time per cycle (ours: last interval)",
+        "CPU time per cycle (real-time: last interval)",
         "control cycle",
         "ms",
     );
-    for (key, rec) in &study.strategies {
+    for rec in study.strategies.values() {
+        let name = empc_plot::traffic::strategy_label(rec);
         changes = changes.with_series(Series::new(
-            key.clone(),
+            name.clone(),
             rec.changes.iter().map(|&c| c as f64).collect(),
         ));
-        cpu = cpu.with_series(Series::new(key.clone(), rec.cpu_ms.clone()));
+        cpu = cpu.with_series(Series::new(name, rec.cpu_ms.clone()));
     }
     let svg = render_chart_svg(&[changes, cpu], 900, 700).map_err(failed)?;
     let name = format!("changes-{}.svg", study.scenario);
@@ -340,7 +342,10 @@ pub fn write_figures(
         )
         .with_x(sweeps[0].1.iter().map(|r| r.0 as f64).collect());
         for (key, rows) in sweeps {
-            chart = chart.with_series(Series::new(key.clone(), rows.iter().map(|r| r.1).collect()));
+            chart = chart.with_series(Series::new(
+                empc::traffic::strategies::strategy_name(key, None),
+                rows.iter().map(|r| r.1).collect(),
+            ));
         }
         let svg = render_chart_svg(&[chart], 900, 400).map_err(failed)?;
         let name = format!("sweep-{}.svg", study.scenario);
