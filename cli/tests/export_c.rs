@@ -209,7 +209,10 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
             }
         }
     }
-    assert!(inside > SAMPLES / 10, "{name}: {inside} of {SAMPLES} inside");
+    assert!(
+        inside > SAMPLES / 10,
+        "{name}: {inside} of {SAMPLES} inside"
+    );
     assert!(outside > 0, "{name}: no sample outside");
 }
 

@@ -725,9 +725,85 @@ fn check_facets(
     }
 }
 
-/// True when the facet piece `{a x <= b, row tight}` is covered by the
-/// union of `pieces` (recursive set difference).
+/// True when the points just beyond the facet piece `{a x <= b, row
+/// tight}` lie in the union of `pieces`: each piece is restricted to the
+/// facet's hyperplane H ([`across`]), then a recursive set difference within
+/// H.
 fn facet_covered(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+) -> bool {
+    let restricted: Vec<(DMatrix<f64>, DVector<f64>)> = pieces
+        .iter()
+        .filter_map(|&(qa, qb)| across(a, b, row, qa, qb, tol))
+        .collect();
+    let refs: Vec<(&DMatrix<f64>, &DVector<f64>)> =
+        restricted.iter().map(|(x, y)| (x, y)).collect();
+    difference_is_thin(a, b, row, &refs, tol)
+}
+
+/// The rows of a piece Q that matter on the facet's hyperplane
+/// H = `{u x = h}`, widened by the verifier's tolerance, or `None` when Q
+/// holds no points just beyond H. A row of
+/// Q parallel to u is constant on H, and the float rows of two regions that
+/// share H differ in the last bits, so it is judged with the tolerance of
+/// the row (`Tolerances::kkt` relative to its scale) and then dropped:
+/// - facing back (`q.u < 0`, Q's facet on H): holds on H within tolerance,
+///   else Q lies strictly beyond H and touches nothing;
+/// - facing forward (`q.u > 0`): Q must reach beyond H by more than the
+///   tolerance, else Q ends at H (a region on F's own side) and covers
+///   nothing across it.
+fn across(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    qa: &DMatrix<f64>,
+    qb: &DVector<f64>,
+    tol: &Tolerances,
+) -> Option<(DMatrix<f64>, DVector<f64>)> {
+    let norm = a.row(row).norm();
+    let u = a.row(row).transpose() / norm;
+    let h = b[row] / norm;
+    let mut keep = Vec::with_capacity(qa.nrows());
+    for k in 0..qa.nrows() {
+        let q = qa.row(k).transpose();
+        let along = q.dot(&u);
+        if (&q - &u * along).norm() > tol.linear_independence * q.norm().max(1.0) {
+            keep.push(k);
+            continue;
+        }
+        // q x = along h on H; the row's slack there, with its tolerance.
+        let slack = qb[k] - along * h;
+        let band = tol.kkt * Tolerances::row_scale(q.norm(), qb[k]);
+        let usable = if along < 0.0 {
+            slack >= -band
+        } else {
+            slack > band
+        };
+        if !usable {
+            return None;
+        }
+    }
+    let mut ka = DMatrix::zeros(keep.len(), qa.ncols());
+    let mut kb = DVector::zeros(keep.len());
+    // Each kept row is widened by the verifier's tolerance (`kkt` relative
+    // to the row's scale, the band of the parallel rows above and of the
+    // sampled containment checks): seams of a few ulps between regions
+    // along lower-dimensional junctions are not holes.
+    for (r, &k) in keep.iter().enumerate() {
+        ka.row_mut(r).copy_from(&qa.row(k));
+        kb[r] = qb[k] + tol.kkt * Tolerances::row_scale(qa.row(k).norm(), qb[k]);
+    }
+    Some((ka, kb))
+}
+
+/// True when `{a x <= b, row tight}` minus the union of `pieces` (rows
+/// already restricted to the hyperplane) holds no (p-1)-ball of radius
+/// `min_radius`.
+fn difference_is_thin(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
     row: usize,
@@ -742,18 +818,10 @@ fn facet_covered(
     };
     let (ia, ib) = stack(&[(a, b), (qa, qb)]);
     if !full(&ia, &ib) {
-        return facet_covered(a, b, row, rest, tol);
+        return difference_is_thin(a, b, row, rest, tol);
     }
     // F \ Q = union over k of F ∩ {q_k x >= b_k} ∩ {q_l x <= b_l, l < k}.
-    // A row normal to F's hyperplane is constant on it: it holds on all of
-    // F (F ∩ Q is nonempty) and cuts nothing, so it is left out; otherwise
-    // the neighbour's own facet row would return F itself as a piece.
-    let u = a.row(row).transpose().normalize();
     for k in 0..qa.nrows() {
-        let q = qa.row(k).transpose();
-        if (&q - &u * q.dot(&u)).norm() <= tol.linear_independence * q.norm().max(1.0) {
-            continue;
-        }
         let mut ra = DMatrix::zeros(k + 1, a.ncols());
         let mut rb = DVector::zeros(k + 1);
         for l in 0..k {
@@ -763,7 +831,7 @@ fn facet_covered(
         ra.row_mut(k).copy_from(&(-qa.row(k)));
         rb[k] = -qb[k];
         let (pa, pb) = stack(&[(a, b), (&ra, &rb)]);
-        if full(&pa, &pb) && !facet_covered(&pa, &pb, row, rest, tol) {
+        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, row, rest, tol) {
             return false;
         }
     }
