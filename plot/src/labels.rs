@@ -220,7 +220,7 @@ pub fn place_annotation_avoiding(
         if cost == 0.0 {
             return (rect, ring);
         }
-        if best.map_or(true, |b| cost < b.0) {
+        if best.is_none_or(|b| cost < b.0) {
             best = Some((cost, rect, ring));
         }
     }
