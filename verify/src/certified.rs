@@ -61,7 +61,8 @@ use crate::exact::{self, ExactBox};
 use crate::lp::{self, Backend, LpOutcome};
 
 use crate::error::VerifyError;
-use crate::partition::{check_structure, facet_point};
+use crate::facet_plane::{Plane, Rule};
+use crate::partition::check_structure;
 use crate::point::{check_point, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
@@ -585,7 +586,16 @@ fn check_geometry(
     });
     // 3. The stored ball: inside, of the Chebyshev radius, full-dimensional.
     let (center, radius) = (&region.chebyshev_center, region.chebyshev_radius);
-    let slack = tol.agreement * radius.abs() + tol.min_radius;
+    // The ball is judged in the band of the containment test below: a ball
+    // may reach `kkt * row_scale` (in slack units) past a row, so its radius
+    // may differ from the LP's by that band over the row's norm.
+    let band = (0..poly.len())
+        .filter_map(|i| {
+            let norm = poly.a.row(i).norm();
+            (norm > 0.0).then(|| tol.kkt * Tolerances::row_scale(norm, poly.b[i]) / norm)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let slack = tol.agreement * radius.abs() + band.min(1.0).max(tol.min_radius);
     let inner = (radius - slack).max(0.0);
     let found = match lp::chebyshev(backend, &poly.a, &poly.b, LP_CAP) {
         LpOutcome::Optimal(s) => Some(s),
@@ -726,9 +736,13 @@ fn check_facets(
 }
 
 /// True when the points just beyond the facet piece `{a x <= b, row
-/// tight}` lie in the union of `pieces`: each piece is restricted to the
-/// facet's hyperplane H ([`across`]), then a recursive set difference within
-/// H.
+/// tight}` lie in the union of `pieces`. Everything is restricted to the
+/// facet's hyperplane H = `{u x = h}` in coordinates of H (an orthonormal
+/// basis of u's complement), so the set difference is one of ordinary
+/// (p-1)-dimensional polytopes: an LP with the equality `u x = h` would
+/// let its feasibility tolerance leak through rows nearly parallel to u
+/// into in-plane errors many times larger, and report slivers of float
+/// noise as holes.
 fn facet_covered(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
@@ -736,91 +750,55 @@ fn facet_covered(
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
 ) -> bool {
+    let p = a.ncols();
+    let norm = a.row(row).norm();
+    if p < 2 || norm == 0.0 {
+        // A facet of a 1-parameter region is a point: covered when a piece
+        // holds it (within the band).
+        return pieces.iter().any(|&(qa, qb)| {
+            (0..qa.nrows()).all(|k| {
+                let theta = a.row(row).transpose() * (b[row] / (norm * norm));
+                let scale = Tolerances::row_scale(qa.row(k).norm(), qb[k]);
+                qb[k] - (qa.row(k) * &theta)[0] >= -tol.kkt * scale
+            })
+        });
+    }
+    let plane = Plane::new(a, b, row);
+    let Some(face) = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol) else {
+        // The face is empty on H: nothing to cover.
+        return true;
+    };
     let restricted: Vec<(DMatrix<f64>, DVector<f64>)> = pieces
         .iter()
-        .filter_map(|&(qa, qb)| across(a, b, row, qa, qb, tol))
+        .filter_map(|&(qa, qb)| plane.restrict(qa, qb, None, Rule::Across, tol.kkt, tol))
         .collect();
     let refs: Vec<(&DMatrix<f64>, &DVector<f64>)> =
         restricted.iter().map(|(x, y)| (x, y)).collect();
-    difference_is_thin(a, b, row, &refs, tol)
+    difference_is_thin(&face.0, &face.1, &refs, tol)
 }
 
-/// The rows of a piece Q that matter on the facet's hyperplane
-/// H = `{u x = h}`, widened by the verifier's tolerance, or `None` when Q
-/// holds no points just beyond H. A row of
-/// Q parallel to u is constant on H, and the float rows of two regions that
-/// share H differ in the last bits, so it is judged with the tolerance of
-/// the row (`Tolerances::kkt` relative to its scale) and then dropped:
-/// - facing back (`q.u < 0`, Q's facet on H): holds on H within tolerance,
-///   else Q lies strictly beyond H and touches nothing;
-/// - facing forward (`q.u > 0`): Q must reach beyond H by more than the
-///   tolerance, else Q ends at H (a region on F's own side) and covers
-///   nothing across it.
-fn across(
-    a: &DMatrix<f64>,
-    b: &DVector<f64>,
-    row: usize,
-    qa: &DMatrix<f64>,
-    qb: &DVector<f64>,
-    tol: &Tolerances,
-) -> Option<(DMatrix<f64>, DVector<f64>)> {
-    let norm = a.row(row).norm();
-    let u = a.row(row).transpose() / norm;
-    let h = b[row] / norm;
-    let mut keep = Vec::with_capacity(qa.nrows());
-    for k in 0..qa.nrows() {
-        let q = qa.row(k).transpose();
-        let along = q.dot(&u);
-        if (&q - &u * along).norm() > tol.linear_independence * q.norm().max(1.0) {
-            keep.push(k);
-            continue;
-        }
-        // q x = along h on H; the row's slack there, with its tolerance.
-        let slack = qb[k] - along * h;
-        let band = tol.kkt * Tolerances::row_scale(q.norm(), qb[k]);
-        let usable = if along < 0.0 {
-            slack >= -band
-        } else {
-            slack > band
-        };
-        if !usable {
-            return None;
-        }
-    }
-    let mut ka = DMatrix::zeros(keep.len(), qa.ncols());
-    let mut kb = DVector::zeros(keep.len());
-    // Each kept row is widened by the verifier's tolerance (`kkt` relative
-    // to the row's scale, the band of the parallel rows above and of the
-    // sampled containment checks): seams of a few ulps between regions
-    // along lower-dimensional junctions are not holes.
-    for (r, &k) in keep.iter().enumerate() {
-        ka.row_mut(r).copy_from(&qa.row(k));
-        kb[r] = qb[k] + tol.kkt * Tolerances::row_scale(qa.row(k).norm(), qb[k]);
-    }
-    Some((ka, kb))
-}
-
-/// True when `{a x <= b, row tight}` minus the union of `pieces` (rows
-/// already restricted to the hyperplane) holds no (p-1)-ball of radius
-/// `min_radius`.
+/// True when `{a y <= b}` (in H's coordinates) minus the union of
+/// `pieces` holds no ball of radius `min_radius`.
 fn difference_is_thin(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
-    row: usize,
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
 ) -> bool {
-    let full = |a: &DMatrix<f64>, b: &DVector<f64>| {
-        facet_point(a, b, row, LP_CAP, tol).is_some_and(|(_, r)| tol.is_full_dimensional(r))
-    };
+    let full =
+        |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, LP_CAP) {
+            LpOutcome::Optimal(s) => tol.is_full_dimensional(s.x[a.ncols()]),
+            // Infeasible: empty; a failed solve cannot prove a hole.
+            _ => false,
+        };
     let Some(((qa, qb), rest)) = pieces.split_first() else {
         return !full(a, b);
     };
     let (ia, ib) = stack(&[(a, b), (qa, qb)]);
     if !full(&ia, &ib) {
-        return difference_is_thin(a, b, row, rest, tol);
+        return difference_is_thin(a, b, rest, tol);
     }
-    // F \ Q = union over k of F ∩ {q_k x >= b_k} ∩ {q_l x <= b_l, l < k}.
+    // F \ Q = union over k of F ∩ {q_k y >= b_k} ∩ {q_l y <= b_l, l < k}.
     for k in 0..qa.nrows() {
         let mut ra = DMatrix::zeros(k + 1, a.ncols());
         let mut rb = DVector::zeros(k + 1);
@@ -831,7 +809,7 @@ fn difference_is_thin(
         ra.row_mut(k).copy_from(&(-qa.row(k)));
         rb[k] = -qb[k];
         let (pa, pb) = stack(&[(a, b), (&ra, &rb)]);
-        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, row, rest, tol) {
+        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, rest, tol) {
             return false;
         }
     }

@@ -24,6 +24,7 @@
 pub mod certified;
 pub mod error;
 pub mod exact;
+pub mod facet_plane;
 pub mod homotopy;
 pub mod kkt;
 pub mod lp;

@@ -492,7 +492,11 @@ fn check_region_facets(
                 // link is then right when the recorded neighbour holds a
                 // (p-1)-dimensional piece of the facet and the point across
                 // lies in some region.
-                let piece_with_link = shared_piece(region, neighbor, row, options, tol, min_radius);
+                // The link holds a piece within the verifier's band; the laws are
+                // compared at a point of a piece within the containment
+                // tolerance, where both laws are the QP's solution.
+                let piece_with_link =
+                    shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius);
                 let linked = inside || (holder.is_some() && piece_with_link.is_some());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
@@ -502,18 +506,15 @@ fn check_region_facets(
                 // of the piece of the facet the two regions share.
                 let across = if inside { Some(j) } else { holder };
                 let Some(across) = across else { continue };
-                let piece = if across == j {
-                    piece_with_link
-                } else {
-                    shared_piece(
-                        region,
-                        &partition.regions[across],
-                        row,
-                        options,
-                        tol,
-                        min_radius,
-                    )
-                };
+                let piece = shared_piece(
+                    region,
+                    &partition.regions[across],
+                    row,
+                    options,
+                    tol.primal_feasibility,
+                    tol,
+                    min_radius,
+                );
                 let Some(piece_point) = piece else { continue };
                 let other = &partition.regions[across];
                 let distance = law_jump(region, other, &piece_point);
@@ -566,6 +567,7 @@ fn shared_piece(
     other: &CriticalRegion,
     row: usize,
     options: &SampleOptions,
+    band: f64,
     tol: &Tolerances,
     min_radius: f64,
 ) -> Option<DVector<f64>> {
@@ -586,6 +588,18 @@ fn shared_piece(
             qb[i - pb.len()]
         }
     });
+    if pa.ncols() >= 2 && pa.row(row).norm() > 0.0 {
+        // In the facet's own coordinates (see `facet_plane`).
+        return crate::facet_plane::shared_piece(
+            (pa, pb),
+            row,
+            (qa, qb),
+            options.radius_cap,
+            band,
+            tol,
+            min_radius,
+        );
+    }
     facet_point(&a, &b, row, options.radius_cap, tol)
         .filter(|(_, r)| *r > min_radius)
         .map(|(x, _)| x)

@@ -1,0 +1,158 @@
+//! A facet's hyperplane H = `{u x = h}` in coordinates of its own: the
+//! rows of a polytope restricted to H, for the checks that ask what lies
+//! on a facet or just beyond it (certified facet coverage, the sampled
+//! neighbour check).
+//!
+//! An LP over `{a x <= b, u x = h}` lets its feasibility tolerance on the
+//! equality leak through rows nearly parallel to u: a row at angle alpha
+//! to H moves in the plane by the equality's error over sin(alpha), so at
+//! the narrow junctions of large partitions slivers of float noise look
+//! like (p-1)-dimensional pieces. In H's coordinates (an orthonormal basis
+//! of u's complement) there is no equality, each row has its in-plane
+//! norm, and rows parallel to u are constant on H and judged once.
+
+use empc::Tolerances;
+use nalgebra::{DMatrix, DVector};
+
+use crate::lp::{self, Backend, LpOutcome};
+
+/// The facet's hyperplane `{u x = h}` and an orthonormal basis of u's
+/// complement (the columns of a Householder reflection but the first).
+pub struct Plane {
+    u: DVector<f64>,
+    h: f64,
+    basis: DMatrix<f64>,
+}
+
+/// How a row parallel to u (constant on H) is judged.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Rule {
+    /// A row of the region whose face it is: holds on H within the band.
+    Face,
+    /// A row of a piece that must cover the points just beyond H: facing
+    /// back (`q.u < 0`, the piece's facet on H) it holds within the band,
+    /// else the piece lies strictly beyond H; facing forward it must reach
+    /// beyond H by more than round-off, else the piece ends at H (a region
+    /// on the face's own side) and covers nothing across it; a piece
+    /// thinner than the band beyond H still covers its slab.
+    Across,
+}
+
+impl Plane {
+    pub fn new(a: &DMatrix<f64>, b: &DVector<f64>, row: usize) -> Self {
+        let p = a.ncols();
+        let norm = a.row(row).norm();
+        let u = a.row(row).transpose() / norm;
+        let mut v = u.clone();
+        v[0] += if u[0] >= 0.0 { 1.0 } else { -1.0 };
+        let vv = v.dot(&v);
+        let reflection = DMatrix::identity(p, p) - &v * v.transpose() * (2.0 / vv);
+        let basis = reflection.columns(1, p - 1).into_owned();
+        Self {
+            h: b[row] / norm,
+            u,
+            basis,
+        }
+    }
+
+    /// The rows of `{qa x <= qb}` on H in its coordinates y
+    /// (`x = h u + basis y`), each of unit norm, `skip` left out; rows
+    /// parallel to u are judged by `rule` and dropped. A piece's rows are
+    /// widened by `band` relative to the row's scale (the verifier's `kkt`,
+    /// as the sampled containment checks): seams of a few ulps between
+    /// regions along lower-dimensional junctions are not holes. `None`
+    /// when the set misses H (or, by `Rule::Across`, the points beyond it).
+    pub fn restrict(
+        &self,
+        qa: &DMatrix<f64>,
+        qb: &DVector<f64>,
+        skip: Option<usize>,
+        rule: Rule,
+        band: f64,
+        tol: &Tolerances,
+    ) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        let mut rows: Vec<(DVector<f64>, f64)> = Vec::with_capacity(qa.nrows());
+        for k in 0..qa.nrows() {
+            if Some(k) == skip {
+                continue;
+            }
+            let q = qa.row(k).transpose();
+            let scale = Tolerances::row_scale(q.norm(), qb[k]);
+            let band = band * scale;
+            let along = q.dot(&self.u);
+            let slack = qb[k] - along * self.h;
+            let in_plane = self.basis.transpose() * &q;
+            let size = in_plane.norm();
+            if size <= tol.linear_independence * q.norm().max(1.0) {
+                let usable = match rule {
+                    Rule::Face => slack >= -band,
+                    Rule::Across if along < 0.0 => slack >= -band,
+                    Rule::Across => slack > tol.lp_feasibility * scale,
+                };
+                if !usable {
+                    return None;
+                }
+                continue;
+            }
+            let widened = if rule == Rule::Across {
+                slack + band
+            } else {
+                slack
+            };
+            rows.push((in_plane / size, widened / size));
+        }
+        let dim = self.basis.ncols();
+        let mut ra = DMatrix::zeros(rows.len(), dim);
+        let mut rb = DVector::zeros(rows.len());
+        for (r, (q, s)) in rows.into_iter().enumerate() {
+            ra.row_mut(r).copy_from(&q.transpose());
+            rb[r] = s;
+        }
+        Some((ra, rb))
+    }
+
+    /// The point `h u + basis y` of H.
+    pub fn point(&self, y: &DVector<f64>) -> DVector<f64> {
+        &self.u * self.h + &self.basis * y
+    }
+}
+
+/// A point of the piece of the facet `{a x <= b, row tight}` that the
+/// polytope `{qa x <= qb}` holds just beyond it (widened by `band`
+/// relative to each row's scale, see [`Plane::restrict`]), at the centre of a (p-1)-ball of radius above
+/// `min_radius`; `None` when there is no such piece. Needs p >= 2.
+pub fn shared_piece(
+    (a, b): (&DMatrix<f64>, &DVector<f64>),
+    row: usize,
+    (qa, qb): (&DMatrix<f64>, &DVector<f64>),
+    radius_cap: f64,
+    band: f64,
+    tol: &Tolerances,
+    min_radius: f64,
+) -> Option<DVector<f64>> {
+    let plane = Plane::new(a, b, row);
+    let (fa, fb) = plane.restrict(a, b, Some(row), Rule::Face, band, tol)?;
+    let (oa, ob) = plane.restrict(qa, qb, None, Rule::Across, band, tol)?;
+    let dim = fa.ncols();
+    let m = fa.nrows() + oa.nrows();
+    let sa = DMatrix::from_fn(m, dim, |i, c| {
+        if i < fa.nrows() {
+            fa[(i, c)]
+        } else {
+            oa[(i - fa.nrows(), c)]
+        }
+    });
+    let sb = DVector::from_fn(m, |i, _| {
+        if i < fb.len() {
+            fb[i]
+        } else {
+            ob[i - fb.len()]
+        }
+    });
+    match lp::chebyshev(Backend::Kernel, &sa, &sb, radius_cap) {
+        LpOutcome::Optimal(s) if s.x[dim] > min_radius => {
+            Some(plane.point(&s.x.rows(0, dim).into_owned()))
+        }
+        _ => None,
+    }
+}
