@@ -315,6 +315,37 @@ pub fn chebyshev_ball(
     radius_cap: f64,
     tol: f64,
 ) -> Option<(DVector<f64>, f64)> {
+    chebyshev_ball_in_units(a, b, radius_cap, tol, 1.0)
+}
+
+/// [`chebyshev_ball`] in coordinates measured in units of the set's size
+/// (the largest distance of a row's hyperplane from the origin, at least
+/// 1), so that the absolute feasibility tolerance means the same on a set
+/// of size 1e8 (parameters scaled by 1e6, say) as on one of size 1. For
+/// the parameter sets of a problem, whose scale is the user's.
+pub fn chebyshev_ball_scaled(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    radius_cap: f64,
+    tol: f64,
+) -> Option<(DVector<f64>, f64)> {
+    let size = (0..a.nrows())
+        .filter_map(|i| {
+            let norm = a.row(i).norm();
+            (norm > 0.0).then(|| b[i].abs() / norm)
+        })
+        .filter(|d| d.is_finite())
+        .fold(1.0_f64, f64::max);
+    chebyshev_ball_in_units(a, b, radius_cap, tol, size)
+}
+
+fn chebyshev_ball_in_units(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    radius_cap: f64,
+    tol: f64,
+    size: f64,
+) -> Option<(DVector<f64>, f64)> {
     let (m, p) = a.shape();
     let mut ext = DMatrix::zeros(m + 1, p + 1);
     let mut rhs = DVector::zeros(m + 1);
@@ -325,10 +356,10 @@ pub fn chebyshev_ball(
             ext[(i, j)] = a[(i, j)] * scale;
         }
         ext[(i, p)] = if norm > 0.0 { 1.0 } else { 0.0 };
-        rhs[i] = b[i] * scale;
+        rhs[i] = b[i] * scale / size;
     }
     ext[(m, p)] = 1.0;
-    rhs[m] = radius_cap;
+    rhs[m] = radius_cap / size;
     let mut c = DVector::zeros(p + 1);
     c[p] = -1.0;
     match minimize(&c, &ext, &rhs, tol) {
@@ -337,7 +368,7 @@ pub fn chebyshev_ball(
             if radius < -tol {
                 None
             } else {
-                Some((x.rows(0, p).into_owned(), radius.max(0.0)))
+                Some((x.rows(0, p) * size, radius.max(0.0) * size))
             }
         }
         LpOutcome::Infeasible | LpOutcome::Unbounded => None,

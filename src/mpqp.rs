@@ -167,7 +167,7 @@ impl Mpqp {
         if q > 0 {
             let a = mpqp.data.theta_a.clone();
             let b = mpqp.data.theta_b.clone();
-            if lp::chebyshev_ball(&a, &b, 1.0, tol.lp_feasibility).is_none() {
+            if lp::chebyshev_ball_scaled(&a, &b, 1.0, tol.lp_feasibility).is_none() {
                 return Err(ProblemError::EmptyParameterSet {
                     detail: String::new(),
                 });
@@ -330,7 +330,7 @@ impl Mpqp {
         radius_cap: f64,
         tol: &Tolerances,
     ) -> Option<ParameterSetSummary> {
-        let (center, radius) = lp::chebyshev_ball(
+        let (center, radius) = lp::chebyshev_ball_scaled(
             &self.data.theta_a,
             &self.data.theta_b,
             radius_cap,
@@ -353,7 +353,7 @@ impl Mpqp {
         tol: &Tolerances,
     ) -> Option<ParameterSetSummary> {
         let (a, b) = self.lifted_feasible_set();
-        let (center, radius) = lp::chebyshev_ball(&a, &b, radius_cap, tol.lp_feasibility)?;
+        let (center, radius) = lp::chebyshev_ball_scaled(&a, &b, radius_cap, tol.lp_feasibility)?;
         let p = self.p();
         // The ball lives in (theta, z) space; its radius lower-bounds the
         // parameter-space radius and is zero exactly when the lifted set has no

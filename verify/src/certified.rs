@@ -153,7 +153,12 @@ impl BoundingBox {
             let mut e = DVector::zeros(p);
             e[j] = 1.0;
             for sign in [1.0, -1.0] {
-                let LpOutcome::Optimal(s) = lp::maximize(backend, &(&e * sign), a, b) else {
+                let objective = &e * sign;
+                let outcome = match lp::maximize(backend, &objective, a, b) {
+                    LpOutcome::Optimal(s) => LpOutcome::Optimal(s),
+                    _ => lp::maximize(lp::second_opinion(backend), &objective, a, b),
+                };
+                let LpOutcome::Optimal(s) = outcome else {
                     return None;
                 };
                 if sign > 0.0 {
@@ -166,6 +171,20 @@ impl BoundingBox {
         }
         let exact = exact::bounding_box(a, b, &duals);
         Some(BoundingBox { lo, hi, exact })
+    }
+
+    /// The verifier's band (`kkt`) at the boxes' scale: boxes from an
+    /// interior-point LP may fall short of the region by more than
+    /// round-off, and regions that touch at a facet must still meet.
+    fn band(&self, other: &BoundingBox, tol: &Tolerances) -> f64 {
+        let size = self
+            .lo
+            .iter()
+            .chain(self.hi.iter())
+            .chain(other.lo.iter())
+            .chain(other.hi.iter())
+            .fold(1.0_f64, |m, x| m.max(x.abs()));
+        tol.kkt * size
     }
 
     fn meets(&self, other: &BoundingBox, slack: f64) -> bool {
@@ -230,7 +249,7 @@ fn bounded(
             }
         }
     }
-    match lp::maximize(backend, q, inner.0, inner.1) {
+    let judge = |outcome: LpOutcome| match outcome {
         LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_bound(
             inner.0,
             inner.1,
@@ -244,6 +263,25 @@ fn bounded(
         LpOutcome::Infeasible => Ok(false),
         LpOutcome::Unbounded => Err(f64::INFINITY),
         LpOutcome::Failed(_) => Err(f64::NAN),
+    };
+    let first = judge(lp::maximize(backend, q, inner.0, inner.1));
+    if first == Ok(true) {
+        return first;
+    }
+    // Refuted, failed or only within tolerance: the second opinion.
+    match (
+        first,
+        judge(lp::maximize(
+            lp::second_opinion(backend),
+            q,
+            inner.0,
+            inner.1,
+        )),
+    ) {
+        (_, Ok(true)) => Ok(true),
+        (Ok(false), _) | (_, Ok(false)) => Ok(false),
+        (Ok(true), _) => Ok(true),
+        (Err(e), Err(_)) => Err(e),
     }
 }
 
@@ -281,37 +319,57 @@ fn derived_polytope(
 ) -> Result<RowsWithOrigins, String> {
     let law = &region.law;
     let p = qp.p();
-    let mut rows: Vec<(DVector<f64>, f64, RowOrigin)> = Vec::new();
+    let active = region.active_set.len();
+    if law.gain.shape() != (qp.n(), p)
+        || law.offset.len() != qp.n()
+        || law.dual_gain.shape() != (active, p)
+        || law.dual_offset.len() != active
+    {
+        return Err(format!(
+            "the law's shape (K {:?}, k {}, L {:?}, l {}) does not fit n = {}, p = {} and {active} active rows",
+            law.gain.shape(),
+            law.offset.len(),
+            law.dual_gain.shape(),
+            law.dual_offset.len(),
+            qp.n(),
+            p
+        ));
+    }
+    // Each row with the magnitude of the terms it was computed from: a row
+    // that is constant in the region (`g_i K = S_i`) comes out as float
+    // noise of that size, which must not be normalized into a direction
+    // (rows scaled by 1e6 would make it one).
+    let mut rows: Vec<(DVector<f64>, f64, RowOrigin, f64)> = Vec::new();
     for i in 0..qp.m() {
         match qp.row_kind(i) {
             RowKind::AlwaysTrue | RowKind::Equality => {}
             _ if region.active_set.contains(i) => {
                 let k = region.active_set.position(i).unwrap_or(0);
-                rows.push((
-                    -law.dual_gain.row(k).transpose(),
-                    law.dual_offset[k],
-                    RowOrigin::Dual(i),
-                ));
+                let a = -law.dual_gain.row(k).transpose();
+                let size = a.norm();
+                rows.push((a, law.dual_offset[k], RowOrigin::Dual(i), size));
             }
             _ => {
                 let gi = qp.g().row(i);
                 let a = (gi * &law.gain).transpose() - qp.s_theta().row(i).transpose();
-                rows.push((a, qp.w()[i] - (gi * &law.offset)[0], RowOrigin::Primal(i)));
+                let size = gi.norm() * law.gain.norm() + qp.s_theta().row(i).norm();
+                let b = qp.w()[i] - (gi * &law.offset)[0];
+                let b_size = qp.w()[i].abs() + gi.norm() * law.offset.norm();
+                rows.push((a, b, RowOrigin::Primal(i), size.max(b_size)));
             }
         }
     }
     for j in 0..qp.q() {
-        rows.push((
-            qp.theta_a().row(j).transpose(),
-            qp.theta_b()[j],
-            RowOrigin::ParamSet(j),
-        ));
+        let a = qp.theta_a().row(j).transpose();
+        let size = a.norm();
+        rows.push((a, qp.theta_b()[j], RowOrigin::ParamSet(j), size));
     }
     let mut kept: Vec<(DVector<f64>, f64, RowOrigin)> = Vec::new();
-    for (a, b, origin) in rows {
+    for (a, b, origin, size) in rows {
         let norm = a.norm();
-        if norm <= tol.linear_independence {
-            if tol.is_violated(b, Tolerances::row_scale(0.0, b)) {
+        let scale = size.max(1.0);
+        if norm <= tol.linear_independence * scale {
+            if tol.is_violated(b, Tolerances::row_scale(scale, b)) {
                 return Err(format!("a row 0 <= {b:.3e} of the critical region"));
             }
             continue;
@@ -597,9 +655,16 @@ fn check_geometry(
         .fold(f64::INFINITY, f64::min);
     let slack = tol.agreement * radius.abs() + band.min(1.0).max(tol.min_radius);
     let inner = (radius - slack).max(0.0);
+    let agrees = |s: &lp::LpSolution| (s.x[qp.p()] - radius).abs() <= slack;
     let found = match lp::chebyshev(backend, &poly.a, &poly.b, LP_CAP) {
-        LpOutcome::Optimal(s) => Some(s),
-        _ => None,
+        LpOutcome::Optimal(s) if agrees(&s) => Some(s),
+        first => match lp::chebyshev(lp::second_opinion(backend), &poly.a, &poly.b, LP_CAP) {
+            LpOutcome::Optimal(s) if agrees(&s) => Some(s),
+            second => match (first, second) {
+                (LpOutcome::Optimal(s), _) | (_, LpOutcome::Optimal(s)) => Some(s),
+                _ => None,
+            },
+        },
     };
     let best = found.as_ref().map_or(f64::NAN, |s| s.x[qp.p()]);
     let inside = center.len() == qp.p()
@@ -690,7 +755,7 @@ fn check_facets(
                                 && bx
                                     .as_ref()
                                     .zip(own)
-                                    .is_some_and(|(a, b)| a.meets(b, tol.min_radius))
+                                    .is_some_and(|(a, b)| a.meets(b, a.band(b, tol)))
                         })
                         .map(|(x, _)| (&x.polytope.a, &x.polytope.b))
                         .collect();
@@ -840,9 +905,16 @@ fn check_overlap(
         certs.claim(check::OVERLAP, proof);
         return;
     }
+    let thin = |s: &lp::LpSolution| !tol.is_full_dimensional(s.x[a.ncols()]);
     let solution = match lp::chebyshev(backend, &a, &b, LP_CAP) {
-        LpOutcome::Optimal(s) => Some(s),
-        _ => None,
+        LpOutcome::Optimal(s) if thin(&s) => Some(s),
+        first => match lp::chebyshev(lp::second_opinion(backend), &a, &b, LP_CAP) {
+            LpOutcome::Optimal(s) if thin(&s) => Some(s),
+            second => match (first, second) {
+                (LpOutcome::Optimal(s), _) | (_, LpOutcome::Optimal(s)) => Some(s),
+                _ => None,
+            },
+        },
     };
     // Infeasible Chebyshev LPs cannot happen (the radius is free); a
     // failed solve is no verdict.

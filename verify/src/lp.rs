@@ -91,7 +91,69 @@ pub enum LpOutcome {
 }
 
 /// Minimizes `c'x` subject to `A x <= b` with x free (module docs).
+///
+/// Every backend solves the LP with rows of unit norm and x in units of
+/// the set's size (the largest distance of a row's hyperplane from the
+/// origin, at least 1), so that the solvers' absolute tolerances mean the
+/// same on rows scaled by 1e6 or parameters of size 1e8 as on the unit
+/// problem; x, the value and the duals are mapped back (`y_i = y'_i /
+/// |a_i|`, so `A'y = -c` holds for the rows as given).
 pub fn minimize(
+    backend: Backend,
+    c: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> LpOutcome {
+    minimize_in_units(backend, c, a, b, set_size(a, b))
+}
+
+/// The largest distance of a row's hyperplane from the origin, at least 1.
+fn set_size(a: &DMatrix<f64>, b: &DVector<f64>) -> f64 {
+    (0..a.nrows())
+        .filter_map(|i| {
+            let n = a.row(i).norm();
+            (n > 0.0).then(|| b[i].abs() / n)
+        })
+        .filter(|x| x.is_finite())
+        .fold(1.0_f64, f64::max)
+}
+
+/// [`minimize`] with x in units of `size`.
+fn minimize_in_units(
+    backend: Backend,
+    c: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    size: f64,
+) -> LpOutcome {
+    let (m, d) = a.shape();
+    let norms: Vec<f64> = (0..m)
+        .map(|i| {
+            let n = a.row(i).norm();
+            if n > 0.0 && n.is_finite() {
+                n
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let unit_a = DMatrix::from_fn(m, d, |i, j| a[(i, j)] / norms[i]);
+    let unit_b = DVector::from_fn(m, |i, _| b[i] / (norms[i] * size));
+    match minimize_as_given(backend, c, &unit_a, &unit_b) {
+        LpOutcome::Optimal(s) => {
+            let x = s.x * size;
+            let duals = DVector::from_fn(m, |i, _| s.duals[i] / norms[i]);
+            LpOutcome::Optimal(LpSolution {
+                value: c.dot(&x),
+                x,
+                duals,
+            })
+        }
+        other => other,
+    }
+}
+
+fn minimize_as_given(
     backend: Backend,
     c: &DVector<f64>,
     a: &DMatrix<f64>,
@@ -189,6 +251,19 @@ pub fn maximize(
     }
 }
 
+/// The solver asked for a second opinion where `backend` fails or refutes
+/// a claim: the core's kernel for Clarabel and HiGHS, Clarabel for the
+/// kernel. A claim fails only when neither proves it, so one solver's
+/// numerical trouble (an interior-point solve on rows scaled by 1e6, say)
+/// is no false alarm; exact certificates keep a wrong "holds" from
+/// passing unnoticed (`--exact`).
+pub fn second_opinion(backend: Backend) -> Backend {
+    match backend {
+        Backend::Kernel => Backend::Clarabel,
+        Backend::Clarabel | Backend::Highs => Backend::Kernel,
+    }
+}
+
 /// The Chebyshev LP of `A x <= b`: variables (x, r), rows
 /// `a_i x + |a_i| r <= b_i` and `r <= cap`; maximizes r. The solution's x
 /// is (center, radius), its duals certify an upper bound on the radius
@@ -208,7 +283,14 @@ pub fn chebyshev(backend: Backend, a: &DMatrix<f64>, b: &DVector<f64>, cap: f64)
     rhs[m] = cap;
     let mut c = DVector::zeros(p + 1);
     c[p] = 1.0;
-    maximize(backend, &c, &ext, &rhs)
+    // The set's own size, not the cap's.
+    match minimize_in_units(backend, &(-c), &ext, &rhs, set_size(a, b)) {
+        LpOutcome::Optimal(mut s) => {
+            s.value = -s.value;
+            LpOutcome::Optimal(s)
+        }
+        other => other,
+    }
 }
 
 #[cfg(test)]
@@ -240,7 +322,8 @@ mod tests {
         let LpOutcome::Optimal(s) = chebyshev(Backend::default(), &a, &b, 1e6) else {
             panic!()
         };
-        assert!((s.x[2] - 1.0).abs() < 1e-9);
+        // Interior-point accuracy (Clarabel, the default backend).
+        assert!((s.x[2] - 1.0).abs() < 1e-7, "radius {}", s.x[2]);
         b[0] = -1.0;
         let q = DVector::from_vec(vec![1.0, 0.0]);
         assert_eq!(

@@ -44,7 +44,6 @@ fn linked(p: &Partition) -> (usize, usize, usize) {
 }
 
 #[test]
-#[ignore = "known false alarm: 2 of 165 regions of rand4x2-s4-N2 fail certified.chebyshev (degenerate regions, not yet analysed); issue 11"]
 fn clean_partitions_certify_clean_with_exact_counts() {
     for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
         let p = partition(name);
@@ -160,7 +159,7 @@ fn scaled(qp: &Mpqp, row_factor: f64, parameter_factor: f64) -> Mpqp {
 }
 
 #[test]
-#[ignore = "known false alarms: rows x1e6 fail certified.boundary on 2 of 14 facets (the lifted-set LP is not scaled); issue 11"]
+#[ignore = "known false alarms: with parameters x1e6 (a parameter set of size 1e-4 beside variables of size 1e2) certified.boundary fails on 3 facets, both LP backends agreeing; rows x1e6 and x1e-6 now certify clean"]
 fn scaled_problems_certify_clean() {
     let qp = load("traffic2d-N2.json").problem;
     for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {

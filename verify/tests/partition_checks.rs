@@ -196,7 +196,6 @@ mod certified_checks {
     use empc_verify::certified::check as cert;
 
     #[test]
-    #[ignore = "known false alarm after the certified/oracle merge: certified.facets reports 2 facets of traffic2d-P0-N3 uncovered; open in issue 11"]
     fn clean_partitions_certify_clean() {
         for name in [
             "traffic2d-N2.json",
@@ -217,7 +216,6 @@ mod certified_checks {
     }
 
     #[test]
-    #[ignore = "fails since the certified/oracle merge (certified checks of the clean baseline are not clean); open in issue 11"]
     fn each_corruption_fails_its_certified_check() {
         let clean = partition("traffic2d-N2.json");
         let (k, row, j) = linked(&clean);

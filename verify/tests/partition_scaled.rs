@@ -54,7 +54,7 @@ fn scaled_partitions(name: &str) -> Vec<(String, Partition)> {
 }
 
 #[test]
-#[ignore = "fails since the core LP kernel became the dual simplex: the feasible-set LP of one scaled copy reports an empty set; open in issue 11"]
+#[ignore = "the feasible set of the dblint-N5 copy (rows x1e-6, variables x1e-3, parameters x1e-6) is now found, but partition.coverage never runs on it: the sampler's box and ray LPs work in the unscaled lifted space"]
 fn correct_partitions_of_scaled_problems_pass_every_sampled_check() {
     for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
         for (label, p) in scaled_partitions(name) {
