@@ -42,7 +42,12 @@ pub fn html(
         (None, None) => None,
         (Some((i, j)), Some(at)) => Some(View {
             axes: [i, j],
-            at: Some(arrays::vector("at", at, Dim::Is(p))?.iter().copied().collect()),
+            at: Some(
+                arrays::vector("at", at, Dim::Is(p))?
+                    .iter()
+                    .copied()
+                    .collect(),
+            ),
         }),
         _ => return Err(PyValueError::new_err("slice, at: pass both or neither")),
     };
