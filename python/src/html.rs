@@ -6,7 +6,7 @@
 //! IPython `HTML` display.
 
 use empc::Tolerances;
-use empc_plot::html::{self, PageError, PageOptions, View, MAX_NS};
+use empc_plot::html::{self as page, PageError, PageOptions, View, MAX_NS};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -65,7 +65,7 @@ pub fn html(
     };
     let inner = partition.inner.clone();
     let page = py
-        .detach(|| html::build_page(&inner, traces, &options).map(|data| html::render(&data)))
+        .detach(|| page::build_page(&inner, traces, &options).map(|data| page::render(&data)))
         .map_err(page_error)?;
     Ok(page)
 }
