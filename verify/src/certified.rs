@@ -905,6 +905,20 @@ fn check_overlap(
         certs.claim(check::OVERLAP, proof);
         return;
     }
+    // A row of one region with the other's whole box beyond it: the
+    // interiors are disjoint, proven by the exact box without LP.
+    let by_box = boxes[i]
+        .as_ref()
+        .zip(boxes[j].as_ref())
+        .and_then(|(bi, bj)| {
+            box_beyond_a_row(&regions[i].polytope.a, &regions[i].polytope.b, bj)
+                .or_else(|| box_beyond_a_row(&regions[j].polytope.a, &regions[j].polytope.b, bi))
+        });
+    if by_box == Some(true) {
+        report.pass(check::OVERLAP);
+        certs.claim(check::OVERLAP, true);
+        return;
+    }
     let thin = |s: &lp::LpSolution| !tol.is_full_dimensional(s.x[a.ncols()]);
     let solution = match lp::chebyshev(backend, &a, &b, LP_CAP) {
         LpOutcome::Optimal(s) if thin(&s) => Some(s),
@@ -936,6 +950,23 @@ fn check_overlap(
             .is_some_and(|u| exact::at_most(&u, tol.min_radius));
         certs.claim(check::OVERLAP, exact);
     }
+}
+
+/// `Some(true)` when a row `a_r x <= b_r` has the whole exact box on its
+/// far side (`min a_r x >= b_r` over the box, in exact arithmetic), so the
+/// region of the rows and the one in the box share no interior point.
+fn box_beyond_a_row(a: &DMatrix<f64>, b: &DVector<f64>, bx: &BoundingBox) -> Option<bool> {
+    // Only an exact proof settles the pair here; a float-only one (a box
+    // touching the row) goes to the LP, whose multipliers may prove it.
+    (0..a.nrows()).find_map(|r| {
+        let away = -a.row(r).transpose();
+        let proven = bx.support(&away) <= -b[r]
+            && bx.exact.as_ref().is_some_and(|eb| {
+                exact::dyadics(away.iter().copied())
+                    .is_some_and(|q| exact::at_most(&eb.support_of(&q).into(), -b[r]))
+            });
+        proven.then_some(true)
+    })
 }
 
 /// Most candidate pairs are neighbours: a row of the first region and a row
