@@ -383,7 +383,7 @@ fn cross(
     // piece the collector would merge into it) is no neighbour: the facet is
     // then crossed by the QP below.
     if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
-        if !is_self(view, &found, region.id, tol) {
+        if !is_self(view, &found, region.id, tol) && lies_beyond(view, &found, region, facet) {
             work.facet_to_facet += 1;
             return (found, work);
         }
@@ -407,7 +407,9 @@ fn cross(
         };
         for candidate in candidates_from_solution(qp, &sol, tol) {
             if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
-                if is_self(view, &found, region.id, tol) {
+                if is_self(view, &found, region.id, tol)
+                    || !lies_beyond(view, &found, region, facet)
+                {
                     continue;
                 }
                 if finding_touches(view, &found, &facet.point, tol) {
@@ -442,6 +444,21 @@ fn is_self(view: &Collector, found: &Crossing, id: usize, tol: &Tolerances) -> b
         }
         _ => false,
     }
+}
+
+/// True when the finding's Chebyshev center lies beyond the facet's
+/// hyperplane. Within the activity tolerance of a facet, the QP (and the
+/// facet-to-facet proposal) can name a region that touches the facet from
+/// this region's own side, lying beside it along the hyperplane; a link to
+/// it would name the wrong side.
+fn lies_beyond(view: &Collector, found: &Crossing, region: &CriticalRegion, facet: &Facet) -> bool {
+    let center = match found {
+        Crossing::Known(id) => &view.built[*id].region.chebyshev_center,
+        Crossing::New(b) => &b.region.chebyshev_center,
+        _ => return true,
+    };
+    let row = region.polytope.a.row(facet.row);
+    (row * center)[0] > region.polytope.b[facet.row]
 }
 
 /// QP probes per facet, as multiples of the facet step.
