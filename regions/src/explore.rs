@@ -383,7 +383,7 @@ fn cross(
     // piece the collector would merge into it) is no neighbour: the facet is
     // then crossed by the QP below.
     if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
-        if !is_self(view, &found, region.id, tol) && lies_beyond(view, &found, region, facet) {
+        if !is_self(view, &found, region.id, tol) && reaches(view, &found, region, facet, &probe) {
             work.facet_to_facet += 1;
             return (found, work);
         }
@@ -408,7 +408,7 @@ fn cross(
         for candidate in candidates_from_solution(qp, &sol, tol) {
             if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
                 if is_self(view, &found, region.id, tol)
-                    || !lies_beyond(view, &found, region, facet)
+                    || !reaches(view, &found, region, facet, &probe)
                 {
                     continue;
                 }
@@ -446,19 +446,28 @@ fn is_self(view: &Collector, found: &Crossing, id: usize, tol: &Tolerances) -> b
     }
 }
 
-/// True when the finding's Chebyshev center lies beyond the facet's
-/// hyperplane. Within the activity tolerance of a facet, the QP (and the
-/// facet-to-facet proposal) can name a region that touches the facet from
-/// this region's own side, lying beside it along the hyperplane; a link to
-/// it would name the wrong side.
-fn lies_beyond(view: &Collector, found: &Crossing, region: &CriticalRegion, facet: &Facet) -> bool {
-    let center = match found {
-        Crossing::Known(id) => &view.built[*id].region.chebyshev_center,
-        Crossing::New(b) => &b.region.chebyshev_center,
+/// True when the finding reaches the probe beyond the facet: its interior
+/// distance at the probe is above minus half the probe's distance from the
+/// facet's hyperplane. Within the activity tolerance of a degenerate facet
+/// the QP (and the facet-to-facet proposal) can name a region beside this
+/// one on its own side, ending at the hyperplane: its distance at the probe
+/// is minus the whole step, while a region across holds the probe (up to
+/// round-off). A link to the former would name the wrong side.
+fn reaches(
+    view: &Collector,
+    found: &Crossing,
+    region: &CriticalRegion,
+    facet: &Facet,
+    probe: &DVector<f64>,
+) -> bool {
+    let polytope = match found {
+        Crossing::Known(id) => &view.built[*id].region.polytope,
+        Crossing::New(b) => &b.region.polytope,
         _ => return true,
     };
     let row = region.polytope.a.row(facet.row);
-    (row * center)[0] > region.polytope.b[facet.row]
+    let beyond = ((row * probe)[0] - region.polytope.b[facet.row]) / row.norm();
+    polytope.interior_distance(probe) > -0.5 * beyond
 }
 
 /// QP probes per facet, as multiples of the facet step.
