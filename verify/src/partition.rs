@@ -573,6 +573,19 @@ fn shared_piece(
 ) -> Option<DVector<f64>> {
     let (pa, pb) = (&region.polytope.a, &region.polytope.b);
     let (qa, qb) = (&other.polytope.a, &other.polytope.b);
+    if pa.ncols() >= 2 && pa.row(row).norm() > 0.0 {
+        // In the facet's own coordinates (see `facet_plane`).
+        return crate::facet_plane::shared_piece(
+            (pa, pb),
+            row,
+            (qa, qb),
+            options.radius_cap,
+            band,
+            tol,
+            min_radius,
+        );
+    }
+    // One parameter: the facet is a point, the stacked LP is exact enough.
     let rows = pa.nrows() + qa.nrows();
     let a = DMatrix::from_fn(rows, pa.ncols(), |i, c| {
         if i < pa.nrows() {
@@ -588,18 +601,6 @@ fn shared_piece(
             qb[i - pb.len()]
         }
     });
-    if pa.ncols() >= 2 && pa.row(row).norm() > 0.0 {
-        // In the facet's own coordinates (see `facet_plane`).
-        return crate::facet_plane::shared_piece(
-            (pa, pb),
-            row,
-            (qa, qb),
-            options.radius_cap,
-            band,
-            tol,
-            min_radius,
-        );
-    }
     facet_point(&a, &b, row, options.radius_cap, tol)
         .filter(|(_, r)| *r > min_radius)
         .map(|(x, _)| x)
