@@ -254,7 +254,7 @@ impl Bound {
     }
 }
 
-/// The next float above a finite `f` (`f64::next_up`, above this crate's MSRV).
+/// The next float above a finite `f` (`f64::next_up`, 1.86, is above this crate's MSRV).
 fn next_up(f: f64) -> f64 {
     if f == 0.0 {
         return f64::from_bits(1);
