@@ -306,16 +306,7 @@ fn draw_scene<DB: DrawingBackend>(
     //    around the labels.
     let texts: Vec<String> = scene.cells.iter().map(|c| c.label.clone()).collect();
     let measure_fn = |t: &str, s: f64| measure(t, s);
-    let segments: Vec<[Point; 2]> = scene
-        .paths
-        .iter()
-        .flat_map(|p| {
-            p.points
-                .windows(2)
-                .map(|w| [frame.map(w[0]), frame.map(w[1])])
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let segments = super::paths::path_segments(scene, &frame);
     let placed = labels::place_region_labels_avoiding(
         &cells_px,
         &texts,
@@ -348,7 +339,16 @@ fn draw_scene<DB: DrawingBackend>(
         }
     }
     let names = path_names(scene);
-    super::paths::draw_paths(root, scene, &frame, &m, &names, &mut obstacles, tags)?;
+    super::paths::draw_paths(
+        root,
+        scene,
+        &frame,
+        &m,
+        &names,
+        &segments,
+        &mut obstacles,
+        tags,
+    )?;
     // Regions too small for their label get it outside, on a leader line,
     // after the paths so that the callouts avoid the path annotations too.
     let unlabeled = draw_callouts(root, scene, &cells_px, &small, &m, &frame, &mut obstacles)?;

@@ -27,6 +27,7 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
     frame: &Frame,
     m: &Metrics,
     names: &[String],
+    segments: &[[Point; 2]],
     obstacles: &mut Vec<Rect>,
     tags: &mut SvgTags,
 ) -> DrawResult {
@@ -149,17 +150,6 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
     // Point labels already written: a chain of paths names each joint once
     // (the end of one cycle's path is the start of the next).
     let mut written: Vec<(Point, String)> = Vec::new();
-    // Every path's segments, which annotations keep off where they can.
-    let segments: Vec<[Point; 2]> = scene
-        .paths
-        .iter()
-        .flat_map(|p| {
-            p.points
-                .windows(2)
-                .map(|w| [frame.map(w[0]), frame.map(w[1])])
-                .collect::<Vec<_>>()
-        })
-        .collect();
     let gaps = [m.px(9.0), m.px(26.0), m.px(46.0), m.px(70.0)];
     for path in &scene.paths {
         let color = color_of(&path.name);
@@ -195,7 +185,7 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
                 (w + 2.0 * pad, h + 2.0 * pad),
                 &gaps,
                 obstacles,
-                &segments,
+                segments,
                 frame.px,
             );
             obstacles.push(rect);
@@ -226,6 +216,21 @@ pub(super) fn draw_paths<DB: DrawingBackend>(
 
 /// A filled triangle at the end of a polyline pointing along its last
 /// segment, or None for a path without length.
+/// Every path's segments in pixels, which labels and annotations keep off
+/// where they can.
+pub(super) fn path_segments(scene: &PartitionScene, frame: &Frame) -> Vec<[Point; 2]> {
+    scene
+        .paths
+        .iter()
+        .flat_map(|p| {
+            p.points
+                .windows(2)
+                .map(|w| [frame.map(w[0]), frame.map(w[1])])
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
 fn arrow_head(pts: &[Point], size: f64) -> Option<Vec<Point>> {
     let end = *pts.last()?;
     let from = pts

@@ -58,7 +58,7 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use crate::exact::{self, ExactBox};
-use crate::lp::{self, Backend, LpOutcome};
+use crate::lp::{self, stack, Backend, LpOutcome};
 
 use crate::error::VerifyError;
 use crate::facet_plane::{Plane, Rule};
@@ -198,20 +198,6 @@ impl BoundingBox {
             .map(|j| (q[j] * self.hi[j]).max(q[j] * self.lo[j]))
             .sum()
     }
-}
-
-fn stack(parts: &[(&DMatrix<f64>, &DVector<f64>)]) -> (DMatrix<f64>, DVector<f64>) {
-    let rows: usize = parts.iter().map(|(a, _)| a.nrows()).sum();
-    let cols = parts[0].0.ncols();
-    let mut a = DMatrix::zeros(rows, cols);
-    let mut b = DVector::zeros(rows);
-    let mut at = 0;
-    for (pa, pb) in parts {
-        a.view_mut((at, 0), (pa.nrows(), cols)).copy_from(pa);
-        b.rows_mut(at, pa.nrows()).copy_from(pb);
-        at += pa.nrows();
-    }
-    (a, b)
 }
 
 /// The claim `max { q'x : x in inner } <= beta`, decided in floats and, when

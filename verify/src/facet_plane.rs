@@ -134,21 +134,7 @@ pub fn shared_piece(
     let (fa, fb) = plane.restrict(a, b, Some(row), Rule::Face, band, tol)?;
     let (oa, ob) = plane.restrict(qa, qb, None, Rule::Across, band, tol)?;
     let dim = fa.ncols();
-    let m = fa.nrows() + oa.nrows();
-    let sa = DMatrix::from_fn(m, dim, |i, c| {
-        if i < fa.nrows() {
-            fa[(i, c)]
-        } else {
-            oa[(i - fa.nrows(), c)]
-        }
-    });
-    let sb = DVector::from_fn(m, |i, _| {
-        if i < fb.len() {
-            fb[i]
-        } else {
-            ob[i - fb.len()]
-        }
-    });
+    let (sa, sb) = lp::stack(&[(&fa, &fb), (&oa, &ob)]);
     match lp::chebyshev(Backend::Kernel, &sa, &sb, radius_cap) {
         LpOutcome::Optimal(s) if s.x[dim] > min_radius => {
             Some(plane.point(&s.x.rows(0, dim).into_owned()))

@@ -251,6 +251,21 @@ pub fn maximize(
     }
 }
 
+/// The rows of several polytopes `A_k x <= b_k` as one `A x <= b`.
+pub fn stack(parts: &[(&DMatrix<f64>, &DVector<f64>)]) -> (DMatrix<f64>, DVector<f64>) {
+    let rows: usize = parts.iter().map(|(a, _)| a.nrows()).sum();
+    let cols = parts[0].0.ncols();
+    let mut a = DMatrix::zeros(rows, cols);
+    let mut b = DVector::zeros(rows);
+    let mut at = 0;
+    for (pa, pb) in parts {
+        a.view_mut((at, 0), (pa.nrows(), cols)).copy_from(pa);
+        b.rows_mut(at, pa.nrows()).copy_from(pb);
+        at += pa.nrows();
+    }
+    (a, b)
+}
+
 /// The solver asked for a second opinion where `backend` fails or refutes
 /// a claim: the core's kernel for Clarabel and HiGHS, Clarabel for the
 /// kernel. A claim fails only when neither proves it, so one solver's

@@ -586,21 +586,7 @@ fn shared_piece(
         );
     }
     // One parameter: the facet is a point, the stacked LP is exact enough.
-    let rows = pa.nrows() + qa.nrows();
-    let a = DMatrix::from_fn(rows, pa.ncols(), |i, c| {
-        if i < pa.nrows() {
-            pa[(i, c)]
-        } else {
-            qa[(i - pa.nrows(), c)]
-        }
-    });
-    let b = DVector::from_fn(rows, |i, _| {
-        if i < pb.len() {
-            pb[i]
-        } else {
-            qb[i - pb.len()]
-        }
-    });
+    let (a, b) = crate::lp::stack(&[(pa, pb), (qa, qb)]);
     facet_point(&a, &b, row, options.radius_cap, tol)
         .filter(|(_, r)| *r > min_radius)
         .map(|(x, _)| x)
