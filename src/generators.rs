@@ -178,6 +178,50 @@ pub fn random_mpqp(size: RandomMpqpSize) -> Result<(Mpqp, RandomMpqpDraw), Probl
     ))
 }
 
+/// The raw data of a problem with a large dense H, for validation benchmarks
+/// (`empc bench validate`): `H = R'R / n + I` with `R` standard normal (a
+/// Marchenko-Pastur spectrum in [1, 5], so cond(H) is about 5 at any n), `f`
+/// and `F` standard normal, `rows` standard normal rows of `G` and `S` with
+/// `w = 1`, `Theta = [-1, 1]^p`. Not validated: the benchmark times that.
+pub fn random_dense_data(size: RandomMpqpSize) -> MpqpData {
+    let RandomMpqpSize {
+        variables: n,
+        rows: m,
+        parameters: p,
+        seed,
+    } = size;
+    let mut rng = stream(seed);
+    let mut normal = move || {
+        // Box-Muller: two uniforms, one normal (the second is not kept).
+        let (u, v): (f64, f64) = (rng.random(), rng.random());
+        (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let r = DMatrix::from_fn(n, n, |_, _| normal());
+    let mut h = r.transpose() * &r / n.max(1) as f64 + DMatrix::identity(n, n);
+    // Exactly symmetric: the product's two triangles differ by round-off.
+    for i in 0..n {
+        for j in 0..i {
+            h[(i, j)] = h[(j, i)];
+        }
+    }
+    let mut theta_a = DMatrix::zeros(2 * p, p);
+    for j in 0..p {
+        theta_a[(j, j)] = 1.0;
+        theta_a[(p + j, j)] = -1.0;
+    }
+    MpqpData {
+        h,
+        f: DVector::from_fn(n, |_, _| normal()),
+        f_theta: DMatrix::from_fn(n, p, |_, _| normal()),
+        g: DMatrix::from_fn(m, n, |_, _| normal()),
+        w: DVector::from_element(m, 1.0),
+        s_theta: DMatrix::from_fn(m, p, |_, _| normal()),
+        equalities: Vec::new(),
+        theta_a,
+        theta_b: DVector::from_element(2 * p, 1.0),
+    }
+}
+
 /// Sizes and seed of a random stable MPC problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RandomMpcSize {

@@ -11,6 +11,8 @@
 //! zero are classified (see [`RowKind`]) instead of being dropped, so that
 //! every index the toolkit reports is a row of the problem the user wrote.
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -66,6 +68,9 @@ pub struct Mpqp {
     row_kinds: Vec<RowKind>,
     /// Row norms of G, reused by every feasibility test.
     row_norms: Vec<f64>,
+    /// H = L L', the lower factor L found by validation (shared by clones:
+    /// at n = 3000 it is 72 MB and 0.6 s of work).
+    h_factor: Arc<DMatrix<f64>>,
 }
 
 /// How an mpQP's parameter set looks, for `empc info`.
@@ -122,7 +127,7 @@ impl Mpqp {
         check_finite_matrix("theta_A", &data.theta_a)?;
         check_finite_vector("theta_b", &data.theta_b)?;
         check_symmetric(&data.h, tol)?;
-        check_positive_definite(&data.h, tol)?;
+        let h_factor = Arc::new(cholesky_lower(&data.h, tol)?);
 
         let mut is_equality = vec![false; m];
         for &e in &data.equalities {
@@ -163,6 +168,7 @@ impl Mpqp {
             data,
             row_kinds,
             row_norms,
+            h_factor,
         };
         if q > 0 {
             let a = mpqp.data.theta_a.clone();
@@ -405,10 +411,8 @@ impl Mpqp {
 
     /// The 2-norm condition number of H (ratio of extreme eigenvalues).
     pub fn condition_number(&self) -> f64 {
-        let eig = self.data.h.clone().symmetric_eigen();
-        let max = eig.eigenvalues.max();
-        let min = eig.eigenvalues.min();
-        max / min
+        let eig = self.data.h.clone().symmetric_eigenvalues();
+        eig.max() / eig.min()
     }
 }
 
@@ -492,13 +496,13 @@ fn check_symmetric(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemErro
 
 /// H is positive definite when its Cholesky factorization succeeds with
 /// pivots above `definiteness * max(1, max |H_ij|)`.
-fn check_positive_definite(h: &DMatrix<f64>, tol: &Tolerances) -> Result<(), ProblemError> {
-    cholesky_lower(h, tol).map(|_| ())
-}
-
 /// Columns per block of [`cholesky_lower`]: the trailing update then runs
 /// as matrix products (nalgebra hands large ones to a cache-blocked kernel).
-const CHOLESKY_BLOCK: usize = 64;
+const CHOLESKY_BLOCK: usize = 128;
+/// Columns of the trailing matrix updated by one product: wider products
+/// run faster, but each computes a triangle above the diagonal for nothing
+/// (measured at n = 3000: 128 / 512 factors in 0.59 s, 64 / 64 in 0.74 s).
+const CHOLESKY_UPDATE_WIDTH: usize = 512;
 
 /// The lower Cholesky factor L of H = L L', right-looking and blocked, or
 /// the first pivot (Schur complement entry) at or below the threshold. About
@@ -514,21 +518,26 @@ fn cholesky_lower(h: &DMatrix<f64>, tol: &Tolerances) -> Result<DMatrix<f64>, Pr
         // 1. The diagonal block, column by column (left-looking inside it),
         //    and the panel below it: L21 = A21 L11^-T, column by column.
         for j in k..end {
+            // Column c < j lies before column j in the column-major storage:
+            // split there so that the update is a slice axpy (vectorised).
+            let (before, after) = a.as_mut_slice().split_at_mut(j * n);
+            let col_j = &mut after[j..n];
             for c in k..j {
-                let l_jc = a[(j, c)];
+                let col_c = &before[c * n + j..(c + 1) * n];
+                let l_jc = col_c[0];
                 if l_jc != 0.0 {
-                    for i in j..n {
-                        a[(i, j)] -= a[(i, c)] * l_jc;
+                    for (x, y) in col_j.iter_mut().zip(col_c) {
+                        *x -= y * l_jc;
                     }
                 }
             }
-            let d = a[(j, j)];
+            let d = col_j[0];
             if d.is_nan() || d <= threshold {
                 return Err(ProblemError::NotPositiveDefinite { pivot: j, value: d });
             }
             let d = d.sqrt();
-            for i in j..n {
-                a[(i, j)] /= d;
+            for x in col_j.iter_mut() {
+                *x /= d;
             }
         }
         // 2. The trailing lower triangle: A22 -= L21 L21', one block column
@@ -537,7 +546,7 @@ fn cholesky_lower(h: &DMatrix<f64>, tol: &Tolerances) -> Result<DMatrix<f64>, Pr
             let l21 = a.view((end, k), (n - end, b)).clone_owned();
             let mut jb = end;
             while jb < n {
-                let width = CHOLESKY_BLOCK.min(n - jb);
+                let width = CHOLESKY_UPDATE_WIDTH.min(n - jb);
                 let top = l21.rows(jb - end, width).transpose();
                 let lower = l21.rows(jb - end, n - jb);
                 a.view_mut((jb, jb), (n - jb, width))
@@ -558,48 +567,85 @@ fn cholesky_lower(h: &DMatrix<f64>, tol: &Tolerances) -> Result<DMatrix<f64>, Pr
 /// Up to this size `condition_number_estimate` is the exact ratio of the
 /// extreme eigenvalues (a symmetric eigensolver is cheap there).
 const EXACT_CONDITION_UP_TO: usize = 200;
-/// Power and inverse iterations of the estimate.
-const CONDITION_ITERATIONS: usize = 60;
+/// Largest Lanczos steps of the estimate (each one product with H or one
+/// pair of triangular solves); it usually stops far earlier.
+const LANCZOS_STEPS: usize = 60;
+/// The estimate stops once its largest Ritz value changes by less than this,
+/// relative: four digits are more than a condition number is read for, and
+/// each step streams the whole matrix (memory-bound at large n).
+const LANCZOS_AGREEMENT: f64 = 1e-4;
 
 impl Mpqp {
     /// The 2-norm condition number of H: exact for small H, else estimated
-    /// by power iteration for the largest eigenvalue and inverse iteration
+    /// by the Lanczos method, on H for its largest eigenvalue and on H^-1
     /// (two triangular solves with the Cholesky factor per step) for the
-    /// smallest, O(n^2) per iteration after one O(n^3/3) factorization.
-    /// The estimate is a lower bound of the true value and usually within a
-    /// few percent of it. Returns `(value, exact)`.
-    pub fn condition_number_estimate(&self, tol: &Tolerances) -> (f64, bool) {
+    /// smallest: O(n^2) per step after one O(n^3/3) factorization. Ritz
+    /// values lie inside the spectrum, so the estimate is a lower bound of
+    /// the true value; the extreme ones converge in a few dozen steps.
+    /// Returns `(value, exact)`.
+    pub fn condition_number_estimate(&self) -> (f64, bool) {
         let h = &self.data.h;
         let n = h.nrows();
         if n <= EXACT_CONDITION_UP_TO {
             return (self.condition_number(), true);
         }
-        let Ok(l) = cholesky_lower(h, tol) else {
-            return (f64::INFINITY, false);
-        };
-        // A start vector with a component along every eigenvector, almost surely.
-        let start = DVector::from_fn(n, |i, _| 1.0 + ((i * 7919) % 101) as f64 / 101.0);
-        let mut x = start.normalize();
-        let mut largest = 0.0;
-        for _ in 0..CONDITION_ITERATIONS {
-            let y = h * &x;
-            largest = x.dot(&y);
-            x = y.normalize();
+        let l = &self.h_factor;
+        let largest = largest_ritz_value(n, |x| Some(h * x));
+        let inverse_largest = largest_ritz_value(n, |x| {
+            let y = l.solve_lower_triangular(x)?;
+            l.tr_solve_lower_triangular(&y)
+        });
+        match (largest, inverse_largest) {
+            (Some(a), Some(b)) => (a * b, false),
+            _ => (f64::INFINITY, false),
         }
-        let mut x = start.normalize();
-        let mut inverse_largest = 0.0;
-        for _ in 0..CONDITION_ITERATIONS {
-            let Some(y) = l.solve_lower_triangular(&x) else {
-                return (f64::INFINITY, false);
-            };
-            let Some(y) = l.tr_solve_lower_triangular(&y) else {
-                return (f64::INFINITY, false);
-            };
-            inverse_largest = x.dot(&y);
-            x = y.normalize();
-        }
-        (largest * inverse_largest, false)
     }
+}
+
+/// The largest Ritz value of a symmetric positive definite operator of size
+/// n (Lanczos with full reorthogonalisation), or `None` if `apply` fails or
+/// gives a non-finite vector.
+fn largest_ritz_value(
+    n: usize,
+    mut apply: impl FnMut(&DVector<f64>) -> Option<DVector<f64>>,
+) -> Option<f64> {
+    // A start vector with a component along every eigenvector, almost surely.
+    let start = DVector::from_fn(n, |i, _| 1.0 + ((i * 7919) % 101) as f64 / 101.0);
+    let mut basis: Vec<DVector<f64>> = vec![start.normalize()];
+    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+    let mut ritz = 0.0_f64;
+    for step in 0..LANCZOS_STEPS.min(n) {
+        let q = &basis[step];
+        let mut w = apply(q)?;
+        if !w.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        alpha.push(q.dot(&w));
+        // Full reorthogonalisation (twice is enough, Kahan): the Krylov
+        // basis of a few dozen vectors stays orthonormal to round-off.
+        for _ in 0..2 {
+            for v in &basis {
+                let c = v.dot(&w);
+                w.axpy(-c, v, 1.0);
+            }
+        }
+        let k = alpha.len();
+        let t = DMatrix::from_fn(k, k, |i, j| match i.abs_diff(j) {
+            0 => alpha[i],
+            1 => beta[i.min(j)],
+            _ => 0.0,
+        });
+        let previous = ritz;
+        ritz = t.symmetric_eigenvalues().max();
+        let norm = w.norm();
+        if norm <= f64::EPSILON * ritz.abs() || (ritz - previous).abs() <= LANCZOS_AGREEMENT * ritz
+        {
+            break;
+        }
+        beta.push(norm);
+        basis.push(w / norm);
+    }
+    Some(ritz)
 }
 
 #[cfg(test)]
@@ -726,11 +772,46 @@ pub(crate) mod tests {
         d.w = DVector::zeros(0);
         d.s_theta = DMatrix::zeros(0, 1);
         let qp = Mpqp::new(d, &tol).unwrap();
-        let (estimate, exact) = qp.condition_number_estimate(&tol);
+        let (estimate, exact) = qp.condition_number_estimate();
         assert!(!exact);
         assert!(
             estimate <= 800.0 * (1.0 + 1e-9) && estimate > 700.0,
             "{estimate}"
+        );
+    }
+
+    #[test]
+    fn condition_estimate_finds_a_badly_conditioned_h() {
+        // A rotated H with eigenvalues 1 .. 1e9 (geometric): the estimate
+        // must stay a lower bound and come close, since the explorer rejects
+        // cond(H) > 1e10 on it.
+        let tol = Tolerances::default();
+        let n = EXACT_CONDITION_UP_TO + 40;
+        let q = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) % 97) as f64 - 48.0)
+            .qr()
+            .q();
+        let d = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1e9_f64.powf(i as f64 / (n - 1) as f64)
+            } else {
+                0.0
+            }
+        });
+        let h = &q * d * q.transpose();
+        let mut data = small();
+        data.h = (&h + h.transpose()) * 0.5;
+        data.f = DVector::zeros(n);
+        data.f_theta = DMatrix::zeros(n, 1);
+        data.g = DMatrix::zeros(0, n);
+        data.w = DVector::zeros(0);
+        data.s_theta = DMatrix::zeros(0, 1);
+        let qp = Mpqp::new(data, &tol).unwrap();
+        let (estimate, exact) = qp.condition_number_estimate();
+        assert!(!exact);
+        let truth = qp.condition_number();
+        assert!(
+            estimate <= truth * (1.0 + 1e-6) && estimate >= 0.9 * truth,
+            "estimate {estimate:e}, exact {truth:e}"
         );
     }
 

@@ -547,18 +547,20 @@ fn kind(v: &Value) -> &'static str {
     }
 }
 
-fn number(v: &Value, field: &str) -> Result<f64, ProblemError> {
+/// Reads one number; `field` names it, and is only called for an error (a
+/// 3000 x 3000 H has nine million entries to name).
+fn number(v: &Value, field: impl FnOnce() -> String) -> Result<f64, ProblemError> {
     match v {
         Value::Number(x) => x
             .as_f64()
-            .ok_or_else(|| ProblemError::invalid(field, format!("{x} is not a double"))),
+            .ok_or_else(|| ProblemError::invalid(field(), format!("{x} is not a double"))),
         Value::String(s) if s == &NAN_TOKEN[1..NAN_TOKEN.len() - 1] => Ok(f64::NAN),
         Value::String(s) if s == &INF_TOKEN[1..INF_TOKEN.len() - 1] => Ok(f64::INFINITY),
         Value::String(s) if s == &NEG_INF_TOKEN[1..NEG_INF_TOKEN.len() - 1] => {
             Ok(f64::NEG_INFINITY)
         }
         other => Err(ProblemError::invalid(
-            field,
+            field(),
             format!("expected a number, found {}", kind(other)),
         )),
     }
@@ -568,7 +570,7 @@ fn numbers(v: &Value, field: &str) -> Result<Vec<f64>, ProblemError> {
     rows_of(v, field)?
         .iter()
         .enumerate()
-        .map(|(i, x)| number(x, &format!("{field}[{i}]")))
+        .map(|(i, x)| number(x, || format!("{field}[{i}]")))
         .collect()
 }
 

@@ -22,6 +22,7 @@ use empc_regions::Partition;
 use serde_json::Value;
 
 use crate::output::{bad_input, CliError};
+use crate::progress::Progress;
 
 /// An error with a hint line: `error: {message}` then `hint: {hint}`.
 #[derive(Debug)]
@@ -76,12 +77,29 @@ impl FileKind {
     }
 }
 
+/// Problem files above this size get a progress line while they are read.
+const PROGRESS_FROM_BYTES: usize = 8_000_000;
+
 /// Reads a problem or sequence file: one-style errors with hints, and the
 /// unknown-key warnings printed on stderr.
 pub fn read_problem(path: &Path, tol: &Tolerances) -> Result<MpqpFile, CliError> {
     let text = read_text(path)?;
-    let file = MpqpFile::from_json_str(&text, tol)
-        .map_err(|e| file_error(path, &text, FileKind::Problem, &e.to_string()))?;
+    // Parsing and validating a large problem takes seconds (a 3000 x 3000 H
+    // is 200 MB of JSON and a Cholesky factorization): say so.
+    let progress = (text.len() > PROGRESS_FROM_BYTES).then(|| {
+        let progress = Progress::new("read", None);
+        progress.message(format!(
+            "parsing and validating {} ({} MB)",
+            path.display(),
+            text.len() / 1_000_000
+        ));
+        progress
+    });
+    let file = MpqpFile::from_json_str(&text, tol);
+    if let Some(progress) = progress {
+        progress.finish();
+    }
+    let file = file.map_err(|e| file_error(path, &text, FileKind::Problem, &e.to_string()))?;
     warn_unknown(path, &file.warnings);
     Ok(file)
 }

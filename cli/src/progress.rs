@@ -4,6 +4,8 @@
 //! a pipe or a CI log one plain line every few seconds, nothing at all for
 //! jobs that end within the first interval. Stdout stays the command's
 //! result. The handle is `Clone + Send + Sync`, so rayon workers can report.
+//! In the plain mode a heartbeat thread writes the line even while the job
+//! is inside one long call that reports nothing (an LP, a factorization).
 //!
 //! ```ignore
 //! let progress = Progress::new("verify", Some(traces.len() as u64));
@@ -13,7 +15,8 @@
 //! ```
 
 use std::io::{IsTerminal, Write};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, Weak};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -33,6 +36,7 @@ struct Inner {
     started: Instant,
     bar: Option<ProgressBar>,
     plain: Mutex<Plain>,
+    finished: AtomicBool,
 }
 
 /// The state of the plain-line mode.
@@ -94,21 +98,25 @@ impl Progress {
         sink: Option<Box<dyn Write + Send>>,
     ) -> Self {
         let now = Instant::now();
-        Self {
-            inner: Arc::new(Inner {
-                label: label.to_string(),
-                total,
-                started: now,
-                bar,
-                plain: Mutex::new(Plain {
-                    done: 0,
-                    message: String::new(),
-                    last_line: now,
-                    interval,
-                    sink,
-                }),
+        let plain_mode = sink.is_some();
+        let inner = Arc::new(Inner {
+            label: label.to_string(),
+            total,
+            started: now,
+            bar,
+            plain: Mutex::new(Plain {
+                done: 0,
+                message: String::new(),
+                last_line: now,
+                interval,
+                sink,
             }),
+            finished: AtomicBool::new(false),
+        });
+        if plain_mode {
+            heartbeat(Arc::downgrade(&inner), interval);
         }
+        Self { inner }
     }
 
     /// `n` more units done.
@@ -117,7 +125,7 @@ impl Progress {
             bar.inc(n);
             return;
         }
-        self.update(|p| p.done += n);
+        self.inner.update(|p| p.done += n);
     }
 
     /// What is running now (a stage, a count).
@@ -127,20 +135,44 @@ impl Progress {
             bar.set_message(message);
             return;
         }
-        self.update(|p| p.message = message);
+        self.inner.update(|p| p.message = message);
     }
 
     /// Clears the bar; the plain mode says nothing more.
     pub fn finish(&self) {
+        self.inner.finished.store(true, Ordering::Relaxed);
+        // Wait out a line being written: none comes after finish returns.
+        drop(self.inner.plain.lock());
         if let Some(bar) = &self.inner.bar {
             bar.finish_and_clear();
         }
     }
+}
 
-    fn update(&self, change: impl FnOnce(&mut Plain)) {
-        let Ok(mut plain) = self.inner.plain.lock() else {
+/// Writes the plain line every `interval` until the job finishes or every
+/// handle is gone (the thread holds only a weak reference).
+fn heartbeat(inner: Weak<Inner>, interval: Duration) {
+    let nap = interval.clamp(Duration::from_millis(10), Duration::from_secs(1));
+    std::thread::spawn(move || loop {
+        std::thread::sleep(nap);
+        let Some(inner) = inner.upgrade() else {
             return;
         };
+        if inner.finished.load(Ordering::Relaxed) {
+            return;
+        }
+        inner.update(|_| ());
+    });
+}
+
+impl Inner {
+    fn update(&self, change: impl FnOnce(&mut Plain)) {
+        let Ok(mut plain) = self.plain.lock() else {
+            return;
+        };
+        if self.finished.load(Ordering::Relaxed) {
+            return;
+        }
         change(&mut plain);
         let now = Instant::now();
         if now.duration_since(plain.last_line) < plain.interval {
@@ -155,8 +187,8 @@ impl Progress {
     }
 
     fn line(&self, plain: &Plain, now: Instant) -> String {
-        let mut line = format!("{}:", self.inner.label);
-        match self.inner.total {
+        let mut line = format!("{}:", self.label);
+        match self.total {
             Some(t) => line.push_str(&format!(" {}/{t}", plain.done)),
             None if plain.done > 0 => line.push_str(&format!(" {}", plain.done)),
             None => {}
@@ -167,7 +199,7 @@ impl Progress {
         }
         line.push_str(&format!(
             " ({:.0} s)",
-            now.duration_since(self.inner.started).as_secs_f64()
+            now.duration_since(self.started).as_secs_f64()
         ));
         line
     }
@@ -215,5 +247,28 @@ mod tests {
         progress.message("stage 1");
         progress.inc(1);
         assert!(sink.0.lock().unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_job_inside_one_long_call_still_gets_its_line() {
+        let sink = Shared::default();
+        let progress = Progress::to_sink(
+            "info",
+            None,
+            Duration::from_millis(20),
+            Box::new(sink.clone()),
+        );
+        progress.message("feasible parameter set");
+        // No update at all while "the LP runs": the heartbeat writes.
+        std::thread::sleep(Duration::from_millis(400));
+        let text = String::from_utf8(sink.0.lock().unwrap().clone()).unwrap();
+        assert!(
+            text.starts_with("info: feasible parameter set ("),
+            "{text:?}"
+        );
+        progress.finish();
+        let written = sink.0.lock().unwrap().len();
+        std::thread::sleep(Duration::from_millis(200));
+        assert_eq!(sink.0.lock().unwrap().len(), written, "lines after finish");
     }
 }

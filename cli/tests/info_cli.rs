@@ -70,3 +70,39 @@ fn info_describes_every_shared_file() {
         }
     }
 }
+
+/// `empc bench validate` reads and validates dense problems and its
+/// condition estimate (Lanczos, above 200 variables) is a lower bound of the
+/// exact value, and a close one.
+#[test]
+fn bench_validate_estimate_is_a_close_lower_bound() {
+    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
+        .args([
+            "bench",
+            "validate",
+            "--variables",
+            "60,320",
+            "--exact",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for row in rows {
+        let estimate = row["condition_estimate"].as_f64().unwrap();
+        let exact = row["condition_exact"].as_f64().unwrap();
+        assert!(
+            estimate <= exact * (1.0 + 1e-9) && estimate >= 0.95 * exact,
+            "{row}"
+        );
+        assert!(row["validate_seconds"].as_f64().unwrap() >= 0.0);
+    }
+}

@@ -40,8 +40,9 @@ class Mpqp:
     def to_file(self, path: PathLike) -> None:
         """Writes an mpqp-v1 JSON file."""
     def info(self) -> Dict[str, Any]:
-        """Dimensions, cond(H), Chebyshev balls of the parameter set and of the
-        feasible parameter set."""
+        """Dimensions, cond(H) (``condition_number_h``: exact up to n = 200, a
+        lower-bound estimate above; ``condition_number_h_exact`` says which),
+        Chebyshev balls of the parameter set and of the feasible parameter set."""
     def regions(
         self,
         threads: int = 1,

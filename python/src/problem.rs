@@ -129,9 +129,11 @@ impl PyMpqp {
     }
 
     /// Dimensions (n, m, p, q), number of equality rows, zero rows of G,
-    /// cond(H), and the Chebyshev balls of the parameter set and of the
-    /// feasible parameter set (the latter's radius is a lower bound, taken in
-    /// the lifted (theta, z) space), as a dict.
+    /// cond(H) (`condition_number_h`: exact up to n = 200, a lower-bound
+    /// estimate above, `condition_number_h_exact` says which), and the
+    /// Chebyshev balls of the parameter set and of the feasible parameter set
+    /// (the latter's radius is a lower bound, taken in the lifted (theta, z)
+    /// space), as a dict.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let qp = self.problem();
         let tol = Tolerances::default();
@@ -166,7 +168,11 @@ impl PyMpqp {
             "always_true_rows",
             qp.always_true_rows().collect::<Vec<_>>(),
         )?;
-        d.set_item("condition_number_h", qp.condition_number())?;
+        // Exact for n <= 200, a Lanczos lower bound above (seconds, not
+        // minutes, at n = 3000); the flag says which.
+        let (condition, exact) = qp.condition_number_estimate();
+        d.set_item("condition_number_h", condition)?;
+        d.set_item("condition_number_h_exact", exact)?;
         d.set_item(
             "parameter_set",
             set(qp.parameter_set_summary(RADIUS_CAP, &tol))?,

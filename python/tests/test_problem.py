@@ -85,6 +85,7 @@ def test_file_round_trip_and_info(tmp_path):
     assert not info["parameter_set"]["empty"] and info["parameter_set"]["bounded"]
     assert info["feasible_parameter_set"]["chebyshev_radius"] > 0
     assert info["condition_number_h"] >= 1.0
+    assert info["condition_number_h_exact"]
 
 
 def test_file_errors_are_os_and_value_errors(tmp_path):

@@ -11,7 +11,9 @@
 //! H's conditioning is judged relative to its norm: the laws come from
 //! solves with H, which lose about log10(cond H) digits, so a problem with
 //! `cond(H) > 1 / tol.linear_independence` is rejected (its rows would be
-//! judged dependent or independent by round-off).
+//! judged dependent or independent by round-off). Above 200 variables the
+//! condition number is a Lanczos lower bound, so only a certain case is
+//! rejected.
 
 use empc::{Mpqp, MpqpData, Tolerances};
 
@@ -28,9 +30,10 @@ pub struct Preconditioned {
 /// Checks H's conditioning, then scales every row of `[G w S]` by
 /// `1 / |[G_i S_i]|`.
 pub fn precondition(qp: &Mpqp, tol: &Tolerances) -> Result<Preconditioned, RegionsError> {
-    // Eigenvalues only (no vectors): the cheapest exact 2-norm condition.
-    let eig = qp.h().clone().symmetric_eigenvalues();
-    let condition = eig.max() / eig.min();
+    // Exact for small H; above, a lower bound (Lanczos on the factor that
+    // validation found): a rejection is then certain, and a 2000-variable H
+    // costs a fraction of a second instead of a full eigensolve.
+    let (condition, _) = qp.condition_number_estimate();
     let limit = 1.0 / tol.linear_independence;
     if condition.is_nan() || condition > limit {
         return Err(RegionsError::Inaccurate {

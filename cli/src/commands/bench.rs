@@ -35,6 +35,9 @@ pub enum BenchTarget {
     /// `verify --certify` on mpqp-v1 files: seconds, claims, exact
     /// certificates; `--compare` times both LP backends on the judge's LPs.
     Verify(crate::commands::bench_verify::BenchVerifyArgs),
+    /// Reading a problem with a large dense H: parsing, validation (the
+    /// Cholesky factorization) and the condition estimate, at sizes n.
+    Validate(super::bench_validate::BenchValidateArgs),
 }
 
 #[derive(Args)]
@@ -73,6 +76,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
         BenchTarget::Regions(a) => regions(a),
         BenchTarget::Locate(a) => super::bench_locate::run(a),
         BenchTarget::Verify(a) => crate::commands::bench_verify::run(a),
+        BenchTarget::Validate(a) => super::bench_validate::run(a),
     }
 }
 

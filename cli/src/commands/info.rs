@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use crate::errors::{self, plural};
 use crate::output::{print_json, CliError};
+use crate::progress::Progress;
 
 #[derive(Args)]
 pub struct InfoArgs {
@@ -58,10 +59,14 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
     let file = errors::read_problem(&args.file, &tol)?;
     let qp = &file.problem;
+    // The condition estimate and the lifted LP of the feasible parameter set
+    // take seconds to minutes on large problems (a dense LP of m + q rows).
+    let progress = Progress::new("info", None);
+    progress.message("condition number of H");
     let (condition, exact) = if args.exact_condition {
         (qp.condition_number(), true)
     } else {
-        qp.condition_number_estimate(&tol)
+        qp.condition_number_estimate()
     };
     let set_info = |s: Option<empc::mpqp::ParameterSetSummary>| match s {
         Some(s) => SetInfo {
@@ -93,10 +98,18 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
         condition_number_h: condition,
         condition_number_exact: exact,
         parameter_set: set_info(qp.parameter_set_summary(RADIUS_CAP, &tol)),
-        feasible_parameter_set: set_info(qp.feasible_parameter_summary(RADIUS_CAP, &tol)),
+        feasible_parameter_set: {
+            progress.message(format!(
+                "feasible parameter set (an LP of {} rows, {} columns)",
+                qp.m() + qp.q(),
+                qp.n() + qp.p() + 1
+            ));
+            set_info(qp.feasible_parameter_summary(RADIUS_CAP, &tol))
+        },
         thetas: file.thetas.as_ref().map(|t| t.len()),
         warnings: file.warnings.clone(),
     };
+    progress.finish();
     // Same rule as every command: a problem infeasible for every theta is
     // bad input, after the description is printed.
     let verdict = if info.feasible_parameter_set.empty {

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_locate;
+pub mod bench_validate;
 pub mod bench_verify;
 pub mod condense;
 pub mod demo;
