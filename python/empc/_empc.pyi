@@ -232,8 +232,11 @@ def verify(
     paths: Optional[int] = None,
     seed: int = 0,
     threads: int = 1,
+    allow_interrupted: bool = False,
 ) -> Report:
-    """Checks a partition and OASS paths against KKT and Clarabel."""
+    """Checks a partition and OASS paths against KKT and Clarabel: the checks
+    of ``empc verify`` (same code). ``allow_interrupted`` accepts traces that
+    end because a change budget ran out. Ctrl-C stops it."""
 
 def html(
     partition: Partition,

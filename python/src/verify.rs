@@ -1,5 +1,6 @@
 //! `empc.verify`: the independent judge (empc-verify) as one call, the steps
-//! of `empc verify`: enumerate the partition unless given one, trace seeded
+//! of `empc verify` (`empc_verify::run::run_checks`, shared with the CLI):
+//! enumerate the partition unless given one, trace seeded
 //! random OASS paths unless given traces, check every trace step (KKT and
 //! Clarabel), the region transitions, the partition by sampling and, with
 //! `certify`, by LPs. A failed check is a `Report` with `ok == False`.
@@ -8,11 +9,8 @@ use std::path::PathBuf;
 
 use empc::trace::Trace;
 use empc::Tolerances;
-use empc_regions::{explore_file, ExploreOptions};
-use empc_verify::certified::{check_partition_certified, CertifyOptions};
-use empc_verify::partition::{check_partition_sampled, check_trace_regions, SampleOptions};
-use empc_verify::paths::random_oass_traces;
-use empc_verify::{check_trace, ReferenceSolver, Report, VerifyError};
+use empc_verify::run::{run_checks, RunOptions, Stage};
+use empc_verify::{Report, VerifyError};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -23,8 +21,6 @@ use crate::online::PyTrace;
 use crate::partition::PyPartition;
 use crate::problem::{json_to_py, PyMpqp};
 
-/// Random OASS paths traced when neither traces nor paths are given.
-const DEFAULT_PATHS: usize = 8;
 /// Radius cap for sampling unbounded feasible parameter sets.
 const RADIUS_CAP: f64 = 1e3;
 
@@ -104,12 +100,15 @@ pub(crate) fn trace_of(obj: &Bound<'_, PyAny>, k: usize) -> PyResult<(String, Tr
 /// `partition`: a Partition of `mpqp` (enumerated when None); `traces`:
 /// Trace objects or empc-trace-v1 paths (given traces alone, without
 /// `partition` or `paths`, are checked on their own); `paths`: random OASS
-/// paths to trace (default 8 when no traces are given); `samples`: uniform samples of the
-/// feasible parameter set (a quarter as many again near its boundary);
-/// `certify`: also the LP-certified checks; `seed` fixes every random choice.
-/// Runs without the GIL; Ctrl-C stops it between traces.
+/// paths to trace (default 8 when no traces are given); `samples`: uniform
+/// samples of the feasible parameter set (a quarter as many again near its
+/// boundary);
+/// `certify`: also the LP-certified checks; `seed` fixes every random choice;
+/// `allow_interrupted`: accept traces that end with an `interrupted` event
+/// (a change budget ran out). Runs without the GIL; Ctrl-C stops it within
+/// the enumeration, between traces, samples, regions and certified claims.
 #[pyfunction]
-#[pyo3(signature = (mpqp, partition=None, traces=None, certify=false, samples=200, paths=None, seed=0, threads=1))]
+#[pyo3(signature = (mpqp, partition=None, traces=None, certify=false, samples=200, paths=None, seed=0, threads=1, allow_interrupted=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn verify(
     py: Python<'_>,
@@ -121,6 +120,7 @@ pub fn verify(
     paths: Option<usize>,
     seed: u64,
     threads: usize,
+    allow_interrupted: bool,
 ) -> PyResult<PyReport> {
     let tol = Tolerances::default();
     let qp = mpqp.problem();
@@ -143,78 +143,23 @@ pub fn verify(
         }
     }
     let given_partition = partition.map(|p| p.inner.clone());
-    // Given only traces, only those are checked (as `empc verify --trace`).
-    let only_traces = !given.is_empty() && partition.is_none() && paths.is_none();
-    let paths = paths.unwrap_or(if given.is_empty() { DEFAULT_PATHS } else { 0 });
     let report = interrupt::run(py, |cancel| -> Result<Report, VerifyError> {
-        let mut report = Report::new();
-        // 1. The partition: given, or enumerated here.
-        let explored;
-        let partition = match &given_partition {
-            Some(p) => Some(p.as_ref()),
-            None if only_traces => None,
-            None => {
-                let options = ExploreOptions {
-                    threads,
-                    tolerances: tol,
-                    ..ExploreOptions::default()
-                };
-                match explore_file(file, &options, &mut |_| cancel.checkpoint()) {
-                    Ok(p) => {
-                        report.pass("partition.explore");
-                        explored = p;
-                        Some(&explored)
-                    }
-                    Err(e) => {
-                        report.fail(
-                            "partition.explore",
-                            "problem",
-                            "the region explorer failed",
-                            e.to_string(),
-                            "a partition",
-                        );
-                        None
-                    }
-                }
-            }
-        };
-        // 2. The traces: given, plus random OASS paths.
-        let mut traces = given;
-        traces.extend(random_oass_traces(
-            qp,
-            &file.name,
-            &tol,
+        // Every stage report is a chance to stop on Ctrl-C: between layers of
+        // the enumeration, traces, samples, regions and certified claims.
+        let stop_here = |_: Stage| cancel.checkpoint();
+        let options = RunOptions {
             paths,
+            samples,
+            certify,
+            allow_interrupted,
+            explore_threads: threads,
+            radius_cap: RADIUS_CAP,
             seed,
-            RADIUS_CAP,
-            &mut report,
-        ));
-        // 3. Every step of every trace, and its region transitions.
-        let mut solver = ReferenceSolver::new(qp, &tol)?;
-        for (label, trace) in &traces {
-            cancel.checkpoint();
-            check_trace(qp, trace, &tol, &mut solver, label, &mut report)?;
-            if let Some(p) = partition {
-                check_trace_regions(p, trace, &tol, label, &mut report);
-            }
-        }
-        // 4. The partition by sampling, then by LPs.
-        if let Some(p) = partition {
-            cancel.checkpoint();
-            let options = SampleOptions {
-                samples,
-                boundary_samples: samples / 4,
-                seed,
-                radius_cap: RADIUS_CAP,
-                ..SampleOptions::default()
-            };
-            check_partition_sampled(p, &tol, &options, &mut report)?;
-            if certify {
-                cancel.checkpoint();
-                check_partition_certified(p, &tol, &CertifyOptions::default(), &mut report)?;
-            }
-        }
-        Ok(report)
+            tolerances: tol,
+            progress: Some(&stop_here),
+            ..RunOptions::default()
+        };
+        Ok(run_checks(file, given_partition.as_deref(), given, &options)?.report)
     })?
     .map_err(errors::verify)?;
     Ok(PyReport { inner: report })

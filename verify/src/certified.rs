@@ -88,7 +88,7 @@ const LP_CAP: f64 = 1e8;
 /// How the certified checks run.
 #[derive(Clone, Copy, Default)]
 pub struct CertifyOptions<'a> {
-    /// The LP solver (HiGHS by default, docs/certificates.md).
+    /// The LP solver (Clarabel by default, docs/certificates.md).
     pub backend: Backend,
     /// Fail (check `certified.exact`) unless every claim is exactly certified.
     pub exact: bool,

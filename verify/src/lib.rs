@@ -20,6 +20,8 @@
 //! | [`sampling`] | seeded samples of the feasible parameter set (uniform, near its boundary), ray extents |
 //! | [`strategies`] | proptest strategies: random, degenerate and badly scaled mpQPs |
 //! | [`report`] | counts per check, failures with details, worst measures |
+//! | [`sequence`] | a sequence file's `z_ref` against solutions and against Clarabel |
+//! | [`run`] | every check of `empc verify` in one call (the CLI and the Python package) |
 
 pub mod certified;
 pub mod error;
@@ -33,7 +35,9 @@ pub mod paths;
 pub mod point;
 pub mod reference;
 pub mod report;
+pub mod run;
 pub mod sampling;
+pub mod sequence;
 pub mod strategies;
 
 pub use error::VerifyError;

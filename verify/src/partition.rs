@@ -39,6 +39,7 @@
 //! and the next step's region is the neighbour across that facet.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use empc::lp::{minimize, LpOutcome};
 use empc::trace::{Trace, TraceEvent};
@@ -208,6 +209,18 @@ pub fn check_partition_sampled(
     options: &SampleOptions,
     report: &mut Report,
 ) -> Result<(), VerifyError> {
+    check_partition_sampled_with(partition, tol, options, None, report)
+}
+
+/// [`check_partition_sampled`], telling `progress` (units done, units in
+/// all: samples, then regions whose facets are probed) from any thread.
+pub fn check_partition_sampled_with(
+    partition: &Partition,
+    tol: &Tolerances,
+    options: &SampleOptions,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+    report: &mut Report,
+) -> Result<(), VerifyError> {
     let qp = &partition.problem.problem;
     let sound = check_structure(partition, report);
     let Some(set) = FeasibleSet::new(qp, options.radius_cap, tol) else {
@@ -232,6 +245,14 @@ pub fn check_partition_sampled(
         let (theta, _) = set.near_boundary(&mut rng, options.boundary_delta);
         samples.push((format!("boundary sample {k}"), theta));
     }
+    let total = samples.len() + if sound { partition.regions.len() } else { 0 };
+    let done = AtomicUsize::new(0);
+    let step = || {
+        let done = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(progress) = progress {
+            progress(done, total);
+        }
+    };
     let sample_reports: Vec<Result<Report, VerifyError>> = samples
         .par_iter()
         .map_init(
@@ -242,6 +263,7 @@ pub fn check_partition_sampled(
                 })?;
                 let mut r = Report::new();
                 check_sample(partition, qp, tol, min_radius, solver, label, theta, &mut r)?;
+                step();
                 Ok(r)
             },
         )
@@ -260,6 +282,7 @@ pub fn check_partition_sampled(
                     })?;
                     let mut r = Report::new();
                     check_region_facets(partition, solver, tol, min_radius, options, k, &mut r)?;
+                    step();
                     Ok(r)
                 },
             )

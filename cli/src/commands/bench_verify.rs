@@ -7,13 +7,11 @@
 //! neighbour; evenly thinned to at most `--max-lps`) are solved by both
 //! backends, HiGHS and Clarabel: seconds each, and agreement (same outcome,
 //! optimal values within 1e-6 relative). docs/certificates.md records the
-//! figures. Also the progress line of `empc verify`.
+//! figures.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use clap::Args;
 use empc::{MpqpFile, Tolerances};
@@ -21,11 +19,11 @@ use empc_regions::{explore_file, ExploreOptions, Partition};
 use empc_verify::certified::{check_partition_certified, Certificates, CertifyOptions};
 use empc_verify::lp::{self, Backend, LpOutcome};
 use empc_verify::Report;
-use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::output::{bad_input, failed, print_json, CliError};
+use crate::progress::Progress;
 
 #[derive(Args)]
 pub struct BenchVerifyArgs {
@@ -84,8 +82,10 @@ pub fn run(args: BenchVerifyArgs) -> Result<ExitCode, CliError> {
         let partition = explore_file(&file, &options, &mut |_| {}).map_err(failed)?;
         let explore_seconds = started.elapsed().as_secs_f64();
         let mut report = Report::new();
-        let progress = ProgressLine::new(&file.name);
-        let notify = |done: usize, total: usize| progress.tick(done, total);
+        let progress = Progress::new(&file.name, None);
+        let notify = |done: usize, total: usize| {
+            progress.message(format!("certified checks {done}/{total}"))
+        };
         let certify = CertifyOptions {
             backend: args.backend,
             exact: false,
@@ -256,61 +256,4 @@ pub fn certificate_table(certs: &Certificates) -> String {
         s.push_str(&format!("  {check:<22} {:>8} / {}\n", t.exact, t.tolerance));
     }
     s
-}
-
-/// Seconds between two progress lines where stderr is not a terminal.
-const QUIET_INTERVAL: Duration = Duration::from_secs(5);
-
-/// Progress on stderr: a bar on a terminal, else a line every few seconds.
-pub struct ProgressLine {
-    label: String,
-    bar: Option<ProgressBar>,
-    last: Mutex<Instant>,
-    started: Instant,
-}
-
-impl ProgressLine {
-    pub fn new(label: &str) -> Self {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(0);
-            bar.set_style(
-                ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            bar.set_message(label.to_string());
-            bar
-        });
-        let now = Instant::now();
-        ProgressLine {
-            label: label.to_string(),
-            bar,
-            last: Mutex::new(now),
-            started: now,
-        }
-    }
-
-    pub fn tick(&self, done: usize, total: usize) {
-        if let Some(bar) = &self.bar {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-            return;
-        }
-        let Ok(mut last) = self.last.lock() else {
-            return;
-        };
-        if last.elapsed() >= QUIET_INTERVAL {
-            *last = Instant::now();
-            eprintln!(
-                "{}: {done}/{total} ({:.0} s)",
-                self.label,
-                self.started.elapsed().as_secs_f64()
-            );
-        }
-    }
-
-    pub fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
 }

@@ -15,7 +15,7 @@ use clap::{Args, ValueEnum};
 use empc::oass::sequence::{run_sequence, SequenceReport, Strategy};
 use empc::oass::{Budget, Event, OassError, OnlineSolver, SolverOptions, Status};
 use empc::Tolerances;
-use nalgebra::DVector;
+use empc_verify::sequence::{compare_z_ref, ZRefComparison};
 use serde::Serialize;
 use serde_json::{Map, Value};
 
@@ -201,55 +201,6 @@ pub fn run(args: OassArgs) -> Result<ExitCode, CliError> {
     );
     println!("final active set {}", solver.solution().active_set);
     Ok(code)
-}
-
-/// How a sequence's solutions compare with its `z_ref`.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct ZRefComparison {
-    /// QPs where both z and z_ref exist.
-    pub compared: usize,
-    /// Largest `|z - z_ref|_inf / max(1, |z_ref|_inf)` over them.
-    pub worst: f64,
-    /// QPs whose scaled error exceeds the tolerance `agreement`.
-    pub beyond_tolerance: Vec<usize>,
-    /// QPs where exactly one of z and z_ref exists.
-    pub feasibility_differs: Vec<usize>,
-}
-
-impl ZRefComparison {
-    /// True when every QP agrees with its reference.
-    pub fn agrees(&self) -> bool {
-        self.beyond_tolerance.is_empty() && self.feasibility_differs.is_empty()
-    }
-}
-
-/// Compares solutions with a sequence's `z_ref` by the verifier's tolerance
-/// `agreement` (used by `oass --sequence` and `verify`).
-pub fn compare_z_ref(
-    z: &[Option<DVector<f64>>],
-    z_ref: &[Option<DVector<f64>>],
-    tol: &Tolerances,
-) -> ZRefComparison {
-    let mut out = ZRefComparison::default();
-    for (index, (z, r)) in z.iter().zip(z_ref).enumerate() {
-        match (z, r) {
-            (Some(z), Some(r)) => {
-                out.compared += 1;
-                let err = if z.len() == r.len() {
-                    (z - r).amax() / r.amax().max(1.0)
-                } else {
-                    f64::INFINITY
-                };
-                out.worst = out.worst.max(err);
-                if err.is_nan() || err > tol.agreement {
-                    out.beyond_tolerance.push(index);
-                }
-            }
-            (None, None) => {}
-            _ => out.feasibility_differs.push(index),
-        }
-    }
-    out
 }
 
 /// Totals, mean and max of changes; min, median, max of microseconds; over

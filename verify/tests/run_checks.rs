@@ -1,0 +1,107 @@
+//! `empc_verify::run::run_checks`, the checks of `empc verify` and of the
+//! Python package in one call: its stages report from inside the long checks
+//! (a caller can stop there: the Python package unwinds on Ctrl-C), and a
+//! sequence file's `z_ref` is checked.
+
+mod common;
+
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::Mutex;
+
+use empc_regions::{explore_file, ExploreOptions};
+use empc_verify::run::{run_checks, RunOptions, Stage};
+use empc_verify::sequence::Z_REF;
+
+#[test]
+fn stages_report_from_inside_every_long_check() {
+    let file = common::load("dblint-N5.json");
+    let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).unwrap();
+    let seen = Mutex::new(Vec::new());
+    let record = |stage: Stage| seen.lock().unwrap().push(stage);
+    let options = RunOptions {
+        paths: Some(2),
+        samples: 20,
+        certify: true,
+        progress: Some(&record),
+        ..RunOptions::default()
+    };
+    let outcome = run_checks(&file, Some(&partition), Vec::new(), &options).unwrap();
+    assert!(outcome.report.ok(), "{}", outcome.report);
+    assert_eq!(
+        (outcome.traces, outcome.regions),
+        (2, partition.regions.len())
+    );
+    let seen = seen.into_inner().unwrap();
+    // Units done before the check ended: the reports come from inside it.
+    let inside = |pick: fn(&Stage) -> Option<(usize, usize)>| {
+        seen.iter()
+            .filter_map(pick)
+            .any(|(done, total)| done >= 1 && done < total)
+    };
+    assert!(inside(|s| match *s {
+        Stage::Traces { done, total } => Some((done, total)),
+        _ => None,
+    }));
+    assert!(inside(|s| match *s {
+        Stage::Sampled { done, total } => Some((done, total)),
+        _ => None,
+    }));
+    assert!(inside(|s| match *s {
+        Stage::Certified { done, total } => Some((done, total)),
+        _ => None,
+    }));
+}
+
+#[test]
+fn a_caller_stops_the_certified_checks_from_a_stage_report() {
+    struct Stop;
+    let file = common::load("dblint-N5.json");
+    let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).unwrap();
+    let stop = |stage: Stage| {
+        if matches!(stage, Stage::Certified { done: 1.., .. }) {
+            panic::resume_unwind(Box::new(Stop));
+        }
+    };
+    let options = RunOptions {
+        paths: Some(0),
+        samples: 0,
+        certify: true,
+        progress: Some(&stop),
+        ..RunOptions::default()
+    };
+    let result = panic::catch_unwind(AssertUnwindSafe(|| {
+        run_checks(&file, Some(&partition), Vec::new(), &options)
+    }));
+    let payload = result.err().expect("the checks ran to the end");
+    assert!(payload.is::<Stop>(), "another panic came through");
+}
+
+#[test]
+fn a_sequence_files_z_ref_is_checked_and_a_wrong_one_fails() {
+    let path = common::shared("sequences")
+        .into_iter()
+        .find(|p| p.ends_with("traffic2d-N3-inputonly-random.json"))
+        .unwrap();
+    let mut file = empc::MpqpFile::read(&path, &empc::Tolerances::default()).unwrap();
+    assert!(file.z_ref.is_some());
+    let options = RunOptions {
+        paths: Some(0),
+        samples: 10,
+        ..RunOptions::default()
+    };
+    let report = run_checks(&file, None, Vec::new(), &options)
+        .unwrap()
+        .report;
+    let count = report.checks()[Z_REF];
+    assert_eq!(count.checked, file.thetas.as_ref().unwrap().len());
+    assert_eq!(count.failed, 0, "{report}");
+    let z_ref = file.z_ref.as_mut().unwrap();
+    let k = z_ref.iter().position(|z| z.is_some()).unwrap();
+    if let Some(z) = z_ref[k].as_mut() {
+        z[0] += 1.0 + z[0].abs();
+    }
+    let report = run_checks(&file, None, Vec::new(), &options)
+        .unwrap()
+        .report;
+    assert_eq!(report.checks()[Z_REF].failed, 1, "{report}");
+}
