@@ -1,12 +1,14 @@
 //! The core crate's one LP kernel: the region explorer's many tiny LPs and
 //! the core's own validation (emptiness of the parameter set, feasibility
-//! of QP(theta), Chebyshev balls). The verifier does not use it: its LPs go
-//! through good_lp (HiGHS), and are re-checked exactly (`empc_verify::exact`).
+//! of QP(theta), Chebyshev balls). The verifier's LPs go through good_lp
+//! (Clarabel by default) or, with `--backend kernel`, through this kernel,
+//! with the other one as a second opinion; their certificates are re-checked
+//! exactly (`empc_verify::exact`).
 //!
 //! The LPs here have few variables (the p parameters plus a radius) and many
 //! rows: `minimize c'x subject to A x <= b`, x free, A of size m x d with
-//! d = p + 1 small. Instead of a tableau over the m rows (the core crate's
-//! `empc::lp`, O(m (m + d)) per pivot) this kernel runs the primal simplex
+//! d = p + 1 small. Instead of a tableau over the m rows (O(m (m + d)) per
+//! pivot) this kernel runs the primal simplex
 //! method on the dual in standard form,
 //!
 //! ```text

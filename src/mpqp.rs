@@ -73,6 +73,11 @@ pub struct Mpqp {
     h_factor: Arc<DMatrix<f64>>,
 }
 
+/// A Chebyshev radius at this cap counts as unbounded in the parameter-set
+/// summaries of `empc info`, `empc condense`, the paper report and the
+/// Python `info()`.
+pub const SUMMARY_RADIUS_CAP: f64 = 1e7;
+
 /// How an mpQP's parameter set looks, for `empc info`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterSetSummary {
@@ -330,7 +335,9 @@ impl Mpqp {
         )
     }
 
-    /// Chebyshev ball of the parameter set, radius capped at `radius_cap`.
+    /// Chebyshev ball of the parameter set, radius capped at `radius_cap`
+    /// (the summaries of `empc info` and the reports use
+    /// [`SUMMARY_RADIUS_CAP`]).
     pub fn parameter_set_summary(
         &self,
         radius_cap: f64,

@@ -51,27 +51,41 @@ fn warm_matches_z_ref_on_every_sequence() {
         "traffic2d-N3-strict-random",
         "randmpqp-n40-m120-p6",
     ] {
-        let report = check_strategy(name, Strategy::Warm);
-        let total: usize = report.changes.iter().skip(1).sum();
-        eprintln!(
-            "{name}: warm changes after the first QP {total}, infeasible {}",
-            report.infeasible.len()
+        let warm = check_strategy(name, Strategy::Warm);
+        let cold = check_strategy(name, Strategy::Cold);
+        // The point of the warm start (style guide): following the
+        // homotopy from the previous optimum needs no more active-set
+        // changes than starting every QP cold.
+        let after_first =
+            |r: &empc::oass::sequence::SequenceReport| -> usize { r.changes.iter().skip(1).sum() };
+        assert!(
+            after_first(&warm) <= after_first(&cold),
+            "{name}: warm {} changes, cold {}",
+            after_first(&warm),
+            after_first(&cold)
         );
     }
 }
 
 #[test]
 fn cold_and_split_match_z_ref() {
+    let mut spread = false;
     for name in ["traffic2d-N3-strict-walk", "traffic2d-N3-inputonly-random"] {
         check_strategy(name, Strategy::Cold);
         let split = check_strategy(name, Strategy::Split { ns: 4 });
+        // The split spreads work: where the sequence needs changes after
+        // its first QP, the earlier intervals do some of them (on
+        // inputonly-random one region holds every QP after the first).
         let totals = split.changes_total.unwrap();
-        assert!(split
-            .changes
-            .iter()
-            .zip(&totals)
-            .all(|(last, total)| last <= total));
+        let needed: usize = totals.iter().skip(1).sum();
+        let in_last: usize = split.changes.iter().skip(1).sum();
+        assert!(
+            needed == 0 || in_last < needed,
+            "{name}: all {needed} changes fell in the last interval"
+        );
+        spread |= needed > 0;
     }
+    assert!(spread, "no sequence needed changes after its first QP");
 }
 
 #[test]

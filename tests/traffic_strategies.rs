@@ -47,10 +47,16 @@ fn all_strategies_apply_the_same_control() {
             first.iter().any(|u| u != &first[first.len() - 1]),
             "{kind}: constant control"
         );
-        // Interval strategies spend work inside the cycle.
+        // The interval strategy spends work inside the cycle: at some cycle
+        // the earlier intervals did changes, not only the last one.
         assert!(
-            records[2].changes_total.iter().sum::<usize>()
-                >= records[2].changes.iter().sum::<usize>()
+            records[2]
+                .changes_total
+                .iter()
+                .zip(&records[2].changes)
+                .any(|(total, last)| total > last),
+            "{kind}: every change of {} fell in the last interval",
+            records[2].strategy
         );
     }
 }

@@ -14,15 +14,13 @@ use std::collections::BTreeSet;
 
 use empc::Tolerances;
 use empc_regions::lp::chebyshev_ball;
+use empc_regions::polytope::RADIUS_CAP;
 use empc_regions::Partition;
 use nalgebra::{DMatrix, DVector};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{self, Dim};
-
-/// Radius cap of the Chebyshev LP for PPOPT's regions.
-const RADIUS_CAP: f64 = 1e8;
 
 struct Foreign {
     index: usize,

@@ -12,6 +12,7 @@ use std::path::PathBuf;
 
 use empc::examples::{traffic2d, Traffic2dVariant};
 use empc::mpc::condense_with;
+use empc::mpqp::SUMMARY_RADIUS_CAP;
 use empc::{MpqpData, MpqpFile, RowKind, Tolerances};
 use empc_verify::ReferenceOutcome;
 use pyo3::exceptions::PyValueError;
@@ -20,9 +21,6 @@ use pyo3::types::PyDict;
 
 use crate::arrays::{self, Dim};
 use crate::errors;
-
-/// A radius above this counts as unbounded in `info()`.
-const RADIUS_CAP: f64 = 1e7;
 
 /// A multi-parametric QP, validated on construction:
 ///
@@ -175,11 +173,11 @@ impl PyMpqp {
         d.set_item("condition_number_h_exact", exact)?;
         d.set_item(
             "parameter_set",
-            set(qp.parameter_set_summary(RADIUS_CAP, &tol))?,
+            set(qp.parameter_set_summary(SUMMARY_RADIUS_CAP, &tol))?,
         )?;
         d.set_item(
             "feasible_parameter_set",
-            set(qp.feasible_parameter_summary(RADIUS_CAP, &tol))?,
+            set(qp.feasible_parameter_summary(SUMMARY_RADIUS_CAP, &tol))?,
         )?;
         d.set_item("warnings", self.file.warnings.clone())?;
         Ok(d)

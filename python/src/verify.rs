@@ -21,9 +21,6 @@ use crate::online::PyTrace;
 use crate::partition::PyPartition;
 use crate::problem::{json_to_py, PyMpqp};
 
-/// Radius cap for sampling unbounded feasible parameter sets.
-const RADIUS_CAP: f64 = 1e3;
-
 /// The verifier's verdict: `ok`, `checks` (name -> {"checked", "failed"}),
 /// `failures` (dicts with check, location, message, found, expected) and
 /// `worst` (name -> {"value", "location"}). `str(report)` is the table of
@@ -153,7 +150,6 @@ pub fn verify(
             certify,
             allow_interrupted,
             explore_threads: threads,
-            radius_cap: RADIUS_CAP,
             seed,
             tolerances: tol,
             progress: Some(&stop_here),

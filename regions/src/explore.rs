@@ -390,7 +390,8 @@ fn cross(
     }
     // 2. A QP just beyond the facet. Its region must touch the facet's
     //    center; if it does not, a thin region lies in between, and the probe
-    //    moves closer (PROBE_SHRINK) before the first finding is kept.
+    //    moves closer (the scales of PROBE_SCALES) before the first finding
+    //    is kept.
     let mut fallback = None;
     // Closer probes first (a thin region in between), then farther ones (a
     // probe still inside this region, where its facet is nearly degenerate).

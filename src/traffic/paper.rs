@@ -16,6 +16,7 @@ use super::strategies::{strategy_name, IntervalSettings, Strategy};
 use super::study::{paper_samples, run_all, sweep};
 use crate::examples::{traffic2d, Traffic2dVariant};
 use crate::mpc::{condense_with, feasible_set_report};
+use crate::mpqp::SUMMARY_RADIUS_CAP;
 use crate::tolerances::Tolerances;
 
 /// The paper's Table 2 (ms): (max, avg) for mpc, oass, the real-time variant; constant then random.
@@ -31,8 +32,6 @@ pub const PAPER_2D: [[usize; 4]; 3] = [[62, 64, 61, 65], [7, 3, 4, 1], [1, 1, 1,
 
 /// Grid points per axis when measuring the 2D feasible parameter sets.
 const GRID: usize = 41;
-/// Chebyshev balls larger than this count as unbounded.
-const RADIUS_CAP: f64 = 1e7;
 
 /// What the report is built from.
 #[derive(Debug, Clone)]
@@ -98,7 +97,7 @@ pub fn paper_report(
     for n in 1..=6 {
         let spec = traffic2d(n, Traffic2dVariant::Base, false);
         let qp = condense_with(&spec, &tol)?;
-        let r = feasible_set_report(&qp, &spec, GRID, RADIUS_CAP, &tol);
+        let r = feasible_set_report(&qp, &spec, GRID, SUMMARY_RADIUS_CAP, &tol);
         if r.nonempty {
             let share = r.grid_fraction().unwrap_or(0.0);
             let _ = writeln!(

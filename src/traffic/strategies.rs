@@ -89,11 +89,11 @@ impl FromStr for Strategy {
     }
 }
 
-/// Solver options of the study: the online solver's defaults. (With the
-/// anti-cycling guard of `oass` at commit 9387b50, 9 of 200 sampled cold
-/// starts on the toy QP and 19 of 200 on soft traffic2d N = 3 ended at points
-/// with negative multipliers; fixed in ed3b958. The closed loop checks the
-/// KKT conditions of every applied optimum, so such a point stops the run.)
+/// Solver options of the study: the online solver's defaults. The closed
+/// loop checks the KKT conditions of every applied optimum, so a point with
+/// negative multipliers (what an earlier anti-cycling guard left on
+/// degenerate traffic QPs; see the test
+/// `study_options_give_kkt_points_on_degenerate_traffic_qps`) stops the run.
 pub fn study_options() -> SolverOptions {
     SolverOptions::default()
 }

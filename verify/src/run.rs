@@ -21,6 +21,7 @@ use crate::partition::{check_partition_sampled_with, check_trace_regions, Sample
 use crate::paths::random_oass_traces;
 use crate::reference::ReferenceSolver;
 use crate::report::Report;
+use crate::sampling::SAMPLING_RADIUS_CAP;
 use crate::sequence::check_z_ref;
 
 /// Random OASS paths traced when neither traces nor a path count are given.
@@ -81,7 +82,7 @@ impl Default for RunOptions<'_> {
             backend: Backend::default(),
             allow_interrupted: false,
             explore_threads: 1,
-            radius_cap: 1e3,
+            radius_cap: SAMPLING_RADIUS_CAP,
             seed: 0,
             tolerances: Tolerances::default(),
             progress: None,

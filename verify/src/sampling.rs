@@ -48,6 +48,10 @@ pub struct FeasibleSet<'a> {
 /// Bounding-box tries before a uniform draw falls back to a ray sample.
 const UNIFORM_TRIES: usize = 200;
 
+/// Radius cap of the sampled set: an unbounded feasible parameter set is
+/// sampled inside a ball of this radius (parameter units) around its center.
+pub const SAMPLING_RADIUS_CAP: f64 = 1e3;
+
 impl<'a> FeasibleSet<'a> {
     /// `None` when Theta_f is empty. `radius_cap` bounds the set where it is
     /// unbounded (boxes and rays are clipped to `|theta - c|_inf <= cap`).

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use empc::{MpqpFile, Tolerances};
 use empc_verify::kkt::kkt_residuals;
+use empc_verify::sampling::SAMPLING_RADIUS_CAP;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
 
 fn shared(dir: &str) -> Vec<PathBuf> {
@@ -21,10 +22,6 @@ fn shared(dir: &str) -> Vec<PathBuf> {
     files
 }
 
-/// Radius cap of the Chebyshev-ball LP: keeps the center finite on
-/// unbounded parameter sets.
-const RADIUS_CAP: f64 = 1e3;
-
 #[test]
 fn clarabel_solves_every_shared_problem_at_a_feasible_theta() {
     let tol = Tolerances::default();
@@ -35,7 +32,7 @@ fn clarabel_solves_every_shared_problem_at_a_feasible_theta() {
         let qp = &file.problem;
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let summary = qp
-            .feasible_parameter_summary(RADIUS_CAP, &tol)
+            .feasible_parameter_summary(SAMPLING_RADIUS_CAP, &tol)
             .unwrap_or_else(|| panic!("{name}: empty feasible parameter set"));
         let theta = nalgebra::DVector::from_vec(summary.center);
         let mut solver = ReferenceSolver::new(qp, &tol).unwrap();

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 use empc::mpc::{condense_with, feasible_set_report, FeasibleSetReport, MpcSpec};
+use empc::mpqp::SUMMARY_RADIUS_CAP;
 use empc::{MpqpFile, Tolerances};
 use serde::Serialize;
 use serde_json::json;
@@ -29,9 +30,6 @@ pub struct CondenseArgs {
     #[arg(long)]
     pub json: bool,
 }
-
-/// The radius cap of the Chebyshev LP: larger balls count as unbounded.
-const RADIUS_CAP: f64 = 1e7;
 
 /// Below this share of the grid the feasible parameter set counts as tiny.
 const TINY_SHARE: f64 = 0.05;
@@ -67,7 +65,7 @@ pub fn write_condensed(
 ) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
     let qp = condense_with(spec, &tol).map_err(bad_input)?;
-    let report = feasible_set_report(&qp, spec, grid, RADIUS_CAP, &tol);
+    let report = feasible_set_report(&qp, spec, grid, SUMMARY_RADIUS_CAP, &tol);
     let mut file = MpqpFile::new(spec.name.clone(), description, qp.clone());
     file.meta = Some(json!({
         "source": "empc condense",

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use empc::mpqp::SUMMARY_RADIUS_CAP;
 use empc::{RowKind, Tolerances};
 use serde::Serialize;
 
@@ -24,9 +25,6 @@ pub struct InfoArgs {
     #[arg(long)]
     pub exact_condition: bool,
 }
-
-/// A radius above this counts as unbounded in the summaries.
-const RADIUS_CAP: f64 = 1e7;
 
 #[derive(Serialize)]
 struct Info {
@@ -97,14 +95,14 @@ pub fn run(args: InfoArgs) -> Result<ExitCode, CliError> {
         always_true_rows: qp.always_true_rows().collect(),
         condition_number_h: condition,
         condition_number_exact: exact,
-        parameter_set: set_info(qp.parameter_set_summary(RADIUS_CAP, &tol)),
+        parameter_set: set_info(qp.parameter_set_summary(SUMMARY_RADIUS_CAP, &tol)),
         feasible_parameter_set: {
             progress.message(format!(
                 "feasible parameter set (an LP of {} rows, {} columns)",
                 qp.m() + qp.q(),
                 qp.n() + qp.p() + 1
             ));
-            set_info(qp.feasible_parameter_summary(RADIUS_CAP, &tol))
+            set_info(qp.feasible_parameter_summary(SUMMARY_RADIUS_CAP, &tol))
         },
         thetas: file.thetas.as_ref().map(|t| t.len()),
         warnings: file.warnings.clone(),

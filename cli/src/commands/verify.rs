@@ -68,8 +68,6 @@ pub struct VerifyArgs {
 /// Bounds of --paths and --samples (each path and sample is kept in memory).
 const MAX_PATHS: usize = 100_000;
 const MAX_SAMPLES: usize = 10_000_000;
-/// Radius cap for sampling unbounded feasible parameter sets.
-const RADIUS_CAP: f64 = 1e3;
 
 pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
     let tol = Tolerances::default();
@@ -112,10 +110,10 @@ pub fn run(args: VerifyArgs) -> Result<ExitCode, CliError> {
         backend: args.backend,
         allow_interrupted: args.allow_interrupted,
         explore_threads: 0,
-        radius_cap: RADIUS_CAP,
         seed: args.seed,
         tolerances: tol,
         progress: Some(&tell),
+        ..RunOptions::default()
     };
     let outcome = run_checks(&file, partition.as_ref(), traces, &options).map_err(failed)?;
     let report = outcome.report;
