@@ -102,6 +102,28 @@ pub struct PageData {
     pub ns: usize,
     pub traces: Vec<TraceData>,
     pub view: View,
+    /// The tolerances of the page's own geometry, from the Rust side's.
+    pub tolerances: PageTolerances,
+}
+
+/// What the page's JavaScript judges with, so that it has no literals of
+/// its own: `slack` is the primal feasibility tolerance (relative to
+/// `max(1, |b_i|)`, rows of unit norm), `tau` the distance along a unit
+/// path under which two crossings are simultaneous: a tenth of the
+/// explorer's facet step, closer than the explorer itself tells apart.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PageTolerances {
+    pub slack: f64,
+    pub tau: f64,
+}
+
+impl PageTolerances {
+    pub fn new(tol: &Tolerances) -> Self {
+        Self {
+            slack: tol.primal_feasibility,
+            tau: tol.facet_step / 10.0,
+        }
+    }
 }
 
 /// The plane the page draws: coordinates `axes` vary, the others stay at
@@ -135,6 +157,7 @@ impl PageData {
             "ns": self.ns,
             "traces": self.traces,
             "view": self.view,
+            "tolerances": self.tolerances,
         })
     }
 }

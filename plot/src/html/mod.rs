@@ -232,6 +232,7 @@ pub fn build_page(
         ns: options.ns,
         traces: gathered,
         view,
+        tolerances: data::PageTolerances::new(tol),
     })
 }
 

@@ -7,9 +7,18 @@
 
 const Geo = (() => {
   // Slack tolerance relative to max(1, |b_i|) (rows have unit norm), and the
-  // tau tolerance under which two crossings count as simultaneous.
-  const SLACK_TOL = 1e-9;
-  const TAU_TOL = 1e-7;
+  // tau tolerance under which two crossings count as simultaneous: set from
+  // the page data (the Rust side's tolerances) by configure() before use.
+  let SLACK_TOL = NaN;
+  let TAU_TOL = NaN;
+  function configure(tolerances) {
+    if (!(tolerances && tolerances.slack > 0 && tolerances.tau > 0)) {
+      throw new Error("page data: tolerances must hold positive slack and tau");
+    }
+    SLACK_TOL = tolerances.slack;
+    TAU_TOL = tolerances.tau;
+  }
+  const tauTolerance = () => TAU_TOL;
 
   const dot = (a, b) => a.reduce((s, x, i) => s + x * b[i], 0);
   const matVec = (m, x) => m.map((row) => dot(row, x));
@@ -256,5 +265,5 @@ const Geo = (() => {
     return Math.min(ns - 1, Math.max(0, Math.ceil(tau * ns - 1e-9) - 1));
   }
 
-  return { along, clip, polygon, locate, interval, crossings, changes, law, viewBox, section, inner, area2, intervalOf, TAU_TOL };
+  return { configure, tauTolerance, along, clip, polygon, locate, interval, crossings, changes, law, viewBox, section, inner, area2, intervalOf };
 })();

@@ -8,6 +8,10 @@
 
 (() => {
   const data = JSON.parse(document.getElementById("empc-data").textContent);
+  Geo.configure(data.tolerances);
+  // A trace's events (the Rust homotopy) and the crossings computed here
+  // agree in tau to within a few tau tolerances.
+  const EVENT_TAU = 10 * Geo.tauTolerance();
   const problem = data.partition.problem;
   const regions = data.partition.regions;
   const words = Words.make(problem);
@@ -82,8 +86,8 @@
   }
 
   // Changes at one tau (a path through a vertex, or a degenerate exchange)
-  // have no geometric order: within each group of events closer than 1e-6
-  // in tau, removals first, then additions, each by row, as Geo.changes
+  // have no geometric order: within each group of events closer than
+  // EVENT_TAU in tau, removals first, then additions, each by row, as Geo.changes
   // orders the rows of one crossing.
   function canonical(events) {
     const out = [];
@@ -94,7 +98,7 @@
       group = [];
     };
     for (const e of events) {
-      if (group.length > 0 && Math.abs(e.tau - group[group.length - 1].tau) > 1e-6) flush();
+      if (group.length > 0 && Math.abs(e.tau - group[group.length - 1].tau) > EVENT_TAU) flush();
       group.push(e);
     }
     flush();
@@ -123,7 +127,7 @@
     render();
   }
 
-  const tauOk = (a, b) => Math.abs(a - b) <= 1e-6;
+  const tauOk = (a, b) => Math.abs(a - b) <= EVENT_TAU;
   const sameChange = (g, e) => g && e && g.row === e.row && g.kind === e.kind && tauOk(g.tau, e.tau);
 
   function render() {
