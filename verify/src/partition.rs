@@ -497,8 +497,14 @@ fn check_region_facets(
         let normal = poly.a.row(row).transpose();
         let outward = &normal / normal.norm();
         // In one dimension a facet is a point and its "radius" is the LP cap;
-        // the region's own inscribed radius bounds the probe too.
-        let reach = radius.min(region.chebyshev_radius);
+        // the region's own inscribed radius bounds the probe too, and so does
+        // the recorded neighbour's: on an unbounded parameter set a facet and
+        // its region reach the cap, and a probe that far beyond the facet
+        // (1e-3 of 1e3) jumps over a neighbour of width 1.
+        let neighbour_radius = region.neighbors[row]
+            .and_then(|j| partition.regions.get(j))
+            .map_or(f64::INFINITY, |n| n.chebyshev_radius);
+        let reach = radius.min(region.chebyshev_radius).min(neighbour_radius);
         let probe = &point + &outward * (options.facet_probe * reach);
         let holder = partition
             .regions

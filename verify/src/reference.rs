@@ -214,6 +214,10 @@ impl ReferenceOutcome {
     }
 }
 
+/// Largest magnitude of the (equilibrated) linear cost q handed to
+/// Clarabel; above it q and b are divided by a common factor (`attempt`).
+const REFERENCE_MAGNITUDE: f64 = 1e3;
+
 /// Clarabel's settings of the first attempt and of the retry.
 fn settings(tight: bool) -> DefaultSettings<f64> {
     let base = DefaultSettings {
@@ -425,13 +429,23 @@ impl<'a> ReferenceSolver<'a> {
         let n = qp.n();
         // 1. Overwrite q and b (scaled), keeping the factorization structure.
         let grad = gradient(qp, theta);
-        let q: Vec<f64> = (0..n).map(|j| self.d[j] * grad[j]).collect();
-        let b: Vec<f64> = self
+        let mut q: Vec<f64> = (0..n).map(|j| self.d[j] * grad[j]).collect();
+        let mut b: Vec<f64> = self
             .rows
             .iter()
             .zip(&self.e)
             .map(|(&i, &s)| s * rhs[i])
             .collect();
+        // The cost's magnitude: with z = s z', the QP in z' has the same P
+        // and A and the data q / s, b / s (multipliers scale by s too), so a
+        // theta far out on an unbounded parameter set (|q| ~ 1e5 against
+        // H ~ 1) no longer stalls Clarabel; s = 1 for |q| up to 1e3 (b's
+        // size is the row equilibration's business).
+        let magnitude = q.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let s = (magnitude / REFERENCE_MAGNITUDE).max(1.0);
+        if s > 1.0 {
+            q.iter_mut().chain(b.iter_mut()).for_each(|x| *x /= s);
+        }
         let solver = match (tight, self.retry.as_mut()) {
             (true, Some(s)) => s,
             _ => &mut self.solver,
@@ -460,10 +474,10 @@ impl<'a> ReferenceSolver<'a> {
             }
         }
         // 3. Back to the user's scaling: z = D z_hat, lambda_i = e_i y_i.
-        let z = DVector::from_fn(n, |j, _| self.d[j] * sol.x[j]);
+        let z = DVector::from_fn(n, |j, _| s * self.d[j] * sol.x[j]);
         let mut lambda_full = DVector::zeros(qp.m());
         for (k, &i) in self.rows.iter().enumerate() {
-            lambda_full[i] = self.e[k] * sol.z[k];
+            lambda_full[i] = s * self.e[k] * sol.z[k];
         }
         let iterations = sol.iterations;
         // 4. The active-set rule on the raw iterate.

@@ -105,3 +105,25 @@ fn a_sequence_files_z_ref_is_checked_and_a_wrong_one_fails() {
         .report;
     assert_eq!(report.checks()[Z_REF].failed, 1, "{report}");
 }
+
+/// A parameter set of one half-space: regions reach the LP caps (radius
+/// 1e8), so the judge probes facets and solves QP(theta) far out. Both used
+/// to fail: the probe across a facet went 1e-3 of the capped facet radius
+/// (1) beyond it, over a neighbour of width 1; Clarabel stalled at
+/// |q| ~ 1e8 until the reference scaled the cost's magnitude.
+#[test]
+fn an_unbounded_parameter_set_verifies_clean() {
+    let text = r#"{"format":"mpqp-v1","name":"half-space",
+        "H":[[1,0],[0,1]],"f":[0,0],"F":[[2,0],[-2,0]],
+        "G":[[1,0],[0,1]],"w":[1,1],"S":[[0,0],[0,0]],
+        "theta_A":[[1,0]],"theta_b":[1]}"#;
+    let file = empc::MpqpFile::from_json_str(text, &empc::Tolerances::default()).unwrap();
+    let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).unwrap();
+    assert_eq!(partition.regions.len(), 3);
+    let options = RunOptions {
+        certify: true,
+        ..RunOptions::default()
+    };
+    let outcome = run_checks(&file, Some(&partition), Vec::new(), &options).unwrap();
+    assert!(outcome.report.ok(), "{}", outcome.report);
+}
