@@ -2,9 +2,7 @@
 //! its own one-line error on stderr (naming the field at fault) and exit
 //! code 2, never a panic; the valid twin succeeds.
 
-use std::path::PathBuf;
-use std::process::Command;
-
+use empc_testkit::{empc, scratch_dir, write_file, Run};
 use serde_json::{json, Value};
 
 /// A valid 2-variable, 1-parameter problem: min 1/2|z|^2 + theta (z1 - z2)
@@ -23,30 +21,6 @@ fn valid() -> Value {
         "theta_A": [[1.0], [-1.0]],
         "theta_b": [1.0, 1.0]
     })
-}
-
-fn temp_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad_files");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(name: &str, text: &str) -> PathBuf {
-    let path = temp_dir().join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn empc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("run empc");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// (file name, file text, a word the error must contain).
@@ -88,26 +62,32 @@ fn bad_files() -> Vec<(&'static str, String, &'static str)> {
 
 #[test]
 fn valid_twin_succeeds() {
-    let path = write("valid.json", &valid().to_string());
+    let dir = scratch_dir("bad_files_valid");
+    let path = write_file(&dir, "valid.json", &valid().to_string());
     let p = path.to_str().unwrap();
-    let (code, _, stderr) = empc(&["info", p]);
+    let Run { code, stderr, .. } = empc!(&["info", p]);
     assert_eq!(code, 0, "{stderr}");
-    let (code, stdout, stderr) = empc(&["solve", p, "--theta", "0.5"]);
+    let Run {
+        code,
+        stdout,
+        stderr,
+    } = empc!(&["solve", p, "--theta", "0.5"]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("active set"), "{stdout}");
 }
 
 #[test]
 fn each_bad_file_has_its_own_one_line_error_and_exit_2() {
+    let dir = scratch_dir("bad_files");
     for command in ["info", "solve"] {
         let mut messages = Vec::new();
         for (name, text, needle) in bad_files() {
-            let path = write(name, &text);
+            let path = write_file(&dir, name, &text);
             let mut args = vec![command, path.to_str().unwrap()];
             if command == "solve" {
                 args.extend(["--theta", "0.5"]);
             }
-            let (code, _, stderr) = empc(&args);
+            let Run { code, stderr, .. } = empc!(&args);
             assert_eq!(code, 2, "{command} {name}: {stderr}");
             let lines: Vec<&str> = stderr.lines().collect();
             assert_eq!(lines.len(), 1, "{command} {name}: not one line: {stderr}");

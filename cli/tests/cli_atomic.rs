@@ -53,7 +53,7 @@ fn a_disk_full_run_leaves_the_previous_partition_intact() {
         before,
         "the old partition changed"
     );
-    let located = empc(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
+    let located = empc!(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(
         located.code, 0,
         "the old partition no longer parses: {}",
@@ -66,7 +66,7 @@ fn a_disk_full_run_leaves_the_previous_partition_intact() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
     // The valid twin: without the limit the same command succeeds.
-    let run = empc(&[
+    let run = empc!(&[
         "regions",
         problem.to_str().unwrap(),
         "-o",
@@ -90,7 +90,7 @@ fn an_output_equal_to_an_input_is_refused() {
         vec!["html", part, "--trace", t, "-o", t],
         vec!["html", part, "-o", part],
     ] {
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
         assert!(
             run.stderr.contains("is also an input"),
@@ -101,7 +101,7 @@ fn an_output_equal_to_an_input_is_refused() {
     assert_eq!(std::fs::read(&problem).unwrap(), problem_text);
     // A path that only looks different is the same file.
     let dotted = dir.join(".").join("tiny.json");
-    let run = empc(&["regions", p, "-o", dotted.to_str().unwrap()]);
+    let run = empc!(&["regions", p, "-o", dotted.to_str().unwrap()]);
     assert_eq!(run.code, 2, "{}", run.stderr);
 }
 
@@ -136,7 +136,7 @@ fn every_command_creates_missing_parent_directories() {
             ],
             _ => vec!["condense", spec.to_str().unwrap(), "-o", o],
         };
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 0, "{command}: {}", run.stderr);
         assert!(out.exists(), "{command}: {} not written", out.display());
     }

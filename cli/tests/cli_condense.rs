@@ -3,21 +3,12 @@
 //! shared files, and bad specs exit with code 2 naming the field.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use empc::{MpqpFile, Tolerances};
+use empc_testkit::{empc, scratch_dir, shared_path, write_file};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn empc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_empc"))
-}
-
-fn out_path(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    dir.join(name)
 }
 
 fn assert_equal_problems(a: &empc::Mpqp, b: &empc::Mpqp) {
@@ -36,70 +27,63 @@ fn assert_equal_problems(a: &empc::Mpqp, b: &empc::Mpqp) {
 #[test]
 fn example_spec_condenses_to_the_shared_problem() {
     let tol = Tolerances::default();
-    let out = out_path("traffic2d-N3-from-spec.json");
-    let run = empc()
-        .arg("condense")
-        .arg(root().join("examples/traffic2d-N3.toml"))
-        .arg("-o")
-        .arg(&out)
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let out = scratch_dir("condense_spec").join("traffic2d-N3-from-spec.json");
+    let spec = root().join("examples/traffic2d-N3.toml");
+    let run = empc!(&[
+        "condense",
+        spec.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json"
+    ])
+    .ok();
+    let summary: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(summary["n"], 6);
     assert_eq!(summary["feasible_parameter_set"]["nonempty"], true);
     let ours = MpqpFile::read(&out, &tol).unwrap();
-    let shared = MpqpFile::read(root().join("../shared/problems/traffic2d-N3.json"), &tol).unwrap();
+    let shared = MpqpFile::read(shared_path("problems", "traffic2d-N3.json"), &tol).unwrap();
     assert_equal_problems(&ours.problem, &shared.problem);
 }
 
 #[test]
 fn example_reports_an_empty_feasible_set_beyond_five() {
-    let out = out_path("traffic2d-N6.json");
-    let run = empc()
-        .args([
-            "example",
-            "traffic2d",
-            "--horizon",
-            "6",
-            "--grid",
-            "5",
-            "-o",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(run.status.success());
-    let stderr = String::from_utf8_lossy(&run.stderr);
+    let path = scratch_dir("condense_n6").join("traffic2d-N6.json");
+    let out = path.to_str().unwrap();
+    let run = empc!(&[
+        "example",
+        "traffic2d",
+        "--horizon",
+        "6",
+        "--grid",
+        "5",
+        "-o",
+        out
+    ]);
+    assert!(run.code == 0);
+    let stderr = &run.stderr;
     assert!(stderr.contains("EMPTY"), "{stderr}");
     assert!(stderr.contains("oversaturated"), "{stderr}");
-    let soft = empc()
-        .args([
-            "example",
-            "traffic2d",
-            "--horizon",
-            "6",
-            "--soft",
-            "--grid",
-            "5",
-            "-o",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(soft.status.success());
-    let stderr = String::from_utf8_lossy(&soft.stderr);
+    let soft = empc!(&[
+        "example",
+        "traffic2d",
+        "--horizon",
+        "6",
+        "--soft",
+        "--grid",
+        "5",
+        "-o",
+        out,
+    ]);
+    assert!(soft.code == 0);
+    let stderr = &soft.stderr;
     assert!(stderr.contains("25 of 25 grid points"), "{stderr}");
 }
 
 #[test]
 fn bad_specs_exit_2_naming_the_field() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let dir = scratch_dir("condense_bad_specs");
+    let unused = dir.join("unused.json");
+    let unused = unused.to_str().unwrap();
     let good = std::fs::read_to_string(root().join("examples/traffic2d-N3.toml")).unwrap();
     for (name, text, field) in [
         (
@@ -119,23 +103,12 @@ fn bad_specs_exit_2_naming_the_field() {
         ),
         ("bad-toml.toml", "horizon = ".to_string(), "TOML"),
     ] {
-        let path = dir.join(name);
-        std::fs::write(&path, text).unwrap();
-        let run = empc()
-            .arg("condense")
-            .arg(&path)
-            .arg("-o")
-            .arg(dir.join("unused.json"))
-            .output()
-            .unwrap();
-        assert_eq!(run.status.code(), Some(2), "{name}");
-        let stderr = String::from_utf8_lossy(&run.stderr);
+        let path = write_file(&dir, name, &text);
+        let run = empc!(&["condense", path.to_str().unwrap(), "-o", unused]);
+        assert_eq!(run.code, 2, "{name}");
+        let stderr = &run.stderr;
         assert!(stderr.contains(field), "{name}: {stderr}");
     }
-    let run = empc()
-        .args(["example", "traffic2d", "--variant", "nope", "-o"])
-        .arg(dir.join("unused.json"))
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(2));
+    let run = empc!(&["example", "traffic2d", "--variant", "nope", "-o", unused]);
+    assert_eq!(run.code, 2);
 }

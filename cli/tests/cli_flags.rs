@@ -12,7 +12,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cli_common::{tiny_trace, tiny_with_partition, work_dir, Run};
+use cli_common::{empc, tiny_trace, tiny_with_partition, work_dir};
+use empc_testkit::Run;
 
 /// The values every numeric flag is given.
 const EXTREMES: &[&str] = &[
@@ -32,7 +33,7 @@ const HANG: Duration = Duration::from_secs(300);
 fn options_with_values(command: &[&str]) -> Vec<String> {
     let mut args = command.to_vec();
     args.push("--help");
-    let run = cli_common::empc(&args);
+    let run = empc!(&args);
     run.stdout
         .lines()
         .filter_map(|l| {
@@ -96,7 +97,7 @@ fn cases(dir: &Path) -> Vec<Case> {
     let out = |name: &str| dir.join(name).display().to_string();
     let spec = dir.join("spec.toml");
     // A spec written by `empc example` (so it is valid whatever the format).
-    let spec_run = cli_common::empc(&[
+    let spec_run = empc!(&[
         "example",
         "traffic2d",
         "-o",

@@ -3,9 +3,8 @@
 
 mod cli_common;
 
-use cli_common::{
-    contradictory, empc, tiny, tiny_trace, tiny_with_partition, work_dir, write, Run,
-};
+use cli_common::{contradictory, empc, tiny, tiny_trace, tiny_with_partition, work_dir, write};
+use empc_testkit::Run;
 use serde_json::json;
 
 fn first_error(run: &Run) -> &str {
@@ -25,7 +24,7 @@ fn a_small_h_in_a_larger_problem_blames_h_and_names_the_file() {
     let mut v = tiny();
     v["H"] = json!([[1.0]]);
     let path = write(&dir, "small-h.json", &v.to_string());
-    let run = empc(&["info", path.to_str().unwrap()]);
+    let run = empc!(&["info", path.to_str().unwrap()]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(
@@ -59,7 +58,7 @@ fn shape_nan_and_format_errors_name_the_file() {
     ] {
         let path = write(&dir, name, &text);
         for command in ["info", "regions", "verify"] {
-            let run = empc(&[command, path.to_str().unwrap()]);
+            let run = empc!(&[command, path.to_str().unwrap()]);
             assert_eq!(run.code, 2, "{command} {name}: {}", run.stderr);
             let line = first_error(&run);
             assert!(
@@ -75,7 +74,7 @@ fn a_partition_given_as_a_problem_or_a_trace_gets_a_hint() {
     let dir = work_dir("msg_partition_hint");
     let (problem, partition) = tiny_with_partition(&dir);
     let p = partition.to_str().unwrap();
-    let run = empc(&["info", p]);
+    let run = empc!(&["info", p]);
     assert_eq!(run.code, 2);
     assert!(first_error(&run).contains("expected \"mpqp-v1\", found \"empc-partition-v1\""));
     assert!(
@@ -83,7 +82,7 @@ fn a_partition_given_as_a_problem_or_a_trace_gets_a_hint() {
         "{}",
         run.stderr
     );
-    let run = empc(&["verify", problem.to_str().unwrap(), "--trace", p]);
+    let run = empc!(&["verify", problem.to_str().unwrap(), "--trace", p]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(
@@ -93,7 +92,7 @@ fn a_partition_given_as_a_problem_or_a_trace_gets_a_hint() {
     assert!(!line.contains("invalid type"), "{line}");
     assert!(hint(&run).unwrap().contains("`--partition`"));
     // And a problem where a partition is expected.
-    let run = empc(&["locate", problem.to_str().unwrap(), "--theta", "0,0"]);
+    let run = empc!(&["locate", problem.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(run.code, 2);
     assert!(
         hint(&run).unwrap().contains("a problem file"),
@@ -107,7 +106,7 @@ fn a_truncated_problem_given_to_regions_is_a_json_error() {
     let dir = work_dir("msg_truncated");
     let text = serde_json::to_string_pretty(&tiny()).unwrap();
     let path = write(&dir, "truncated.json", &text[..text.len() / 2]);
-    let run = empc(&["regions", path.to_str().unwrap()]);
+    let run = empc!(&["regions", path.to_str().unwrap()]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(line.contains("truncated.json: not valid JSON"), "{line}");
@@ -125,7 +124,7 @@ fn nan_in_a_partition_is_named_as_written() {
         .unwrap()
         .replace("\"NAN_HERE\"", "NaN");
     let path = write(&dir, "nan-partition.json", &bad);
-    let run = empc(&["locate", path.to_str().unwrap(), "--theta", "0,0"]);
+    let run = empc!(&["locate", path.to_str().unwrap(), "--theta", "0,0"]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(line.contains("nan-partition.json"), "{line}");
@@ -140,7 +139,7 @@ fn an_unwritable_png_path_is_one_plain_line() {
     // A regular file where a directory is needed.
     let blocker = write(&dir, "blocker", "x");
     let out = blocker.join("fig.png");
-    let run = empc(&[
+    let run = empc!(&[
         "plot",
         partition.to_str().unwrap(),
         "-o",
@@ -168,7 +167,7 @@ fn a_wrong_parameter_length_reads_the_same_in_solve_locate_and_oass() {
             "--from",
         ),
     ] {
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
         let line = first_error(&run);
         assert_eq!(line, format!("error: {flag}: {wording}"), "{args:?}");
@@ -188,7 +187,7 @@ fn unknown_keys_warn_everywhere_and_a_near_miss_gets_did_you_mean() {
         vec!["solve", p, "--theta", "0,0"],
         vec!["verify", p, "--paths", "1", "--samples", "10"],
     ] {
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
         assert!(
             run.stderr.contains("warning: ") && run.stderr.contains("`colour`"),
@@ -227,7 +226,7 @@ fn unknown_keys_warn_everywhere_and_a_near_miss_gets_did_you_mean() {
             picture.to_str().unwrap(),
         ],
     ] {
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
         for needle in [
             "extra-trace.json: unknown top-level key `colour` ignored",
@@ -245,7 +244,7 @@ fn unknown_keys_warn_everywhere_and_a_near_miss_gets_did_you_mean() {
     let a = typo.as_object_mut().unwrap().remove("theta_A").unwrap();
     typo["thetaA"] = a;
     let path = write(&dir, "typo.json", &typo.to_string());
-    let run = empc(&["info", path.to_str().unwrap()]);
+    let run = empc!(&["info", path.to_str().unwrap()]);
     assert_eq!(run.code, 2);
     assert!(first_error(&run).contains("typo.json: field `theta_A`: missing"));
     assert_eq!(
@@ -261,7 +260,7 @@ fn a_duplicate_key_is_an_error_in_every_reader() {
         .to_string()
         .replacen("\"f\":[0.0,0.0]", "\"f\":[0.0,0.0],\"f\":[5.0,5.0]", 1);
     let path = write(&dir, "dup.json", &text);
-    let run = empc(&["info", path.to_str().unwrap()]);
+    let run = empc!(&["info", path.to_str().unwrap()]);
     assert_eq!(run.code, 2);
     let line = first_error(&run);
     assert!(
@@ -277,7 +276,7 @@ fn a_duplicate_key_is_an_error_in_every_reader() {
         1,
     );
     let dup_trace = write(&dir, "dup-trace.json", &text);
-    let run = empc(&[
+    let run = empc!(&[
         "verify",
         problem.to_str().unwrap(),
         "--trace",
@@ -295,7 +294,7 @@ fn a_duplicate_key_is_an_error_in_every_reader() {
 fn counts_are_in_the_right_number() {
     let dir = work_dir("msg_plurals");
     let (problem, partition) = tiny_with_partition(&dir);
-    let run = empc(&["regions", problem.to_str().unwrap()]);
+    let run = empc!(&["regions", problem.to_str().unwrap()]);
     assert!(
         run.stdout.contains("3 regions") && run.stdout.contains(", 1 thread\n"),
         "{}",
@@ -303,7 +302,7 @@ fn counts_are_in_the_right_number() {
     );
     let trace = tiny_trace(&dir, &problem);
     let page = dir.join("page.html");
-    let run = empc(&[
+    let run = empc!(&[
         "html",
         partition.to_str().unwrap(),
         "--trace",
@@ -332,7 +331,7 @@ fn a_problem_infeasible_everywhere_exits_2_from_every_command() {
         vec!["verify", p],
         vec!["oass", p, "--from", "0,0", "--to", "0.5,0"],
     ] {
-        let run = empc(&args);
+        let run = empc!(&args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
         let line = first_error(&run).to_string();
         assert!(
@@ -345,7 +344,7 @@ fn a_problem_infeasible_everywhere_exits_2_from_every_command() {
     assert_eq!(messages.len(), 1, "one wording: {messages:?}");
     // The valid twin succeeds.
     let path = write(&dir, "tiny.json", &tiny().to_string());
-    let run = empc(&["info", path.to_str().unwrap()]);
+    let run = empc!(&["info", path.to_str().unwrap()]);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
 
@@ -354,9 +353,9 @@ fn an_incomplete_path_exits_1() {
     let dir = work_dir("exit_incomplete_path");
     let path = write(&dir, "tiny.json", &tiny().to_string());
     let p = path.to_str().unwrap();
-    let run = empc(&["oass", p, "--from", "-0.9,0", "--to", "0.9,0"]);
+    let run = empc!(&["oass", p, "--from", "-0.9,0", "--to", "0.9,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
-    let run = empc(&[
+    let run = empc!(&[
         "oass",
         p,
         "--from",
@@ -378,7 +377,7 @@ fn html_trace_takes_one_value_per_flag() {
     let (problem, partition) = tiny_with_partition(&dir);
     let trace = tiny_trace(&dir, &problem);
     let page = dir.join("a/b/page.html");
-    let run = empc(&[
+    let run = empc!(&[
         "html",
         "--trace",
         trace.to_str().unwrap(),
@@ -406,10 +405,10 @@ fn sequence(dir: &std::path::Path, z_shift: f64) -> std::path::PathBuf {
 fn oass_sequence_needs_no_file_and_fails_on_a_wrong_z_ref() {
     let dir = work_dir("flags_sequence");
     let good = sequence(&dir, 0.0);
-    let run = empc(&["oass", "--sequence", good.to_str().unwrap()]);
+    let run = empc!(&["oass", "--sequence", good.to_str().unwrap()]);
     assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
     let bad = sequence(&dir, 1e-3);
-    let run = empc(&["oass", "--sequence", bad.to_str().unwrap()]);
+    let run = empc!(&["oass", "--sequence", bad.to_str().unwrap()]);
     assert_eq!(run.code, 1, "{}{}", run.stdout, run.stderr);
     assert!(
         run.stderr
@@ -423,7 +422,7 @@ fn oass_sequence_needs_no_file_and_fails_on_a_wrong_z_ref() {
 fn verify_checks_z_ref_of_a_sequence_file() {
     let dir = work_dir("verify_z_ref");
     let good = sequence(&dir, 0.0);
-    let run = empc(&[
+    let run = empc!(&[
         "verify",
         good.to_str().unwrap(),
         "--paths",
@@ -436,7 +435,7 @@ fn verify_checks_z_ref_of_a_sequence_file() {
     let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(report["checks"]["sequence.z_ref"]["checked"], 4);
     let bad = sequence(&dir, 1e-3);
-    let run = empc(&[
+    let run = empc!(&[
         "verify",
         bad.to_str().unwrap(),
         "--paths",
@@ -455,7 +454,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
     let dir = work_dir("flags_solve_all");
     let path = write(&dir, "tiny.json", &tiny().to_string());
     let p = path.to_str().unwrap();
-    let run = empc(&["solve", p, "--theta", "-0.9,0"]);
+    let run = empc!(&["solve", p, "--theta", "-0.9,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let lambda = run
         .stdout
@@ -466,7 +465,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
         lambda.contains("{0: 0.8}") && lambda.contains("--all"),
         "{lambda}"
     );
-    let run = empc(&["solve", p, "--theta", "-0.9,0", "--all"]);
+    let run = empc!(&["solve", p, "--theta", "-0.9,0", "--all"]);
     let lambda = run
         .stdout
         .lines()
@@ -479,7 +478,7 @@ fn solve_prints_the_active_multipliers_unless_all() {
 fn locate_prints_readable_numbers() {
     let dir = work_dir("flags_locate");
     let (_, partition) = tiny_with_partition(&dir);
-    let run = empc(&["locate", partition.to_str().unwrap(), "--theta", "0.1,0"]);
+    let run = empc!(&["locate", partition.to_str().unwrap(), "--theta", "0.1,0"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let z = run.stdout.lines().find(|l| l.starts_with("z ")).unwrap();
     assert!(z.ends_with("[-0.2, 0.2]"), "{z}");
@@ -491,7 +490,7 @@ fn every_flag_has_help_text() {
         "info", "demo", "regions", "locate", "solve", "verify", "condense", "example", "traffic",
         "paper", "plot", "html", "oass",
     ] {
-        let run = empc(&[command, "--help"]);
+        let run = empc!(&[command, "--help"]);
         assert_eq!(run.code, 0);
         let lines: Vec<&str> = run.stdout.lines().collect();
         for (k, line) in lines.iter().enumerate() {

@@ -1,22 +1,13 @@
 //! `empc paper` on a short run writes a report with every section and the
 //! paper's numbers beside ours.
 
-use std::path::PathBuf;
-use std::process::Command;
+use empc_testkit::{empc, scratch_dir};
 
 #[test]
 fn paper_writes_every_section() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("paper-short");
-    let run = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(["paper", "--cycles", "4", "--sweep", "2", "-o"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let dir = scratch_dir("paper_short");
+    let out = dir.to_str().unwrap();
+    empc!(&["paper", "--cycles", "4", "--sweep", "2", "-o", out]).ok();
     let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
     for needle in [
         "## 1. The 2D example",

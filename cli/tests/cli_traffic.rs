@@ -1,35 +1,24 @@
 //! `empc traffic --json`: the documented keys, one entry per cycle, the same
 //! control for every strategy, and bad arguments exit 2.
 
-use std::process::Command;
-
-fn empc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_empc"))
-}
+use empc_testkit::{empc, shared_path};
 
 #[test]
 fn traffic_json_has_the_documented_keys() {
-    let run = empc()
-        .args([
-            "traffic",
-            "--scenario",
-            "random",
-            "--cycles",
-            "6",
-            "--ns",
-            "4",
-            "--seed",
-            "3",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let run = empc!(&[
+        "traffic",
+        "--scenario",
+        "random",
+        "--cycles",
+        "6",
+        "--ns",
+        "4",
+        "--seed",
+        "3",
+        "--json",
+    ])
+    .ok();
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(v["scenario"], "random");
     assert_eq!(v["cycles"], 6);
     let mpc_u = v["strategies"]["mpc"]["u"].as_array().unwrap().clone();
@@ -59,36 +48,24 @@ fn traffic_bad_arguments_exit_2() {
         vec!["traffic", "--ns", "0"],
         vec!["traffic", "--network", "/nonexistent/net.toml"],
     ] {
-        let run = empc().args(&args).output().unwrap();
-        assert_eq!(
-            run.status.code(),
-            Some(2),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        let run = empc!(&args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
     }
 }
 
 #[test]
 fn traffic_baselines_table_names_every_solver() {
-    let run = empc()
-        .args([
-            "traffic",
-            "--strategy",
-            "oass",
-            "--cycles",
-            "3",
-            "--baselines",
-            "5",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let md = String::from_utf8_lossy(&run.stdout);
+    let run = empc!(&[
+        "traffic",
+        "--strategy",
+        "oass",
+        "--cycles",
+        "3",
+        "--baselines",
+        "5",
+    ])
+    .ok();
+    let md = &run.stdout;
     for solver in [
         "mpc (cold homotopy)",
         "primal active set",
@@ -97,11 +74,8 @@ fn traffic_baselines_table_names_every_solver() {
     ] {
         assert!(md.contains(solver), "missing {solver}:\n{md}");
     }
-    let few = empc()
-        .args(["traffic", "--cycles", "3", "--baselines", "2"])
-        .output()
-        .unwrap();
-    assert_eq!(few.status.code(), Some(2));
+    let few = empc!(&["traffic", "--cycles", "3", "--baselines", "2"]);
+    assert_eq!(few.code, 2);
 }
 
 /// The formulation study at N = 2: every formulation enumerated, and the
@@ -109,19 +83,12 @@ fn traffic_baselines_table_names_every_solver() {
 /// has the region count of the shared file's independent truth.
 #[test]
 fn formulation_study_at_horizon_2() {
-    let run = empc()
-        .args(["study", "formulations", "--horizons", "2", "--json"])
-        .output()
-        .unwrap();
+    let run = empc!(&["study", "formulations", "--horizons", "2", "--json"]);
     // Exit 0 only when every formulation enumerated completely; an
     // incomplete one is marked in its row and makes the run exit 1.
-    let code = run.status.code();
-    assert!(
-        code == Some(0) || code == Some(1),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let code = run.code;
+    assert!(code == 0 || code == 1, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4 * 3 * 2 * 2 * 2 * 2);
     let incomplete = rows
@@ -134,9 +101,9 @@ fn formulation_study_at_horizon_2() {
         })
         .count();
     assert_eq!(
-        code == Some(0),
+        code == 0,
         incomplete == 0,
-        "exit {code:?}, {incomplete} incomplete"
+        "exit {code}, {incomplete} incomplete"
     );
     let base = rows
         .iter()
@@ -150,11 +117,7 @@ fn formulation_study_at_horizon_2() {
         })
         .unwrap();
     let shared: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/problems/traffic2d-N2.json"
-        ))
-        .unwrap(),
+        &std::fs::read_to_string(shared_path("problems", "traffic2d-N2.json")).unwrap(),
     )
     .unwrap();
     assert_eq!(base["regions"], shared["truth"]["regions"]);
@@ -164,9 +127,6 @@ fn formulation_study_at_horizon_2() {
         let matches = r["outcome"]["kind"] == "complete" && r["regions"] == 44;
         assert_eq!(r["equals_target"].as_bool(), Some(matches), "{r}");
     }
-    let bad = empc()
-        .args(["study", "formulations", "--horizons", "7"])
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
+    let bad = empc!(&["study", "formulations", "--horizons", "7"]);
+    assert_eq!(bad.code, 2);
 }

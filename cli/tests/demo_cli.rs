@@ -1,33 +1,16 @@
 //! `empc demo` end to end: it exits 0 (every check holds), writes the files
 //! it names, and the partition and traces it writes read back.
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use empc::trace::Trace;
 use empc_regions::Partition;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("empc-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use empc_testkit::{empc, scratch_dir};
 
 #[test]
 fn demo_writes_what_it_names_and_verifies() {
-    let dir = temp_dir("demo");
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(["demo", "--cycles", "2", "-o"])
-        .arg(&dir)
-        .output()
-        .expect("run empc demo");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout: {stdout}\nstderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = scratch_dir("demo");
+    let out = empc!(&["demo", "--cycles", "2", "-o", dir.to_str().unwrap()]);
+    let stdout = &out.stdout;
+    assert_eq!(out.code, 0, "stdout: {stdout}\nstderr: {}", out.stderr);
     let named: Vec<&str> = stdout
         .lines()
         .filter_map(|l| l.strip_prefix("wrote "))

@@ -7,11 +7,12 @@
 //! exactly where the scan finds no region, otherwise the scan's region or
 //! one whose law gives the same z to 1e-12.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 use empc::Tolerances;
 use empc_regions::Partition;
+use empc_testkit::{empc, scratch_dir, shared_files, Rng};
 use nalgebra::DVector;
 
 const SAMPLES: usize = 10_000;
@@ -45,38 +46,6 @@ int main(void)
 }
 "#;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("empc-export-c-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn empc(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "empc {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-/// splitmix64 in [0, 1).
-struct Sampler(u64);
-
-impl Sampler {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Seeded theta in the regions' box widened by a fifth on each side, so
 /// that some lie outside the feasible parameter set.
 fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
@@ -89,12 +58,12 @@ fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
             hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
         }
     }
-    let mut sampler = Sampler(seed);
+    let mut rng = empc_testkit::rng(seed);
     (0..SAMPLES)
         .map(|_| {
             DVector::from_fn(p, |j, _| {
                 let width = hi[j] - lo[j];
-                lo[j] - 0.2 * width + 1.4 * width * sampler.uniform()
+                lo[j] - 0.2 * width + 1.4 * width * rng.random::<f64>()
             })
         })
         .collect()
@@ -103,21 +72,23 @@ fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
 /// Exports, compiles and runs the driver on one partition file; checks it.
 fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
     let with_tree = dir.join("with-tree.json");
-    empc(&[
+    empc!(&[
         "export",
         "tree",
         partition_path.to_str().unwrap(),
         "-o",
         with_tree.to_str().unwrap(),
-    ]);
+    ])
+    .ok();
     let header = dir.join("mpc_law.h");
-    empc(&[
+    empc!(&[
         "export",
         "c",
         with_tree.to_str().unwrap(),
         "-o",
         header.to_str().unwrap(),
-    ]);
+    ])
+    .ok();
     let driver = dir.join("driver.c");
     std::fs::write(&driver, DRIVER).unwrap();
     let binary = dir.join("driver");
@@ -218,33 +189,28 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
 
 #[test]
 fn header_compiles_and_matches_the_law_on_every_shared_problem() {
-    let mut files: Vec<PathBuf> = std::fs::read_dir("../../shared/problems")
-        .or_else(|_| std::fs::read_dir("../shared/problems"))
-        .expect("../shared/problems")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
+    let files = shared_files("problems");
     assert!(!files.is_empty());
     for (seed, file) in files.iter().enumerate() {
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
-        let dir = scratch(&name);
+        let dir = scratch_dir(&format!("export_c_{name}"));
         let partition = dir.join("partition.json");
-        empc(&[
+        empc!(&[
             "regions",
             file.to_str().unwrap(),
             "-o",
             partition.to_str().unwrap(),
-        ]);
+        ])
+        .ok();
         check_partition(&name, &dir, &partition, seed as u64 + 1);
     }
 }
 
 #[test]
 fn header_compiles_and_matches_the_law_on_the_demo_partition() {
-    let dir = scratch("demo");
+    let dir = scratch_dir("export_c_demo");
     let partition = dir.join("partition.json");
-    empc(&[
+    empc!(&[
         "regions",
         "traffic2d",
         "--horizon",
@@ -252,31 +218,34 @@ fn header_compiles_and_matches_the_law_on_the_demo_partition() {
         "--soft",
         "-o",
         partition.to_str().unwrap(),
-    ]);
+    ])
+    .ok();
     check_partition("demo", &dir, &partition, 99);
 }
 
 #[test]
 fn float_header_compiles_and_a_bad_prefix_is_named() {
-    let dir = scratch("float");
+    let dir = scratch_dir("export_c_float");
     let partition = dir.join("partition.json");
-    empc(&[
+    empc!(&[
         "regions",
         "traffic2d",
         "--horizon",
         "2",
         "-o",
         partition.to_str().unwrap(),
-    ]);
+    ])
+    .ok();
     let header = dir.join("mpc_law.h");
-    empc(&[
+    empc!(&[
         "export",
         "c",
         partition.to_str().unwrap(),
         "--float",
         "-o",
         header.to_str().unwrap(),
-    ]);
+    ])
+    .ok();
     let text = std::fs::read_to_string(&header).unwrap();
     assert!(text.contains("typedef float mpc_law_real;"));
     let driver = dir.join("driver.c");
@@ -300,18 +269,16 @@ fn float_header_compiles_and_a_bad_prefix_is_named() {
         "cc: {}",
         String::from_utf8_lossy(&cc.stderr)
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args([
-            "export",
-            "c",
-            partition.to_str().unwrap(),
-            "--prefix",
-            "9law",
-            "-o",
-        ])
-        .arg(dir.join("bad.h"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--prefix"));
+    let bad = dir.join("bad.h");
+    let out = empc!(&[
+        "export",
+        "c",
+        partition.to_str().unwrap(),
+        "--prefix",
+        "9law",
+        "-o",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(out.code, 2);
+    assert!(out.stderr.contains("--prefix"));
 }

@@ -2,46 +2,20 @@
 //! dimensions of the file, and a feasible parameter set for the problems the
 //! shared README lists as feasible.
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use empc::{MpqpFile, Tolerances};
+use empc_testkit::{empc, shared_files};
 use serde_json::Value;
-
-fn shared_files() -> Vec<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    let mut files = Vec::new();
-    for dir in ["problems", "sequences"] {
-        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|x| x == "json") {
-                files.push(path);
-            }
-        }
-    }
-    files.sort();
-    files
-}
 
 #[test]
 fn info_describes_every_shared_file() {
     let tol = Tolerances::default();
-    let files = shared_files();
+    let mut files = shared_files("problems");
+    files.extend(shared_files("sequences"));
     assert!(files.len() >= 21, "found {} shared files", files.len());
     for path in files {
-        let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-            .args(["info", "--json"])
-            .arg(&path)
-            .output()
-            .unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}: {}",
-            path.display(),
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let info: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let out = empc!(&["info", "--json", path.to_str().unwrap()]);
+        assert_eq!(out.code, 0, "{}: {}", path.display(), out.stderr);
+        let info: Value = serde_json::from_str(&out.stdout).unwrap();
         let file = MpqpFile::read(&path, &tol).unwrap();
         assert_eq!(info["n"], file.problem.n(), "{}", path.display());
         assert_eq!(info["m"], file.problem.m());
@@ -76,24 +50,16 @@ fn info_describes_every_shared_file() {
 /// exact value, and a close one.
 #[test]
 fn bench_validate_estimate_is_a_close_lower_bound() {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args([
-            "bench",
-            "validate",
-            "--variables",
-            "60,320",
-            "--exact",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = empc!(&[
+        "bench",
+        "validate",
+        "--variables",
+        "60,320",
+        "--exact",
+        "--json",
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let rows: Value = serde_json::from_str(&out.stdout).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 2);
     for row in rows {

@@ -2,47 +2,28 @@
 //! built on the fly, on z = min(theta, 1) componentwise over [-3, 3]^2: the
 //! law is known in closed form, and theta outside the box is "outside".
 
-use std::path::PathBuf;
-use std::process::Command;
-
-use serde_json::{json, Value};
-
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("empc-locate-tree-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn empc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use empc_testkit::{empc, scratch_dir};
+use serde_json::Value;
 
 #[test]
 fn locate_by_the_tree_stored_or_not_and_outside() {
-    let dir = scratch();
-    let problem = json!({
-        "format": "mpqp-v1", "name": "clip", "description": "z = min(theta, 1)",
-        "H": [[1.0, 0.0], [0.0, 1.0]], "f": [0.0, 0.0], "F": [[-1.0, 0.0], [0.0, -1.0]],
-        "G": [[1.0, 0.0], [0.0, 1.0]], "w": [1.0, 1.0], "S": [[0.0, 0.0], [0.0, 0.0]],
-        "theta_A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
-        "theta_b": [3.0, 3.0, 3.0, 3.0]
-    });
+    let dir = scratch_dir("locate_tree");
+    let problem = empc_testkit::clip_problem();
     let problem_path = dir.join("clip.json");
     std::fs::write(&problem_path, problem.to_string()).unwrap();
     let plain = dir.join("plain.json");
     let stored = dir.join("stored.json");
-    assert!(empc(&[
-        "regions",
-        problem_path.to_str().unwrap(),
-        "-o",
-        plain.to_str().unwrap()
-    ])
-    .status
-    .success());
-    let out = empc(&[
+    assert!(
+        empc!(&[
+            "regions",
+            problem_path.to_str().unwrap(),
+            "-o",
+            plain.to_str().unwrap()
+        ])
+        .code
+            == 0
+    );
+    let out = empc!(&[
         "export",
         "tree",
         plain.to_str().unwrap(),
@@ -50,12 +31,8 @@ fn locate_by_the_tree_stored_or_not_and_outside() {
         stored.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(out.code == 0, "{}", out.stderr);
+    let summary: Value = serde_json::from_str(&out.stdout).unwrap();
     assert_eq!(summary["regions"], 4);
     assert!(summary["tree"]["depth"].as_u64().unwrap() >= 2, "{summary}");
     let text = std::fs::read_to_string(&stored).unwrap();
@@ -66,9 +43,9 @@ fn locate_by_the_tree_stored_or_not_and_outside() {
             ("0.5,2.5", [0.5, 1.0]),
             ("-2,-2", [-2.0, -2.0]),
         ] {
-            let out = empc(&["locate", file.to_str().unwrap(), "--theta", theta, "--json"]);
-            assert!(out.status.success());
-            let located: Value = serde_json::from_slice(&out.stdout).unwrap();
+            let out = empc!(&["locate", file.to_str().unwrap(), "--theta", theta, "--json"]);
+            assert!(out.code == 0);
+            let located: Value = serde_json::from_str(&out.stdout).unwrap();
             assert_eq!(located["inside"], true);
             let got: Vec<f64> = serde_json::from_value(located["z"].clone()).unwrap();
             assert!(
@@ -76,15 +53,15 @@ fn locate_by_the_tree_stored_or_not_and_outside() {
                 "theta {theta}: {got:?}"
             );
         }
-        let out = empc(&[
+        let out = empc!(&[
             "locate",
             file.to_str().unwrap(),
             "--theta",
             "3.5,0",
             "--json",
         ]);
-        assert_eq!(out.status.code(), Some(1));
-        let located: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(out.code, 1);
+        let located: Value = serde_json::from_str(&out.stdout).unwrap();
         assert_eq!(located["inside"], false);
         assert_eq!(located["region"], Value::Null);
     }

@@ -4,35 +4,15 @@
 //! arguments exit with code 2.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use empc::oass::{Budget, OnlineSolver};
 use empc::trace::{Trace, TraceEvent};
 use empc::{MpqpFile, Tolerances};
+use empc_testkit::{empc, scratch_dir, shared_path, Run};
 use nalgebra::DVector;
 
-fn empc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("run empc");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn work_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("plot-cli")
-        .join(name);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn problem() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/problems/traffic2d-N2.json")
+    shared_path("problems", "traffic2d-N2.json")
 }
 
 fn s(p: &Path) -> &str {
@@ -76,9 +56,11 @@ fn png_size(path: &Path) -> (u32, u32) {
 
 #[test]
 fn plots_a_partition_with_cycle_and_interval_traces() {
-    let dir = work_dir("full");
+    let dir = scratch_dir("plot_cli_full");
     let partition = dir.join("partition.json");
-    let (code, _, err) = empc(&["regions", s(&problem()), "-o", s(&partition)]);
+    let Run {
+        code, stderr: err, ..
+    } = empc!(&["regions", s(&problem()), "-o", s(&partition)]);
     assert_eq!(code, 0, "{err}");
     let regions = empc_regions::Partition::read(&partition)
         .unwrap()
@@ -107,7 +89,11 @@ fn plots_a_partition_with_cycle_and_interval_traces() {
     }
     args.extend(["--cycle".into(), "3".into()]);
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    let (code, out, err) = empc(&argv);
+    let Run {
+        code,
+        stdout: out,
+        stderr: err,
+    } = empc!(&argv);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains(&format!("{regions} regions, 5 paths")),
@@ -119,7 +105,9 @@ fn plots_a_partition_with_cycle_and_interval_traces() {
     assert!(text.contains("x(1|3)"), "interval labels");
 
     let png = dir.join("fig.png");
-    let (code, _, err) = empc(&[
+    let Run {
+        code, stderr: err, ..
+    } = empc!(&[
         "plot",
         s(&partition),
         "-o",
@@ -137,9 +125,12 @@ fn plots_a_partition_with_cycle_and_interval_traces() {
 
 #[test]
 fn bad_arguments_exit_2() {
-    let dir = work_dir("bad");
+    let dir = scratch_dir("plot_cli_bad");
     let partition = dir.join("partition.json");
-    assert_eq!(empc(&["regions", s(&problem()), "-o", s(&partition)]).0, 0);
+    assert_eq!(
+        empc!(&["regions", s(&problem()), "-o", s(&partition)]).code,
+        0
+    );
     let out = |name: &str| s(&dir.join(name)).to_string();
     let cases: Vec<Vec<String>> = vec![
         vec![out("fig.pdf")],
@@ -157,17 +148,24 @@ fn bad_arguments_exit_2() {
     for case in cases {
         let mut argv = vec!["plot", s(&partition), "-o"];
         argv.extend(case.iter().map(String::as_str));
-        let (code, _, err) = empc(&argv);
+        let Run {
+            code, stderr: err, ..
+        } = empc!(&argv);
         assert_eq!(code, 2, "{argv:?}: {err}");
         assert!(err.starts_with("error: "), "{err}");
     }
     // The valid twin.
-    assert_eq!(empc(&["plot", s(&partition), "-o", &out("fig.svg")]).0, 0);
+    assert_eq!(
+        empc!(&["plot", s(&partition), "-o", &out("fig.svg")]).code,
+        0
+    );
     // A one-parameter partition has nothing to draw in a plane.
     let one = dir.join("portfolio.json");
     let portfolio = problem().with_file_name("ppopt-portfolio8.json");
-    assert_eq!(empc(&["regions", s(&portfolio), "-o", s(&one)]).0, 0);
-    let (code, _, err) = empc(&["plot", s(&one), "-o", &out("p1.svg")]);
+    assert_eq!(empc!(&["regions", s(&portfolio), "-o", s(&one)]).code, 0);
+    let Run {
+        code, stderr: err, ..
+    } = empc!(&["plot", s(&one), "-o", &out("p1.svg")]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("p >= 2"), "{err}");
 }

@@ -3,47 +3,28 @@
 //! theta in [-3, 3]^2, so z = min(theta, 1) and the four regions are the
 //! quadrants around (1, 1).
 
-use std::path::PathBuf;
-use std::process::Command;
-
+use empc_testkit::{empc, scratch_dir};
 use serde_json::{json, Value};
 
 fn problem() -> Value {
     empc_testkit::clip_problem()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("empc-regions-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn empc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
 #[test]
 fn regions_json_then_locate() {
-    let dir = scratch("ok");
+    let dir = scratch_dir("regions_cli_ok");
     let problem_path = dir.join("clip.json");
     std::fs::write(&problem_path, problem().to_string()).unwrap();
     let partition_path = dir.join("partition.json");
-    let out = empc(&[
+    let out = empc!(&[
         "regions",
         problem_path.to_str().unwrap(),
         "-o",
         partition_path.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).expect("stdout is only JSON");
+    assert!(out.code == 0, "{}", out.stderr);
+    let summary: Value = serde_json::from_str(&out.stdout).expect("stdout is only JSON");
     assert_eq!(summary["regions"], 4);
     let keys: Vec<&str> = summary
         .as_object()
@@ -66,40 +47,40 @@ fn regions_json_then_locate() {
     assert_eq!(summary["unresolved"], 0);
     assert_eq!(summary["complete"], true);
     // theta = (2, 0): row 0 active, z = (1, 0), lambda_0 = theta_1 - 1 = 1.
-    let out = empc(&[
+    let out = empc!(&[
         "locate",
         partition_path.to_str().unwrap(),
         "--theta",
         "2,0",
         "--json",
     ]);
-    assert!(out.status.success());
-    let located: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(out.code == 0);
+    let located: Value = serde_json::from_str(&out.stdout).unwrap();
     assert_eq!(located["active_set"], json!([0]));
     let z = located["z"].as_array().unwrap();
     assert!((z[0].as_f64().unwrap() - 1.0).abs() < 1e-12 && z[1].as_f64().unwrap().abs() < 1e-12);
     assert!((located["lambda"][0].as_f64().unwrap() - 1.0).abs() < 1e-12);
     // Outside Theta: no region, exit 1.
-    let out = empc(&["locate", partition_path.to_str().unwrap(), "--theta", "9,9"]);
-    assert_eq!(out.status.code(), Some(1));
+    let out = empc!(&["locate", partition_path.to_str().unwrap(), "--theta", "9,9"]);
+    assert_eq!(out.code, 1);
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn bad_input_exits_2_naming_the_field() {
-    let dir = scratch("bad");
+    let dir = scratch_dir("regions_cli_bad");
     let mut bad = problem();
     bad["w"] = json!([1.0]);
     let path = dir.join("bad.json");
     std::fs::write(&path, bad.to_string()).unwrap();
-    let out = empc(&["regions", path.to_str().unwrap(), "--json"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("`w`"));
+    let out = empc!(&["regions", path.to_str().unwrap(), "--json"]);
+    assert_eq!(out.code, 2);
+    assert!(out.stderr.contains("`w`"));
     let partition = dir.join("not-a-partition.json");
     std::fs::write(&partition, problem().to_string()).unwrap();
-    let out = empc(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("format"));
+    let out = empc!(&["locate", partition.to_str().unwrap(), "--theta", "0,0"]);
+    assert_eq!(out.code, 2);
+    assert!(out.stderr.contains("format"));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -109,7 +90,7 @@ fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
     // quadrant of radius 0.2 counts; the probes beyond its facets find the
     // radius-0.1 quadrants, which do not, so those facets stay unresolved.
     // Before: exit 0, "unresolved 2" in the text only.
-    let dir = scratch("incomplete");
+    let dir = scratch_dir("regions_cli_incomplete");
     let problem_path = dir.join("clip.json");
     let mut small = problem();
     small["w"] = json!([0.1, 0.1]);
@@ -128,9 +109,9 @@ fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
         "-o",
         partition_arg,
     ];
-    let out = empc(&args);
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let out = empc!(&args);
+    assert_eq!(out.code, 1);
+    let stderr = &out.stderr;
     assert!(
         stderr.contains("unresolved facet") && stderr.contains("region 0 facet"),
         "{stderr}"
@@ -141,13 +122,9 @@ fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
     );
     let mut allowed = args.to_vec();
     allowed.extend(["--allow-incomplete", "--json"]);
-    let out = empc(&allowed);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = empc!(&allowed);
+    assert!(out.code == 0, "{}", out.stderr);
+    let summary: Value = serde_json::from_str(&out.stdout).unwrap();
     assert_eq!(summary["complete"], false);
     assert!(summary["unresolved"].as_u64().unwrap() > 0);
     let written: Value =
@@ -156,8 +133,8 @@ fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
         .as_array()
         .unwrap()
         .is_empty());
-    let out = empc(&["locate", partition_arg, "--theta", "0,0"]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("INCOMPLETE"));
+    let out = empc!(&["locate", partition_arg, "--theta", "0,0"]);
+    assert!(out.stderr.contains("INCOMPLETE"));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -171,14 +148,14 @@ fn ill_conditioned_h_exits_2_with_the_reason() {
         [c * c * l1 + s * s * l2, c * s * (l1 - l2)],
         [c * s * (l1 - l2), s * s * l1 + c * c * l2],
     ];
-    let dir = scratch("cond");
+    let dir = scratch_dir("regions_cli_cond");
     let mut bad = problem();
     bad["H"] = json!(h);
     let path = dir.join("cond.json");
     std::fs::write(&path, bad.to_string()).unwrap();
-    let out = empc(&["regions", path.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let out = empc!(&["regions", path.to_str().unwrap()]);
+    assert_eq!(out.code, 2);
+    let stderr = &out.stderr;
     assert!(
         stderr.contains("condition number") && stderr.contains("`H`"),
         "{stderr}"
@@ -188,17 +165,13 @@ fn ill_conditioned_h_exits_2_with_the_reason() {
 
 #[test]
 fn generators_are_seeded_and_deterministic() {
-    let dir = scratch("gen");
+    let dir = scratch_dir("regions_cli_gen");
     let write = |args: &[&str], name: &str| -> String {
         let path = dir.join(name);
         let mut all = args.to_vec();
         all.extend(["-o", path.to_str().unwrap()]);
-        let out = empc(&all);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = empc!(&all);
+        assert!(out.code == 0, "{}", out.stderr);
         std::fs::read_to_string(&path).unwrap()
     };
     let random = [
@@ -238,14 +211,10 @@ fn generators_are_seeded_and_deterministic() {
     // Both enumerate cleanly.
     for name in ["a.json", "m1.json"] {
         let path = dir.join(name);
-        let out = empc(&["regions", path.to_str().unwrap(), "--json"]);
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = empc!(&["regions", path.to_str().unwrap(), "--json"]);
+        assert!(out.code == 0, "{name}: {}", out.stderr);
     }
-    let out = empc(&[
+    let out = empc!(&[
         "example",
         "random",
         "--variables",
@@ -253,7 +222,7 @@ fn generators_are_seeded_and_deterministic() {
         "-o",
         dir.join("z.json").to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("variables"));
+    assert_eq!(out.code, 2);
+    assert!(out.stderr.contains("variables"));
     std::fs::remove_dir_all(&dir).ok();
 }

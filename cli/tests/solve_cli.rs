@@ -4,36 +4,13 @@
 //! of the wrong length and an infeasible QP(theta) exit with code 2.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use empc::{Mpqp, MpqpFile, RowKind, Tolerances};
+use empc_testkit::{empc, scratch_dir, shared_files, shared_path, Run};
 use nalgebra::DVector;
 use serde_json::Value;
-
-fn shared_problems() -> Vec<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/problems");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    files
-}
-
-fn empc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("run empc");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// QP(theta) straight through Clarabel (presolve on, Clarabel's own
 /// dense-to-CSC conversion, tight tolerances): z, or None when Clarabel
@@ -105,7 +82,7 @@ fn json_vector(v: &Value, key: &str) -> DVector<f64> {
 #[test]
 fn solve_agrees_with_direct_clarabel_on_shared_problems() {
     let tol = Tolerances::default();
-    for path in shared_problems() {
+    for path in shared_files("problems") {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let file = MpqpFile::read(&path, &tol).unwrap();
         let qp = &file.problem;
@@ -122,7 +99,11 @@ fn solve_agrees_with_direct_clarabel_on_shared_problems() {
             }
         }
         for theta in thetas {
-            let (code, stdout, stderr) = empc(&[
+            let Run {
+                code,
+                stdout,
+                stderr,
+            } = empc!(&[
                 "solve",
                 path.to_str().unwrap(),
                 "--theta",
@@ -154,11 +135,8 @@ fn solve_agrees_with_direct_clarabel_on_shared_problems() {
 
 #[test]
 fn solve_text_output_names_every_part() {
-    let path = shared_problems()
-        .into_iter()
-        .find(|p| p.ends_with("traffic2d-N2.json"))
-        .unwrap();
-    let (code, stdout, _) = empc(&["solve", path.to_str().unwrap(), "--theta", "50,50"]);
+    let path = shared_path("problems", "traffic2d-N2.json");
+    let Run { code, stdout, .. } = empc!(&["solve", path.to_str().unwrap(), "--theta", "50,50"]);
     assert_eq!(code, 0);
     for label in ["status", "objective", "z ", "lambda", "active set"] {
         assert!(stdout.contains(label), "missing `{label}` in {stdout}");
@@ -167,23 +145,20 @@ fn solve_text_output_names_every_part() {
 
 #[test]
 fn wrong_theta_and_infeasible_qp_exit_2() {
-    let path = shared_problems()
-        .into_iter()
-        .find(|p| p.ends_with("traffic2d-N2.json"))
-        .unwrap();
+    let path = shared_path("problems", "traffic2d-N2.json");
     let p = path.to_str().unwrap();
-    let (code, _, stderr) = empc(&["solve", p, "--theta", "1"]);
+    let Run { code, stderr, .. } = empc!(&["solve", p, "--theta", "1"]);
     assert_eq!(code, 2);
     assert!(
         stderr.contains("theta") && stderr.contains("expected 2"),
         "{stderr}"
     );
-    let (code, _, stderr) = empc(&["solve", p, "--theta", "1,abc"]);
+    let Run { code, stderr, .. } = empc!(&["solve", p, "--theta", "1,abc"]);
     assert_eq!(code, 2);
     assert!(stderr.contains("--theta"), "{stderr}");
     // x1 = 500 vehicles is far beyond the road's capacity: no input keeps
     // the predicted queue within its bound.
-    let (code, _, stderr) = empc(&["solve", p, "--theta", "500,50"]);
+    let Run { code, stderr, .. } = empc!(&["solve", p, "--theta", "500,50"]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("infeasible"), "{stderr}");
 }
@@ -195,10 +170,7 @@ fn wrong_theta_and_infeasible_qp_exit_2() {
 #[test]
 fn rows_scaled_by_1e6_give_the_original_optimum() {
     let tol = Tolerances::default();
-    let path = shared_problems()
-        .into_iter()
-        .find(|p| p.ends_with("traffic2d-N3.json"))
-        .unwrap();
+    let path = shared_path("problems", "traffic2d-N3.json");
     let file = MpqpFile::read(&path, &tol).unwrap();
     let qp = &file.problem;
     let copy = empc_verify::strategies::ScaledCopy::new(
@@ -208,8 +180,7 @@ fn rows_scaled_by_1e6_give_the_original_optimum() {
         DVector::from_element(qp.p(), 1.0),
     )
     .unwrap();
-    let scaled_path =
-        std::env::temp_dir().join(format!("empc-solve-rows-1e6-{}.json", std::process::id()));
+    let scaled_path = scratch_dir("solve_rows_1e6").join("traffic2d-N3-rows-1e6.json");
     MpqpFile::new(
         "traffic2d-N3-rows-1e6",
         "rows of G, w, S x1e6",
@@ -219,7 +190,11 @@ fn rows_scaled_by_1e6_give_the_original_optimum() {
     .unwrap();
     let theta = "33.40404,43.292402";
     let run = |p: &PathBuf| {
-        let (code, out, err) = empc(&["solve", p.to_str().unwrap(), "--theta", theta, "--json"]);
+        let Run {
+            code,
+            stdout: out,
+            stderr: err,
+        } = empc!(&["solve", p.to_str().unwrap(), "--theta", theta, "--json"]);
         assert_eq!(code, 0, "{err}");
         let v: Value = serde_json::from_str(&out).unwrap();
         v["objective"].as_f64().unwrap()

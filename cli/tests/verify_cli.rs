@@ -3,8 +3,8 @@
 //! one exits 1 naming the check, a malformed one exits 2.
 
 use std::path::PathBuf;
-use std::process::Command;
 
+use empc_testkit::{empc, shared_path, write_file, Run};
 use serde_json::{json, Value};
 
 fn problem() -> Value {
@@ -37,28 +37,18 @@ fn dir() -> PathBuf {
 }
 
 fn write(name: &str, v: &str) -> String {
-    let p = dir().join(name);
-    std::fs::write(&p, v).unwrap();
-    p.to_string_lossy().into_owned()
-}
-
-fn empc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    write_file(&dir(), name, v).to_string_lossy().into_owned()
 }
 
 #[test]
 fn clean_trace_passes_with_json_report() {
     let p = write("clip.json", &problem().to_string());
     let t = write("clean.json", &trace().to_string());
-    let (code, stdout, stderr) = empc(&["verify", &p, "--trace", &t, "--json"]);
+    let Run {
+        code,
+        stdout,
+        stderr,
+    } = empc!(&["verify", &p, "--trace", &t, "--json"]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let report: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["ok"], true);
@@ -77,7 +67,7 @@ fn clean_trace_passes_with_json_report() {
             < 1e-9
     );
     // The table form says OK.
-    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t]);
+    let Run { code, stdout, .. } = empc!(&["verify", &p, "--trace", &t]);
     assert_eq!(code, 0);
     assert!(stdout.contains("OK:"), "{stdout}");
 }
@@ -89,7 +79,7 @@ fn corrupted_traces_fail_with_the_check_named() {
     let mut bad = trace();
     bad["steps"][0]["event"]["row"] = json!(1);
     let t = write("wrong-row.json", &bad.to_string());
-    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t, "--json"]);
+    let Run { code, stdout, .. } = empc!(&["verify", &p, "--trace", &t, "--json"]);
     assert_eq!(code, 1);
     let report: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["ok"], false);
@@ -104,7 +94,7 @@ fn corrupted_traces_fail_with_the_check_named() {
     bad["steps"][0]["tau_to"] = json!(0.6);
     bad["steps"][1]["tau_from"] = json!(0.6);
     let t = write("wrong-tau.json", &bad.to_string());
-    let (code, stdout, _) = empc(&["verify", &p, "--trace", &t]);
+    let Run { code, stdout, .. } = empc!(&["verify", &p, "--trace", &t]);
     assert_eq!(code, 1);
     assert!(
         stdout.contains("homotopy.kkt") && stdout.contains("FAIL"),
@@ -116,7 +106,7 @@ fn corrupted_traces_fail_with_the_check_named() {
 fn malformed_trace_is_bad_input() {
     let p = write("clip.json", &problem().to_string());
     let t = write("not-json.json", "{ nope");
-    let (code, _, stderr) = empc(&["verify", &p, "--trace", &t]);
+    let Run { code, stderr, .. } = empc!(&["verify", &p, "--trace", &t]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
         stderr.starts_with("error: ")
@@ -127,23 +117,23 @@ fn malformed_trace_is_bad_input() {
     let mut bad = trace();
     bad["theta_to"] = json!([1.0]);
     let t = write("short-theta.json", &bad.to_string());
-    let (code, _, stderr) = empc(&["verify", &p, "--trace", &t]);
+    let Run { code, stderr, .. } = empc!(&["verify", &p, "--trace", &t]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("theta_to"), "{stderr}");
 }
 
 fn shared(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/problems")
-        .join(name)
-        .to_string_lossy()
-        .into_owned()
+    shared_path("problems", name).to_string_lossy().into_owned()
 }
 
 #[test]
 fn default_run_builds_partition_and_paths_and_passes() {
     let p = shared("traffic2d-N2.json");
-    let (code, stdout, stderr) = empc(&["verify", &p, "--certify", "--seed", "5", "--json"]);
+    let Run {
+        code,
+        stdout,
+        stderr,
+    } = empc!(&["verify", &p, "--certify", "--seed", "5", "--json"]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let report: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["ok"], true);
@@ -169,10 +159,10 @@ fn default_run_builds_partition_and_paths_and_passes() {
 fn corrupted_partition_file_fails_and_foreign_one_is_bad_input() {
     let p = shared("traffic2d-N2.json");
     let part = dir().join("n2-partition.json");
-    let (code, _, stderr) = empc(&["regions", &p, "-o", part.to_str().unwrap()]);
+    let Run { code, stderr, .. } = empc!(&["regions", &p, "-o", part.to_str().unwrap()]);
     assert_eq!(code, 0, "{stderr}");
     let text = std::fs::read_to_string(&part).unwrap();
-    let (code, _, stderr) = empc(&[
+    let Run { code, stderr, .. } = empc!(&[
         "verify",
         &p,
         "--partition",
@@ -186,7 +176,7 @@ fn corrupted_partition_file_fails_and_foreign_one_is_bad_input() {
     let k0 = v["regions"][0]["primal"]["k"][0].as_f64().unwrap();
     v["regions"][0]["primal"]["k"][0] = json!(k0 + 1e-3);
     let bad = write("n2-bad-law.json", &v.to_string());
-    let (code, stdout, _) = empc(&[
+    let Run { code, stdout, .. } = empc!(&[
         "verify",
         &p,
         "--partition",
@@ -207,7 +197,8 @@ fn corrupted_partition_file_fails_and_foreign_one_is_bad_input() {
     );
     // A partition of another problem is bad input.
     let other = shared("traffic2d-N3.json");
-    let (code, _, stderr) = empc(&["verify", &other, "--partition", part.to_str().unwrap()]);
+    let Run { code, stderr, .. } =
+        empc!(&["verify", &other, "--partition", part.to_str().unwrap()]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("another problem"), "{stderr}");
 }

@@ -8,10 +8,10 @@
 //! | item | use |
 //! |---|---|
 //! | [`shared_files`], [`shared_path`], [`read_shared`] | the files of `../shared/{problems,problems-large,sequences}` |
-//! | [`run`], [`empc!`] | run the `empc` binary, capture exit code, stdout, stderr |
+//! | [`run`], [`empc!`], [`Run`] | run the `empc` binary, capture exit code, stdout, stderr |
 //! | [`clip_problem`] | mpqp-v1 JSON whose partition is known in closed form |
-//! | [`scratch_dir`] | a fresh directory per test and process |
-//! | [`rng`], [`uniform_matrix`] | seeded ChaCha randomness instead of ad-hoc LCGs |
+//! | [`scratch_dir`], [`write_file`] | a fresh directory per test and process, a text file in it |
+//! | [`rng`], [`uniform_matrix`] | seeded ChaCha randomness instead of ad-hoc LCGs and splitmix64 copies: `rng(seed).random::<f64>()` is uniform in [0, 1) |
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,6 +66,12 @@ impl Run {
         assert_eq!(self.code, 0, "exit {}:\n{}", self.code, self.stderr);
         self
     }
+
+    /// An exit code of 0, 1 or 2 and no panic message: neither a panic
+    /// (exit 101) nor death by a signal (an abort).
+    pub fn ended_cleanly(&self) -> bool {
+        (0..=2).contains(&self.code) && !self.stderr.contains("panicked")
+    }
 }
 
 /// Runs a binary with arguments and captures its outcome. Use [`empc!`] in
@@ -119,7 +125,15 @@ pub fn scratch_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Seeded randomness for tests and benches.
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    path
+}
+
+/// Seeded randomness for tests and benches (`rng.random::<f64>()` is
+/// uniform in [0, 1), `rng.random_range(a..b)` in [a, b)).
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }

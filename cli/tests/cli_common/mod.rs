@@ -1,51 +1,13 @@
-//! Helpers of the command-line tests: run `empc`, write small files.
+//! Fixtures of the command-line tests: the `tiny` problem and its partition
+//! and trace. The runner, scratch directories and file writing are
+//! empc-testkit's, re-exported under the names these tests use.
 
 #![allow(dead_code)] // each test file uses a part
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
+pub use empc_testkit::{empc, scratch_dir as work_dir, write_file as write};
 use serde_json::{json, Value};
-
-/// What one run of `empc` gave.
-pub struct Run {
-    pub code: i32,
-    pub stdout: String,
-    pub stderr: String,
-}
-
-impl Run {
-    /// No panic (exit 101) and no death by a signal (an abort).
-    pub fn ended_cleanly(&self) -> bool {
-        (0..=2).contains(&self.code) && !self.stderr.contains("panicked")
-    }
-}
-
-pub fn empc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_empc"))
-        .args(args)
-        .output()
-        .expect("run empc");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-/// A fresh directory under the target's temporary directory.
-pub fn work_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// min 1/2|z|^2 + 2 theta1 (z1 - z2) s.t. z <= 1, theta in [-1, 1]^2:
 /// two variables, two parameters (the second has no effect, so that the
@@ -79,7 +41,7 @@ pub fn contradictory() -> Value {
 pub fn tiny_with_partition(dir: &Path) -> (PathBuf, PathBuf) {
     let problem = write(dir, "tiny.json", &tiny().to_string());
     let partition = dir.join("tiny-partition.json");
-    let run = empc(&[
+    let run = empc!(&[
         "regions".as_ref(),
         problem.as_os_str(),
         "-o".as_ref(),
@@ -92,7 +54,7 @@ pub fn tiny_with_partition(dir: &Path) -> (PathBuf, PathBuf) {
 /// An OASS trace of `tiny` from theta = (-0.9, 0) to (0.9, 0) in `dir`.
 pub fn tiny_trace(dir: &Path, problem: &Path) -> PathBuf {
     let trace = dir.join("tiny-trace.json");
-    let run = empc(&[
+    let run = empc!(&[
         "oass".as_ref(),
         problem.as_os_str(),
         "--from".as_ref(),

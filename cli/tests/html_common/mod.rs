@@ -20,12 +20,7 @@ pub fn empc() -> Command {
 }
 
 /// A fresh directory for one test's files.
-pub fn work_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+pub use empc_testkit::scratch_dir as work_dir;
 
 fn run_ok(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
