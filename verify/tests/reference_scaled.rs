@@ -48,7 +48,7 @@ fn copies(qp: &empc::Mpqp) -> Vec<(&'static str, ScaledCopy)> {
 #[test]
 fn scaled_copies_of_every_shared_problem_agree_with_the_original() {
     let tol = Tolerances::default();
-    let files = common::shared("problems");
+    let files = empc_testkit::shared_files("problems");
     assert!(files.len() >= 16);
     let mut compared = 0;
     for path in files {

@@ -2,25 +2,11 @@
 //! feasible parameter set Clarabel must report `Solved`, and its answer must
 //! satisfy the KKT conditions; on sequence files it must match `z_ref`.
 
-use std::path::PathBuf;
-
 use empc::{MpqpFile, Tolerances};
+use empc_testkit::shared_files as shared;
 use empc_verify::kkt::kkt_residuals;
 use empc_verify::sampling::SAMPLING_RADIUS_CAP;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
-
-fn shared(dir: &str) -> Vec<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared")
-        .join(dir);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    files
-}
 
 #[test]
 fn clarabel_solves_every_shared_problem_at_a_feasible_theta() {

@@ -78,7 +78,7 @@ fn a_caller_stops_the_certified_checks_from_a_stage_report() {
 
 #[test]
 fn a_sequence_files_z_ref_is_checked_and_a_wrong_one_fails() {
-    let path = common::shared("sequences")
+    let path = empc_testkit::shared_files("sequences")
         .into_iter()
         .find(|p| p.ends_with("traffic2d-N3-inputonly-random.json"))
         .unwrap();

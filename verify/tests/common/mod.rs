@@ -12,8 +12,6 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
 use empc::trace::{Trace, TraceEvent, TracePoint, TraceStep, TRACE_FORMAT};
 use empc::{ActiveSet, Mpqp, MpqpFile, RowKind, Tolerances};
 use empc_verify::kkt::{affine_law, HessianFactor};
@@ -21,25 +19,9 @@ use empc_verify::sampling::FeasibleSet;
 use empc_verify::{ReferenceOutcome, ReferenceSolver};
 use nalgebra::DVector;
 
-pub fn shared(dir: &str) -> Vec<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared")
-        .join(dir);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    files
-}
-
+/// One shared problem file, read and validated.
 pub fn load(name: &str) -> MpqpFile {
-    let path = shared("problems")
-        .into_iter()
-        .find(|p| p.ends_with(name))
-        .unwrap();
-    MpqpFile::read(path, &Tolerances::default()).unwrap()
+    empc_testkit::read_shared("problems", name)
 }
 
 /// Two feasible parameters of a problem spanning most of the feasible
