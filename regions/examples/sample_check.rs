@@ -7,6 +7,7 @@ use empc::kkt::{kkt_residuals, HessianFactor};
 use empc::{MpqpFile, Tolerances};
 use empc_regions::qp::{self, QpOutcome};
 use empc_regions::{explore_file, ExploreOptions};
+use empc_testkit::Rng;
 use nalgebra::DVector;
 
 fn main() {
@@ -35,16 +36,10 @@ fn main() {
             }
         }
     }
-    let mut seed: u64 = 12345;
-    let mut uniform = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = empc_testkit::rng(12345);
     let (mut feasible, mut uncovered, mut double, mut mismatch) = (0, 0, 0, 0);
     for _ in 0..samples {
-        let theta = DVector::from_fn(p, |j, _| lo[j] + (hi[j] - lo[j]) * uniform());
+        let theta = DVector::from_fn(p, |j, _| lo[j] + (hi[j] - lo[j]) * rng.random::<f64>());
         if !qp.in_parameter_set(&theta, &tol) {
             continue;
         }

@@ -880,19 +880,14 @@ mod tests {
     use crate::explore::{explore, ExploreOptions};
     use crate::partition::Partition;
     use empc::{Mpqp, MpqpData};
+    use empc_testkit::Rng;
     use nalgebra::{DMatrix, DVector};
 
-    /// min 1/2|z|^2 - theta'z s.t. G z <= 1 with `rows` deterministic rows
+    /// min 1/2|z|^2 - theta'z s.t. G z <= 1 with `rows` seeded rows
     /// of G, theta in [-2, 2]^p: many regions of varied shape.
     fn partition(p: usize, rows: usize) -> Partition {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
-        let g = DMatrix::from_fn(rows, p, |_, _| next());
+        let mut rng = empc_testkit::rng(0x9e37_79b9_7f4a_7c15);
+        let g = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0..1.0));
         let mut theta_a = DMatrix::zeros(2 * p, p);
         for j in 0..p {
             theta_a[(2 * j, j)] = 1.0;
@@ -918,15 +913,10 @@ mod tests {
     fn agrees_with_the_scan(part: &Partition, tree: &SearchTree, seed: u64) {
         let tol = Tolerances::default();
         let p = tree.dim();
-        let mut state = seed;
+        let mut rng = empc_testkit::rng(seed);
         let mut outside = 0;
         for _ in 0..2000 {
-            let theta = DVector::from_fn(p, |_, _| {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((state >> 11) as f64 / (1u64 << 53) as f64) * 5.0 - 2.5
-            });
+            let theta = DVector::from_fn(p, |_, _| rng.random_range(-2.5..2.5));
             let scan = part.locate_linear(&theta, &tol);
             let found = tree.locate(theta.as_slice(), &tol);
             assert_eq!(scan.is_some(), found.is_some(), "theta {theta}");

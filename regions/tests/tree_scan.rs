@@ -10,31 +10,19 @@
 use empc::generators::{random_mpqp, RandomMpqpSize};
 use empc::{MpqpFile, Tolerances};
 use empc_regions::{explore_file, ExploreOptions, Partition, SearchTree};
+use empc_testkit::{ChaCha8Rng, Rng};
 use nalgebra::DVector;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-/// splitmix64 in [0, 1).
-struct Sampler(u64);
-
-impl Sampler {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn direction(&mut self, p: usize) -> DVector<f64> {
-        let d = DVector::from_fn(p, |_, _| self.uniform() - 0.5);
-        let norm = d.norm();
-        if norm > 0.0 {
-            d / norm
-        } else {
-            DVector::from_element(p, 1.0 / (p as f64).sqrt())
-        }
+/// A seeded unit direction: components uniform in [-1/2, 1/2), normalised.
+fn direction(rng: &mut ChaCha8Rng, p: usize) -> DVector<f64> {
+    let d = DVector::from_fn(p, |_, _| rng.random::<f64>() - 0.5);
+    let norm = d.norm();
+    if norm > 0.0 {
+        d / norm
+    } else {
+        DVector::from_element(p, 1.0 / (p as f64).sqrt())
     }
 }
 
@@ -68,18 +56,14 @@ fn violation_in_allowances(part: &Partition, id: usize, theta: &DVector<f64>) ->
 /// Theta near region boundaries: from each region's Chebyshev center along
 /// seeded directions to where the region ends, then past that point by a
 /// fraction of the scan's allowance (both inside and outside the band).
-fn boundary_points(
-    part: &Partition,
-    sampler: &mut Sampler,
-    per_region: usize,
-) -> Vec<DVector<f64>> {
+fn boundary_points(part: &Partition, rng: &mut ChaCha8Rng, per_region: usize) -> Vec<DVector<f64>> {
     let tol = Tolerances::default();
     let p = part.problem.problem.p();
     let mut points = Vec::new();
     for r in &part.regions {
         let poly = &r.polytope;
         for _ in 0..per_region {
-            let d = sampler.direction(p);
+            let d = direction(rng, p);
             let at = &poly.a * &r.chebyshev_center;
             let along = &poly.a * &d;
             // The exit row: the smallest step to a row's hyperplane.
@@ -103,7 +87,7 @@ fn boundary_points(
 }
 
 /// Seeded theta in the regions' box widened by a fifth on each side.
-fn box_points(part: &Partition, sampler: &mut Sampler, count: usize) -> Vec<DVector<f64>> {
+fn box_points(part: &Partition, rng: &mut ChaCha8Rng, count: usize) -> Vec<DVector<f64>> {
     let p = part.problem.problem.p();
     let mut lo = vec![f64::INFINITY; p];
     let mut hi = vec![f64::NEG_INFINITY; p];
@@ -117,7 +101,7 @@ fn box_points(part: &Partition, sampler: &mut Sampler, count: usize) -> Vec<DVec
         .map(|_| {
             DVector::from_fn(p, |j, _| {
                 let width = hi[j] - lo[j];
-                lo[j] - 0.2 * width + 1.4 * width * sampler.uniform()
+                lo[j] - 0.2 * width + 1.4 * width * rng.random::<f64>()
             })
         })
         .collect()
@@ -166,9 +150,9 @@ fn tree_is_the_scan_on_a_generated_problem_of_over_a_thousand_regions() {
     assert!(part.incomplete.is_none());
     assert!(part.regions.len() >= 1000, "{} regions", part.regions.len());
     let tree = SearchTree::build(&part.regions, &Tolerances::default());
-    let mut sampler = Sampler(6);
-    let mut points = box_points(&part, &mut sampler, 4000);
-    points.extend(boundary_points(&part, &mut sampler, 1));
+    let mut rng = empc_testkit::rng(6);
+    let mut points = box_points(&part, &mut rng, 4000);
+    points.extend(boundary_points(&part, &mut rng, 1));
     let (inside, outside, band) = assert_tree_is_the_scan(&part, &tree, &points);
     assert!(
         inside > 1000 && outside > 1000,
@@ -194,9 +178,9 @@ proptest! {
         let part = generated(variables, rows, parameters, seed);
         prop_assume!(part.incomplete.is_none());
         let tree = SearchTree::build(&part.regions, &Tolerances::default());
-        let mut sampler = Sampler(seed);
-        let mut points = box_points(&part, &mut sampler, 500);
-        points.extend(boundary_points(&part, &mut sampler, 4));
+        let mut rng = empc_testkit::rng(seed);
+        let mut points = box_points(&part, &mut rng, 500);
+        points.extend(boundary_points(&part, &mut rng, 4));
         assert_tree_is_the_scan(&part, &tree, &points);
     }
 }
