@@ -11,19 +11,16 @@
 //! Run: `cargo bench --bench oass`.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use empc::oass::factorization::KktFactor;
 use empc::oass::{cold_solve, Budget, OnlineSolver};
 use empc::{MpqpFile, Tolerances};
+use empc_testkit::Rng;
 use nalgebra::{DMatrix, DVector};
 
 fn sequence(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/sequences")
-        .join(format!("{name}.json"));
-    MpqpFile::read(&path, &Tolerances::default()).expect("shared sequence file")
+    empc_testkit::read_shared("sequences", &format!("{name}.json"))
 }
 
 fn sequences(c: &mut Criterion) {
@@ -92,23 +89,18 @@ fn sequences(c: &mut Criterion) {
     group.finish();
 }
 
-/// A deterministic pseudo-random matrix (linear congruential).
-fn lcg_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
-    let mut s = seed;
-    DMatrix::from_fn(rows, cols, |_, _| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    })
+/// A seeded matrix, entries uniform in [-1, 1).
+fn random_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+    let mut rng = empc_testkit::rng(seed);
+    DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0))
 }
 
 fn factor_updates(c: &mut Criterion) {
     let mut group = c.benchmark_group("factor_update");
     for n in [10usize, 20, 40, 80, 160] {
-        let m = lcg_matrix(n, n, 1);
+        let m = random_matrix(n, n, 1);
         let h = m.transpose() * &m + DMatrix::identity(n, n);
-        let gt = lcg_matrix(n, n, 2);
+        let gt = random_matrix(n, n, 2);
         let mut factor = KktFactor::new(&h).unwrap();
         for row in 0..n / 2 {
             factor.project(gt.column(row).as_slice());

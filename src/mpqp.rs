@@ -658,6 +658,7 @@ fn largest_ritz_value(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use empc_testkit::Rng;
 
     /// A 2-variable, 1-parameter problem used by several unit tests.
     pub(crate) fn small() -> MpqpData {
@@ -738,14 +739,10 @@ pub(crate) mod tests {
         let tol = Tolerances::default();
         // A seeded SPD matrix larger than two blocks: H = B B' + n I.
         let n = 2 * CHOLESKY_BLOCK + 17;
-        let mut state = 12345_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let b = DMatrix::from_fn(n, n, |_, _| next());
+        // (empc-testkit's generator only: its fixtures are of another build
+        // of this crate, so no empc type may cross.)
+        let mut rng = empc_testkit::rng(12345);
+        let b = DMatrix::from_fn(n, n, |_, _| rng.random_range(-0.5..0.5));
         let h = &b * b.transpose() + DMatrix::identity(n, n) * n as f64;
         let l = cholesky_lower(&h, &tol).unwrap();
         let residual = (&l * l.transpose() - &h).amax();

@@ -2,19 +2,13 @@
 //! match the files' `z_ref` (quadprog optima) to 1e-8, and every reported
 //! optimum satisfies the KKT conditions.
 
-use std::path::PathBuf;
-
 use empc::kkt::kkt_residuals;
 use empc::oass::sequence::{run_sequence, Strategy};
 use empc::oass::{Budget, OnlineSolver, SolverOptions, Status};
 use empc::{MpqpFile, Tolerances};
 
 fn sequence(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/sequences")
-        .join(format!("{name}.json"));
-    MpqpFile::read(&path, &Tolerances::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    empc_testkit::read_shared("sequences", &format!("{name}.json"))
 }
 
 fn check_strategy(name: &str, strategy: Strategy) -> empc::oass::sequence::SequenceReport {

@@ -5,18 +5,12 @@
 //! to the user's rows); a rotated H with an eigenvalue of 1e-12 is rejected
 //! as inaccurate; an incomplete exploration says so and names its facets.
 
-use std::path::PathBuf;
-
 use empc::{MpqpData, MpqpFile, Tolerances};
 use empc_regions::{explore_file, ExploreOptions, Partition, RegionsError};
 use nalgebra::{DMatrix, DVector};
 
 fn shared(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/problems")
-        .join(format!("{name}.json"));
-    MpqpFile::read(&path, &Tolerances::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    empc_testkit::read_shared("problems", &format!("{name}.json"))
 }
 
 fn explore(file: &MpqpFile) -> Result<Partition, RegionsError> {

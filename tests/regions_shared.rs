@@ -5,31 +5,19 @@
 //! Also: graph and combinatorial enumeration agree, output does not depend
 //! on the thread count, and the partition file round-trips.
 
-use std::path::PathBuf;
-
 use empc::kkt::kkt_residuals;
 use empc::{MpqpFile, Tolerances};
 use empc_regions::{explore_file, Algorithm, ExploreOptions, Partition};
+use empc_testkit::Rng;
 use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
 use nalgebra::DVector;
 
 fn shared(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/problems")
-        .join(format!("{name}.json"));
-    MpqpFile::read(&path, &Tolerances::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    empc_testkit::read_shared("problems", &format!("{name}.json"))
 }
 
 fn all_shared() -> Vec<MpqpFile> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/problems");
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    paths.sort();
-    paths
+    empc_testkit::shared_files("problems")
         .iter()
         .map(|p| MpqpFile::read(p, &Tolerances::default()).unwrap())
         .collect()
@@ -42,20 +30,6 @@ fn explore_with(file: &MpqpFile, algorithm: Algorithm, tol: Tolerances) -> Parti
         ..ExploreOptions::default()
     };
     explore_file(file, &options, &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", file.name))
-}
-
-/// A fixed linear congruential generator: reproducible samples without
-/// another dev-dependency.
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// The box `theta_A theta <= theta_b` of a shared problem (all are boxes).
@@ -106,7 +80,7 @@ fn check_by_sampling(file: &MpqpFile, partition: &Partition, samples: usize, see
             .fold(f64::NEG_INFINITY, f64::max)
             .min(hi[j]);
     }
-    let mut rng = Lcg(seed);
+    let mut rng = empc_testkit::rng(seed);
     let mut feasible = 0;
     for k in 0..samples {
         let (a, b) = if k % 2 == 0 {
@@ -114,7 +88,7 @@ fn check_by_sampling(file: &MpqpFile, partition: &Partition, samples: usize, see
         } else {
             (&near_lo, &near_hi)
         };
-        let theta = DVector::from_fn(qp.p(), |j, _| a[j] + (b[j] - a[j]) * rng.uniform());
+        let theta = DVector::from_fn(qp.p(), |j, _| a[j] + (b[j] - a[j]) * rng.random::<f64>());
         let scale = 1.0_f64.max(theta.amax());
         let deep: Vec<usize> = partition
             .regions

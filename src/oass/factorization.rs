@@ -271,21 +271,17 @@ fn rotate_columns(j: &mut DMatrix<f64>, p: usize, q: usize, c: f64, s: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use empc_testkit::Rng;
 
-    /// A deterministic pseudo-random matrix (linear congruential), enough for
-    /// factor tests without a dependency.
-    fn lcg_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
-        let mut s = seed;
-        DMatrix::from_fn(rows, cols, |_, _| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        })
+    /// A seeded matrix, entries uniform in [-1, 1) (empc-testkit's generator
+    /// only: its fixtures are of another build of this crate).
+    fn random_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+        let mut rng = empc_testkit::rng(seed);
+        DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0))
     }
 
     fn spd(n: usize, seed: u64) -> DMatrix<f64> {
-        let m = lcg_matrix(n, n, seed);
+        let m = random_matrix(n, n, seed);
         m.transpose() * &m + DMatrix::identity(n, n) * 0.5
     }
 
@@ -293,7 +289,7 @@ mod tests {
     fn updates_reconstruct_the_kkt_matrix() {
         let n = 7;
         let h = spd(n, 1);
-        let gt = lcg_matrix(n, 10, 2);
+        let gt = random_matrix(n, 10, 2);
         let mut f = KktFactor::new(&h).unwrap();
         for (row, remove) in [
             (0, None),
@@ -333,7 +329,7 @@ mod tests {
     fn solve_matches_dense_kkt() {
         let n = 6;
         let h = spd(n, 3);
-        let gt = lcg_matrix(n, 3, 4);
+        let gt = random_matrix(n, 3, 4);
         let g = DVector::from_fn(n, |i, _| i as f64 - 2.0);
         let b = DVector::from_vec(vec![0.3, -0.2, 1.0]);
         let mut f = KktFactor::new(&h).unwrap();
@@ -366,7 +362,7 @@ mod tests {
     fn dependent_row_has_no_residual_and_known_coefficients() {
         let n = 4;
         let h = spd(n, 5);
-        let gt = lcg_matrix(n, 2, 6);
+        let gt = random_matrix(n, 2, 6);
         let mut f = KktFactor::new(&h).unwrap();
         for row in 0..2 {
             let a: Vec<f64> = gt.column(row).iter().copied().collect();
