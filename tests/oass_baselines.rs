@@ -3,12 +3,10 @@
 //! online solver's cold start and as Clarabel: KKT residuals, z and the
 //! objective, and the same feasibility verdicts.
 
-use std::path::PathBuf;
-
 use empc::kkt::kkt_residuals;
 use empc::oass::primal::primal_active_set_solve;
 use empc::oass::{cold_solve, OassError};
-use empc::{Mpqp, MpqpFile, Tolerances};
+use empc::{Mpqp, Tolerances};
 use empc_verify::reference::{solve_reference, ReferenceOutcome};
 use nalgebra::DVector;
 
@@ -17,11 +15,8 @@ fn objective(qp: &Mpqp, theta: &DVector<f64>, z: &DVector<f64>) -> f64 {
 }
 
 fn check_sequence(name: &str, count: usize) -> (usize, usize) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/sequences")
-        .join(format!("{name}.json"));
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&path, &tol).unwrap();
+    let file = empc_testkit::read_shared("sequences", &format!("{name}.json"));
     let qp = &file.problem;
     let (mut solved, mut infeasible) = (0, 0);
     for theta in file.thetas.as_ref().unwrap().iter().take(count) {

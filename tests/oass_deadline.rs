@@ -4,12 +4,11 @@
 //! Continuing towards the same target after each interruption ends at the
 //! optimum an unlimited call reaches, with the same active-set changes.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use empc::kkt::kkt_residuals;
 use empc::oass::{Budget, Event, OnlineSolver, Status, TickClock};
-use empc::{Mpqp, MpqpData, MpqpFile, Tolerances};
+use empc::{Mpqp, MpqpData, Tolerances};
 use nalgebra::{DMatrix, DVector};
 
 const TICK: Duration = Duration::from_micros(10);
@@ -83,10 +82,8 @@ fn a_deadline_of_one_tick_allows_one_step_per_call() {
 
 #[test]
 fn interrupted_calls_continue_to_the_unlimited_optimum() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/sequences/randmpqp-n40-m120-p6.json");
     let tol = Tolerances::default();
-    let file = MpqpFile::read(&path, &tol).unwrap();
+    let file = empc_testkit::read_shared("sequences", "randmpqp-n40-m120-p6.json");
     let thetas = file.thetas.as_ref().unwrap();
     let qp = &file.problem;
     let mut reference = OnlineSolver::new(qp, tol);

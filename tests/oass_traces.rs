@@ -4,11 +4,9 @@
 //! infeasibility), on the traffic walk and on a path into an infeasible
 //! region, including after a JSON round trip.
 
-use std::path::PathBuf;
-
 use empc::oass::{Budget, OnlineSolver};
 use empc::trace::Trace;
-use empc::{Mpqp, MpqpData, MpqpFile, Tolerances};
+use empc::{Mpqp, MpqpData, Tolerances};
 use empc_verify::homotopy::check_trace;
 use empc_verify::reference::ReferenceSolver;
 use empc_verify::report::Report;
@@ -37,9 +35,7 @@ fn check(qp: &Mpqp, traces: &[Trace]) -> Report {
 
 #[test]
 fn traffic_walk_traces_pass_the_verifier() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/sequences/traffic2d-N3-strict-walk.json");
-    let file = MpqpFile::read(&path, &Tolerances::default()).unwrap();
+    let file = empc_testkit::read_shared("sequences", "traffic2d-N3-strict-walk.json");
     let qp = &file.problem;
     let thetas = file.thetas.as_ref().unwrap();
     let mut solver = OnlineSolver::new(qp, Tolerances::default());

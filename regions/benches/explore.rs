@@ -3,15 +3,11 @@
 //! QPs) are printed by `empc bench regions DIR`; this bench gives criterion's
 //! timing statistics.
 
-use std::path::PathBuf;
-
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use empc::{MpqpFile, Tolerances};
 use empc_regions::{explore_file, ExploreOptions};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/problems");
     let mut group = c.benchmark_group("explore");
     group.sample_size(10);
     for name in [
@@ -21,8 +17,7 @@ fn bench(c: &mut Criterion) {
         "rand4x2-s4-N3",
         "ppopt-gen-x6-t3-m15-s2",
     ] {
-        let file = MpqpFile::read(root.join(format!("{name}.json")), &Tolerances::default())
-            .expect("shared problem");
+        let file = empc_testkit::read_shared("problems", &format!("{name}.json"));
         for threads in [1, 2] {
             let options = ExploreOptions {
                 threads,

@@ -4,19 +4,14 @@
 //! (model building included, as the explorer would have to pay it for each
 //! of its thousands of LPs). `cargo bench -p empc-regions --bench lp`.
 
-use std::path::PathBuf;
-
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use empc::{MpqpFile, Tolerances};
 use empc_regions::polytope::RADIUS_CAP;
 use empc_regions::{explore_file, lp, ExploreOptions, Polytope};
 use good_lp::{microlp, variable, Expression, ProblemVariables, Solution, SolverModel};
 use std::hint::black_box;
 
 fn polytopes() -> Vec<Polytope> {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/problems/rand4x2-s4-N2.json");
-    let file = MpqpFile::read(&path, &Tolerances::default()).expect("shared problem");
+    let file = empc_testkit::read_shared("problems", "rand4x2-s4-N2.json");
     let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).expect("explores");
     partition.regions.into_iter().map(|r| r.polytope).collect()
 }

@@ -3,7 +3,6 @@
 //! sampled partition checks. Work counts (checks) are printed beside time.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use empc::{MpqpFile, Tolerances};
@@ -15,10 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 fn load(name: &str) -> MpqpFile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/problems")
-        .join(name);
-    MpqpFile::read(path, &Tolerances::default()).unwrap()
+    empc_testkit::read_shared("problems", name)
 }
 
 fn reference_solves(c: &mut Criterion) {
