@@ -7,7 +7,7 @@
 //! exactly where the scan finds no region, otherwise the scan's region or
 //! one whose law gives the same z to 1e-12.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use empc::Tolerances;
@@ -69,26 +69,9 @@ fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
         .collect()
 }
 
-/// Exports, compiles and runs the driver on one partition file; checks it.
-fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
-    let with_tree = dir.join("with-tree.json");
-    empc!(&[
-        "export",
-        "tree",
-        partition_path.to_str().unwrap(),
-        "-o",
-        with_tree.to_str().unwrap(),
-    ])
-    .ok();
-    let header = dir.join("mpc_law.h");
-    empc!(&[
-        "export",
-        "c",
-        with_tree.to_str().unwrap(),
-        "-o",
-        header.to_str().unwrap(),
-    ])
-    .ok();
+/// Writes the driver into `dir` and compiles it against the header there
+/// (strict C99, warnings as errors); the driver binary's path.
+fn compile_driver(name: &str, dir: &Path) -> PathBuf {
     let driver = dir.join("driver.c");
     std::fs::write(&driver, DRIVER).unwrap();
     let binary = dir.join("driver");
@@ -111,6 +94,30 @@ fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
         "{name}: cc: {}",
         String::from_utf8_lossy(&cc.stderr)
     );
+    binary
+}
+
+/// Exports, compiles and runs the driver on one partition file; checks it.
+fn check_partition(name: &str, dir: &Path, partition_path: &Path, seed: u64) {
+    let with_tree = dir.join("with-tree.json");
+    empc!(&[
+        "export",
+        "tree",
+        partition_path.to_str().unwrap(),
+        "-o",
+        with_tree.to_str().unwrap(),
+    ])
+    .ok();
+    let header = dir.join("mpc_law.h");
+    empc!(&[
+        "export",
+        "c",
+        with_tree.to_str().unwrap(),
+        "-o",
+        header.to_str().unwrap(),
+    ])
+    .ok();
+    let binary = compile_driver(name, dir);
 
     let tol = Tolerances::default();
     let partition = Partition::read(&with_tree).unwrap();
@@ -248,27 +255,7 @@ fn float_header_compiles_and_a_bad_prefix_is_named() {
     .ok();
     let text = std::fs::read_to_string(&header).unwrap();
     assert!(text.contains("typedef float mpc_law_real;"));
-    let driver = dir.join("driver.c");
-    std::fs::write(&driver, DRIVER).unwrap();
-    let cc = Command::new("cc")
-        .args([
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-pedantic",
-            "-O0",
-            "-o",
-        ])
-        .arg(dir.join("driver"))
-        .arg(&driver)
-        .output()
-        .expect("a C compiler (cc) on PATH");
-    assert!(
-        cc.status.success(),
-        "cc: {}",
-        String::from_utf8_lossy(&cc.stderr)
-    );
+    compile_driver("float", &dir);
     let bad = dir.join("bad.h");
     let out = empc!(&[
         "export",
