@@ -757,25 +757,35 @@ pub(crate) mod tests {
         }
     }
 
-    #[test]
-    fn condition_estimate_is_close_to_the_eigenvalue_ratio() {
-        let tol = Tolerances::default();
-        let n = EXACT_CONDITION_UP_TO + 30;
-        // Diagonal H with known extreme eigenvalues 0.5 and 400.
+    /// A problem with this H, no constraint rows and one parameter: what
+    /// the condition-number tests need.
+    fn unconstrained(h: DMatrix<f64>, tol: &Tolerances) -> Mpqp {
+        let n = h.nrows();
         let mut d = small();
-        d.h = DMatrix::from_fn(n, n, |i, j| {
-            if i == j {
-                0.5 + 399.5 * i as f64 / (n - 1) as f64
-            } else {
-                0.0
-            }
-        });
+        d.h = h;
         d.f = DVector::zeros(n);
         d.f_theta = DMatrix::zeros(n, 1);
         d.g = DMatrix::zeros(0, n);
         d.w = DVector::zeros(0);
         d.s_theta = DMatrix::zeros(0, 1);
-        let qp = Mpqp::new(d, &tol).unwrap();
+        Mpqp::new(d, tol).unwrap()
+    }
+
+    #[test]
+    fn condition_estimate_is_close_to_the_eigenvalue_ratio() {
+        let tol = Tolerances::default();
+        let n = EXACT_CONDITION_UP_TO + 30;
+        // Diagonal H with known extreme eigenvalues 0.5 and 400.
+        let qp = unconstrained(
+            DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    0.5 + 399.5 * i as f64 / (n - 1) as f64
+                } else {
+                    0.0
+                }
+            }),
+            &tol,
+        );
         let (estimate, exact) = qp.condition_number_estimate();
         assert!(!exact);
         assert!(
@@ -802,14 +812,7 @@ pub(crate) mod tests {
             }
         });
         let h = &q * d * q.transpose();
-        let mut data = small();
-        data.h = (&h + h.transpose()) * 0.5;
-        data.f = DVector::zeros(n);
-        data.f_theta = DMatrix::zeros(n, 1);
-        data.g = DMatrix::zeros(0, n);
-        data.w = DVector::zeros(0);
-        data.s_theta = DMatrix::zeros(0, 1);
-        let qp = Mpqp::new(data, &tol).unwrap();
+        let qp = unconstrained((&h + h.transpose()) * 0.5, &tol);
         let (estimate, exact) = qp.condition_number_estimate();
         assert!(!exact);
         let truth = qp.condition_number();
