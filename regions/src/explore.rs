@@ -360,9 +360,16 @@ fn cross(
         return (Crossing::Boundary, work);
     }
     let probe = probe_point(region, facet, tol, 1.0);
-    if !qp.in_parameter_set(&probe, tol) {
-        return (Crossing::Boundary, work);
-    }
+    // A probe outside Theta (or where QP(theta) is infeasible) may only mean
+    // that the facet's center lies within a step of Theta_f's boundary, not
+    // on it (a thin facet near a corner of Theta_f): closer probes decide.
+    // Farther ones are skipped: Theta_f is convex, so the ray from the
+    // facet's center stays outside once it has left.
+    let mut outside_from = if qp.in_parameter_set(&probe, tol) {
+        f64::INFINITY
+    } else {
+        1.0
+    };
     // 1. The facet-to-facet rule: the proposal is the neighbour when its
     //    region is full-dimensional and touches the facet's center (two
     //    full-dimensional regions with different laws cannot overlap, so it
@@ -382,10 +389,14 @@ fn cross(
     // A finding that is this region again (an alias of its active set, or a
     // piece the collector would merge into it) is no neighbour: the facet is
     // then crossed by the QP below.
-    if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
-        if !is_self(view, &found, region.id, tol) && reaches(view, &found, region, facet, &probe) {
-            work.facet_to_facet += 1;
-            return (found, work);
+    if outside_from.is_infinite() {
+        if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
+            if !is_self(view, &found, region.id, tol)
+                && reaches(view, &found, region, facet, &probe)
+            {
+                work.facet_to_facet += 1;
+                return (found, work);
+            }
         }
     }
     // 2. A QP just beyond the facet. Its region must touch the facet's
@@ -396,13 +407,23 @@ fn cross(
     // Closer probes first (a thin region in between), then farther ones (a
     // probe still inside this region, where its facet is nearly degenerate).
     for scale in PROBE_SCALES {
+        if scale >= outside_from {
+            continue;
+        }
         let probe = probe_point(region, facet, tol, scale);
+        if !qp.in_parameter_set(&probe, tol) {
+            outside_from = scale;
+            continue;
+        }
         work.qps += 1;
         // Warm start from this region's law: primal feasible at the probe
         // beyond a dual facet (solve_from checks, and falls back otherwise).
         let start = Some((region.primal(&probe), region.active_set.clone()));
         let sol = match qp::solve_from(qp, hf, &probe, start, tol) {
-            QpOutcome::Infeasible => return (Crossing::Boundary, work),
+            QpOutcome::Infeasible => {
+                outside_from = scale;
+                continue;
+            }
             QpOutcome::Failed(_) => continue,
             QpOutcome::Optimal(sol) => sol,
         };
@@ -421,7 +442,14 @@ fn cross(
             }
         }
     }
-    (fallback.unwrap_or(Crossing::Unresolved), work)
+    let nothing = if outside_from.is_finite() {
+        // Infeasible down to the closest probe: the facet lies on Theta_f's
+        // boundary (within that probe's step).
+        Crossing::Boundary
+    } else {
+        Crossing::Unresolved
+    };
+    (fallback.unwrap_or(nothing), work)
 }
 
 /// True when a finding is the region `id` itself: its own id, or a new
