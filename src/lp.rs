@@ -206,9 +206,57 @@ fn solve(
         return LpOutcome::Infeasible;
     }
     // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
-    let x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
+    let mut x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
+    refine(c, a, b, basis, m, t, width, &mut x);
     let value = c.iter().zip(x.iter()).map(|(ci, xi)| ci * xi).sum();
     LpOutcome::Optimal { x, value }
+}
+
+/// Recomputes the optimum from the final basis instead of the reduced costs
+/// the pivots updated: x solves `A_B x = b_B` (the basic rows are tight) and
+/// the basic multipliers solve `A_B' y_B = -c`. A large right-hand side (a
+/// parameter-set row at 1e7, the radius cap at 1e8) enters the reduced-cost
+/// updates and, after cancellation, leaves x with only a few correct digits
+/// (facet points of ppopt-gen-x8-t4-m20-s5 came out on a grid of 2^-16,
+/// coarser than the facets); the d x d solve gives them back. Kept only
+/// when the basis is square in the rows (no artificial left) and the solve
+/// is not worse than the tableau's answer.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    c: &[f64],
+    a: &impl Fn(usize, usize) -> f64,
+    b: &impl Fn(usize) -> f64,
+    basis: &[usize],
+    m: usize,
+    t: &mut [f64],
+    width: usize,
+    x: &mut DVector<f64>,
+) {
+    let d = c.len();
+    if basis.iter().any(|&j| j >= m) {
+        return;
+    }
+    let ab = DMatrix::from_fn(d, d, |r, k| a(basis[r], k));
+    let bb = DVector::from_fn(d, |r, _| b(basis[r]));
+    let Some(lu) = Some(ab.clone().lu()).filter(|lu| lu.is_invertible()) else {
+        return;
+    };
+    let Some(refined) = lu.solve(&bb) else {
+        return;
+    };
+    let residual = |v: &DVector<f64>| (&ab * v - &bb).amax();
+    if refined.iter().all(|v| v.is_finite()) && residual(&refined) <= residual(x) {
+        *x = refined;
+    }
+    let minus_c = DVector::from_fn(d, |k, _| -c[k]);
+    if let Some(y) = ab.transpose().lu().solve(&minus_c) {
+        let rhs = width - 1;
+        if y.iter().all(|v| v.is_finite()) {
+            for (r, &v) in y.iter().enumerate() {
+                t[r * width + rhs] = v;
+            }
+        }
+    }
 }
 
 struct Unbounded;

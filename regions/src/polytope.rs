@@ -453,6 +453,88 @@ mod tests {
         Polytope::new(a, b, origins)
     }
 
+    /// A sliver of ppopt-gen-x8-t4-m20-s5 (Chebyshev radius 9e-8, rows of
+    /// unit norm at offsets ~1e-2): every facet point lies on its facet to
+    /// round-off. The facet LP carries the radius cap (1e8); before the
+    /// kernel recomputed its optimum from the final basis, the point of
+    /// row 0 came out on a grid of 2^-16, outside the facet.
+    #[test]
+    fn facet_points_of_a_thin_region_lie_on_their_facets() {
+        let rows: [[f64; 5]; 7] = [
+            [
+                -0.6554384471241146,
+                0.7408769283572333,
+                -0.003041706941043818,
+                0.1466034347427268,
+                0.01800869514650333,
+            ],
+            [
+                -0.6649490897892458,
+                0.7352776171265718,
+                -0.00122409219943176,
+                0.13117940135330472,
+                0.0181743633770976,
+            ],
+            [
+                0.6643471870383486,
+                -0.7324969917873814,
+                -0.0031904732591166002,
+                -0.14859607322218574,
+                -0.018043433686897765,
+            ],
+            [
+                0.6649382231223375,
+                -0.7352858127673126,
+                0.0012169175225532336,
+                -0.1311886126375462,
+                -0.018174205301946075,
+            ],
+            [
+                0.6639801583861079,
+                -0.7360380047654252,
+                -0.0009946669014482077,
+                -0.13182342526366805,
+                -0.01819726220879918,
+            ],
+            [
+                0.6558094105387712,
+                -0.7403117104490726,
+                0.00574219066877576,
+                -0.1477146426969287,
+                -0.017917153507159833,
+            ],
+            [
+                -0.6617541877958809,
+                0.7376466922881336,
+                0.002405402098271736,
+                0.13398867986414,
+                0.018198858157783746,
+            ],
+        ];
+        let a = DMatrix::from_fn(7, 4, |i, j| rows[i][j]);
+        let b = DVector::from_fn(7, |i, _| rows[i][4]);
+        let poly = Polytope::new(a, b, (0..7).map(RowOrigin::Primal).collect());
+        let mut lps = 0;
+        let facets = poly.facets(&Tolerances::default(), &mut lps);
+        assert!(!facets.is_empty());
+        for f in &facets {
+            let slack = &poly.b - &poly.a * &f.point;
+            assert!(
+                slack[f.row].abs() < 1e-14,
+                "row {}: off its facet by {:e}",
+                f.row,
+                slack[f.row]
+            );
+            let worst = slack.iter().fold(f64::INFINITY, |w, &s| w.min(s));
+            assert!(
+                worst > -1e-14,
+                "row {}: outside the region by {:e}",
+                f.row,
+                -worst
+            );
+        }
+    }
+
     #[test]
     fn facets_vertices_area_in_2d() {
         let tol = Tolerances::default();

@@ -284,6 +284,24 @@ pub fn second_opinion(backend: Backend) -> Backend {
 /// is (center, radius), its duals certify an upper bound on the radius
 /// (`exact::radius_bound`). Rows of zero norm keep their `0 <= b_i`.
 pub fn chebyshev(backend: Backend, a: &DMatrix<f64>, b: &DVector<f64>, cap: f64) -> LpOutcome {
+    // A bounded set's radius is at most its size (some row's normal points
+    // away from the ball's center, so that row's offset bounds the radius):
+    // the LP runs with the cap at a few sizes, and with `cap` only when the
+    // radius reaches that (an unbounded set). A cap of 1e8 beside rows of
+    // offset 1e-2 costs a simplex the digits that tell a radius of 1e-8 from
+    // zero (false overlaps of thin regions on ppopt-gen-x8-t4-m20-s5).
+    let near = 4.0 * set_size(a, b);
+    if near < cap {
+        match chebyshev_capped(backend, a, b, near) {
+            LpOutcome::Optimal(s) if s.x[a.ncols()] < 0.5 * near => return LpOutcome::Optimal(s),
+            LpOutcome::Optimal(_) => {}
+            other => return other,
+        }
+    }
+    chebyshev_capped(backend, a, b, cap)
+}
+
+fn chebyshev_capped(backend: Backend, a: &DMatrix<f64>, b: &DVector<f64>, cap: f64) -> LpOutcome {
     let (m, p) = a.shape();
     let mut ext = DMatrix::zeros(m + 1, p + 1);
     let mut rhs = DVector::zeros(m + 1);
