@@ -732,8 +732,9 @@ fn check_facets(
                     Err(_) => false,
                 };
                 if !covered {
-                    // No facet-to-facet property here: the set difference.
-                    let pieces: Vec<(&DMatrix<f64>, &DVector<f64>)> = regions
+                    // No facet-to-facet property here: the set difference,
+                    // the recorded neighbour first.
+                    let mut around: Vec<&CriticalRegion> = regions
                         .iter()
                         .zip(boxes)
                         .filter(|(x, bx)| {
@@ -743,9 +744,24 @@ fn check_facets(
                                     .zip(own)
                                     .is_some_and(|(a, b)| a.meets(b, a.band(b, tol)))
                         })
-                        .map(|(x, _)| (&x.polytope.a, &x.polytope.b))
+                        .map(|(x, _)| x)
                         .collect();
-                    covered = facet_covered(&poly.a, &poly.b, row, &pieces, tol);
+                    around.sort_by_key(|x| x.id != j);
+                    // In a partition without overlaps a region that covers
+                    // part of F has a facet on F's hyperplane, facing back:
+                    // those few first; all regions around only if they fail
+                    // (a false "not covered" costs time, never a verdict).
+                    let plane = Plane::new(&poly.a, &poly.b, row);
+                    let on_plane: Vec<&CriticalRegion> = around
+                        .iter()
+                        .copied()
+                        .filter(|x| {
+                            plane.has_back_facing_row(&x.polytope.a, &x.polytope.b, tol.kkt, tol)
+                        })
+                        .collect();
+                    covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol)
+                        || (on_plane.len() < around.len()
+                            && facet_covered(&poly.a, &poly.b, row, &polytopes(&around), tol));
                     if covered {
                         certs.claim(check::FACETS, false);
                     }
@@ -784,6 +800,13 @@ fn check_facets(
             }
         }
     }
+}
+
+/// The (A, b) of each region.
+fn polytopes<'a>(list: &[&'a CriticalRegion]) -> Vec<(&'a DMatrix<f64>, &'a DVector<f64>)> {
+    list.iter()
+        .map(|x| (&x.polytope.a, &x.polytope.b))
+        .collect()
 }
 
 /// True when the points just beyond the facet piece `{a x <= b, row
