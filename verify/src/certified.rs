@@ -1,6 +1,7 @@
 //! Certified partition checks: LPs instead of samples (checks named
-//! `certified.*`). The LPs go through good_lp ([`crate::lp`], HiGHS by
-//! default), not the explorer's LP kernel, and every claim that holds is
+//! `certified.*`). The LPs go through [`crate::lp`] (the core's kernel by
+//! default, Clarabel through good_lp as its second opinion wherever it
+//! refutes or fails), and every claim that holds is
 //! re-proven in rational arithmetic from the LP's multipliers
 //! ([`crate::exact`]); [`Certificates`] counts the claims proven exactly and
 //! those that hold only within tolerance (docs/certificates.md).
@@ -85,10 +86,17 @@ pub mod check {
 /// have an answer.
 const LP_CAP: f64 = 1e8;
 
+/// Relative to `max(1, |theta|)`: the widest overlap accepted as a seam of
+/// round-off where several regions meet, when both laws are optimal in it
+/// (`check_overlap`). 1e-8: the seams of ppopt-gen-x8-t4-m20-s5 reach 4.3e-9
+/// at |theta| ~ 0.2 (laws 2e-7 apart, both optimal); 100 times below the
+/// containment band `kkt`.
+const SEAM_WIDTH: f64 = 1e-8;
+
 /// How the certified checks run.
 #[derive(Clone, Copy, Default)]
 pub struct CertifyOptions<'a> {
-    /// The LP solver (Clarabel by default, docs/certificates.md).
+    /// The LP solver (the kernel by default, docs/certificates.md).
     pub backend: Backend,
     /// Fail (check `certified.exact`) unless every claim is exactly certified.
     pub exact: bool,
@@ -928,7 +936,13 @@ fn check_overlap(
         certs.claim(check::OVERLAP, true);
         return;
     }
-    let thin = |s: &lp::LpSolution| !tol.is_full_dimensional(s.x[a.ncols()]);
+    // Thin relative to where the intersection lies: rows of two laws meet
+    // to round-off times |theta| (two regions of radius 0.7 at |theta| ~ 119
+    // on ppopt-gen-x8-t4-m20-s5 share a slab of width 9e-9, 7e-11 of
+    // |theta|, where both laws are optimal to 1e-12).
+    let p = a.ncols();
+    let limit = |s: &lp::LpSolution| tol.min_radius * 1.0_f64.max(s.x.rows(0, p).amax());
+    let thin = |s: &lp::LpSolution| s.x[p] <= limit(s);
     let solution = match lp::chebyshev(backend, &a, &b, LP_CAP) {
         LpOutcome::Optimal(s) if thin(&s) => Some(s),
         first => match lp::chebyshev(lp::second_opinion(backend), &a, &b, LP_CAP) {
@@ -941,14 +955,35 @@ fn check_overlap(
     };
     // Infeasible Chebyshev LPs cannot happen (the radius is free); a
     // failed solve is no verdict.
-    let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[a.ncols()]);
-    let holds = !tol.is_full_dimensional(radius);
+    let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[p]);
+    let bound = solution.as_ref().map_or(tol.min_radius, limit);
+    // A slab up to SEAM_WIDTH times max(1, |theta|) where both laws are
+    // optimal (KKT to `kkt`, the verifier's own residuals) is a seam where
+    // several regions meet (rows of two laws agree to round-off, not
+    // exactly), not a partition error: held within tolerance only. A row
+    // loosened by 1e-4 makes a slab far wider and fails.
+    let qp = &partition.problem.problem;
+    let optimal_at = |k: usize, theta: &DVector<f64>| {
+        let r = &regions[k];
+        let z = r.primal(theta);
+        let lambda = r.dual(theta);
+        z.len() == qp.n()
+            && lambda.len() == r.active_set.len()
+            && crate::kkt::kkt_residuals(qp, theta, &z, &r.active_set, &lambda).max() <= tol.kkt
+    };
+    let seam = solution.as_ref().is_some_and(|s| {
+        let center = s.x.rows(0, p).into_owned();
+        radius <= SEAM_WIDTH * 1.0_f64.max(center.amax())
+            && optimal_at(i, &center)
+            && optimal_at(j, &center)
+    });
+    let holds = radius <= bound || seam;
     report.check(check::OVERLAP, holds, || {
         FailureDetail::new(
             format!("regions {i} and {j}"),
             "the interiors of two regions intersect",
             format!("Chebyshev radius of the intersection {radius:.3e}"),
-            format!("<= {:.1e}", tol.min_radius),
+            format!("<= {bound:.1e} (min_radius times max(1, |theta|))"),
         )
     });
     if holds {
@@ -956,7 +991,8 @@ fn check_overlap(
         let exact = solution
             .as_ref()
             .and_then(|s| exact::radius_bound(&a, &b, LP_CAP, &s.duals, bx))
-            .is_some_and(|u| exact::at_most(&u, tol.min_radius));
+            .is_some_and(|u| exact::at_most(&u, bound));
+        let exact = exact && radius <= bound;
         certs.claim(check::OVERLAP, exact);
     }
 }

@@ -30,12 +30,16 @@ pub enum Backend {
     /// HiGHS' dual simplex, one thread per LP (good_lp feature `highs`,
     /// this crate's feature `highs`; without it every solve fails).
     Highs,
-    /// Clarabel's interior point method (good_lp feature `clarabel`).
-    #[default]
+    /// Clarabel's interior point method (good_lp feature `clarabel`); the
+    /// second opinion of the kernel.
     Clarabel,
     /// The core's dense dual simplex (`empc::lp`), the explorer's own
-    /// kernel: fast, but not independent of the explorer; its claims are
-    /// worth what their exact certificates prove.
+    /// kernel; the default: 5x faster than Clarabel on the judge's LPs
+    /// and, with vertex solutions, the source of most exact certificates
+    /// (docs/certificates.md). Not independent of the explorer: a claim it
+    /// refutes gets Clarabel's second opinion, and a claim it proves is
+    /// worth what its exact certificate proves.
+    #[default]
     Kernel,
 }
 

@@ -4,10 +4,11 @@
 //! that failed, the claims exactly certified and those that hold only within
 //! tolerance). With `--compare`, the judge's own LPs (Chebyshev balls and
 //! bounding boxes of every region, the containment LPs of every facet in its
-//! neighbour; evenly thinned to at most `--max-lps`) are solved by both
-//! backends, HiGHS and Clarabel: seconds each, and agreement (same outcome,
-//! optimal values within 1e-6 relative). docs/certificates.md records the
-//! figures.
+//! neighbour; evenly thinned to at most `--max-lps`) are solved by every
+//! backend built in (the kernel, Clarabel, and HiGHS with empc-verify's
+//! feature `highs`): seconds each, and agreement with Clarabel (same
+//! outcome, optimal values within 1e-6 relative). docs/certificates.md
+//! records the figures.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -62,10 +63,44 @@ struct Row {
 #[derive(Serialize)]
 struct Comparison {
     lps: usize,
-    highs_seconds: f64,
-    clarabel_seconds: f64,
-    agree: usize,
+    /// One row per backend built in; Clarabel is the reference of agreement.
+    backends: Vec<BackendFigures>,
+}
+
+#[derive(Serialize)]
+struct BackendFigures {
+    backend: &'static str,
+    seconds: f64,
+    /// LPs whose outcome and optimal value (1e-6 relative) match Clarabel's.
+    agree_with_clarabel: usize,
     worst_relative_difference: f64,
+    /// Optimal solutions that prove themselves to 1e-7 (relative to the
+    /// data): x feasible, multipliers y >= 0 with A'y = q, and b'y = q'x.
+    /// Where two backends disagree, the one whose solutions prove
+    /// themselves is right.
+    self_proven: usize,
+}
+
+/// True when the solution of `max q'x, A x <= b` proves itself (see
+/// [`BackendFigures::self_proven`]).
+fn proves_itself(l: &Instance, s: &lp::LpSolution) -> bool {
+    let tol = 1e-7;
+    let feasible = (0..l.a.nrows()).all(|i| {
+        let ax = (l.a.row(i) * &s.x)[0];
+        let size = 1.0_f64
+            .max(l.b[i].abs())
+            .max(l.a.row(i).norm() * s.x.amax());
+        ax - l.b[i] <= tol * size
+    });
+    let dual = (l.a.transpose() * &s.duals - &l.q).amax() <= tol * 1.0_f64.max(l.q.amax());
+    let by: f64 =
+        l.b.iter()
+            .zip(s.duals.iter())
+            .map(|(b, y)| (b * y).abs())
+            .sum();
+    let qx = l.q.dot(&s.x);
+    let gap = (l.b.dot(&s.duals) - qx).abs() <= tol * 1.0_f64.max(by).max(qx.abs());
+    feasible && dual && gap && s.duals.iter().all(|&y| y >= 0.0)
 }
 
 pub fn run(args: BenchVerifyArgs) -> Result<ExitCode, CliError> {
@@ -132,20 +167,19 @@ pub fn run(args: BenchVerifyArgs) -> Result<ExitCode, CliError> {
         }
         if rows.iter().any(|r| r.compare.is_some()) {
             println!();
-            println!(
-                "| problem | LPs | HiGHS s | Clarabel s | agree | worst relative difference |"
-            );
-            println!("|---|---|---|---|---|---|");
+            println!("| problem | LPs | backend | seconds | agree with Clarabel | worst relative difference | self-proven |");
+            println!("|---|---|---|---|---|---|---|");
             for r in &rows {
-                if let Some(c) = &r.compare {
+                for b in r.compare.iter().flat_map(|c| &c.backends) {
                     println!(
-                        "| {} | {} | {:.2} | {:.2} | {} | {:.1e} |",
+                        "| {} | {} | {} | {:.2} | {} | {:.1e} | {} |",
                         r.problem,
-                        c.lps,
-                        c.highs_seconds,
-                        c.clarabel_seconds,
-                        c.agree,
-                        c.worst_relative_difference
+                        r.compare.as_ref().map_or(0, |c| c.lps),
+                        b.backend,
+                        b.seconds,
+                        b.agree_with_clarabel,
+                        b.worst_relative_difference,
+                        b.self_proven
                     );
                 }
             }
@@ -222,30 +256,50 @@ fn compare(partition: &Partition, max: usize) -> Comparison {
             .collect();
         (out, started.elapsed().as_secs_f64())
     };
-    let (highs, highs_seconds) = solve(Backend::Highs);
-    let (clarabel, clarabel_seconds) = solve(Backend::Clarabel);
-    let mut agree = 0;
-    let mut worst = 0.0_f64;
-    for (h, c) in highs.iter().zip(&clarabel) {
-        match (h, c) {
-            (LpOutcome::Optimal(x), LpOutcome::Optimal(y)) => {
-                let d = (x.value - y.value).abs() / x.value.abs().max(1.0);
-                worst = worst.max(d);
-                if d <= 1e-6 {
-                    agree += 1;
-                }
-            }
-            (LpOutcome::Infeasible, LpOutcome::Infeasible)
-            | (LpOutcome::Unbounded, LpOutcome::Unbounded) => agree += 1,
-            _ => {}
+    let (reference, reference_seconds) = solve(Backend::Clarabel);
+    let mut backends = Vec::new();
+    for backend in [Backend::Kernel, Backend::Clarabel, Backend::Highs] {
+        let (out, seconds) = if backend == Backend::Clarabel {
+            (reference.clone(), reference_seconds)
+        } else {
+            solve(backend)
+        };
+        // A backend not compiled in fails every solve: no row for it.
+        if backend == Backend::Highs && out.iter().all(|o| matches!(o, LpOutcome::Failed(_))) {
+            continue;
         }
+        let mut agree = 0;
+        let mut worst = 0.0_f64;
+        let self_proven = out
+            .iter()
+            .zip(&lps)
+            .filter(|(o, l)| matches!(o, LpOutcome::Optimal(s) if proves_itself(l, s)))
+            .count();
+        for (x, c) in out.iter().zip(&reference) {
+            match (x, c) {
+                (LpOutcome::Optimal(x), LpOutcome::Optimal(y)) => {
+                    let d = (x.value - y.value).abs() / y.value.abs().max(1.0);
+                    worst = worst.max(d);
+                    if d <= 1e-6 {
+                        agree += 1;
+                    }
+                }
+                (LpOutcome::Infeasible, LpOutcome::Infeasible)
+                | (LpOutcome::Unbounded, LpOutcome::Unbounded) => agree += 1,
+                _ => {}
+            }
+        }
+        backends.push(BackendFigures {
+            backend: backend.name(),
+            seconds,
+            agree_with_clarabel: agree,
+            worst_relative_difference: worst,
+            self_proven,
+        });
     }
     Comparison {
         lps: lps.len(),
-        highs_seconds,
-        clarabel_seconds,
-        agree,
-        worst_relative_difference: worst,
+        backends,
     }
 }
 

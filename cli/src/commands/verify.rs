@@ -50,7 +50,7 @@ pub struct VerifyArgs {
     /// rational arithmetic (not only within the LP tolerance).
     #[arg(long, requires = "certify")]
     pub exact: bool,
-    /// LP solver of the certified checks: clarabel, kernel or highs (cargo feature).
+    /// LP solver of the certified checks: kernel (Clarabel as second opinion), clarabel, or highs (cargo feature).
     #[arg(long, default_value_t = Backend::default())]
     pub backend: Backend,
     /// Seed of every random choice.
