@@ -263,7 +263,7 @@ fn bounded(
         return first;
     }
     // Refuted, failed or only within tolerance: the second opinion.
-    match (
+    let verdict = match (
         first,
         judge(lp::maximize(
             lp::second_opinion(backend),
@@ -275,7 +275,32 @@ fn bounded(
         (_, Ok(true)) => Ok(true),
         (Ok(false), _) | (_, Ok(false)) => Ok(false),
         (Ok(true), _) => Ok(true),
-        (Err(e), Err(_)) => Err(e),
+        (Err(e), Err(f)) => Err(if e.is_nan() { f } else { e }),
+    };
+    // Both solvers call a bounded set unbounded (or fail) on a needle (a
+    // region of radius 1e-5 and length 1e2: its dual combines nearly
+    // parallel rows): the LP once more with the set's bounding box as rows,
+    // which it implies. Within tolerance only: the box rows carry no
+    // certificate here.
+    match (verdict, bx) {
+        (Err(e), Some(bx)) if e.is_infinite() || e.is_nan() => {
+            let p = inner.0.ncols();
+            let mut box_a = DMatrix::zeros(2 * p, p);
+            let mut box_b = DVector::zeros(2 * p);
+            for j in 0..p {
+                box_a[(2 * j, j)] = 1.0;
+                box_b[2 * j] = bx.hi[j];
+                box_a[(2 * j + 1, j)] = -1.0;
+                box_b[2 * j + 1] = -bx.lo[j];
+            }
+            let (a, b) = stack(&[(inner.0, inner.1), (&box_a, &box_b)]);
+            match lp::maximize(backend, q, &a, &b) {
+                LpOutcome::Optimal(s) if s.value <= beta => Ok(false),
+                LpOutcome::Optimal(s) => Err(s.value - beta),
+                _ => Err(e),
+            }
+        }
+        (verdict, _) => verdict,
     }
 }
 
@@ -479,8 +504,8 @@ fn check_region(
     // Clarabel at the Chebyshev center.
     let center = &region.chebyshev_center;
     if center.len() == qp.p() {
-        let outcome = solver.solve(center)?;
         let (z, lambda) = (region.law.primal(center), region.law.dual(center));
+        let outcome = solver.solve_near(center, &z)?;
         check_point(
             qp,
             tol,

@@ -200,7 +200,7 @@ pub fn check_trace(
         &loc,
         report,
     );
-    let reference = solver.solve(&theta0)?;
+    let reference = solver.solve_near(&theta0, &initial.z)?;
     check_against_reference(qp, tol, &theta0, &initial.z, &reference, ctx, &loc, report);
 
     // 2. The steps.
@@ -333,7 +333,7 @@ pub fn check_trace(
                 &mid_loc,
                 report,
             );
-            let reference = solver.solve(&theta_mid)?;
+            let reference = solver.solve_near(&theta_mid, &z_mid)?;
             check_against_reference(
                 qp, tol, &theta_mid, &z_mid, &reference, ctx, &mid_loc, report,
             );

@@ -416,6 +416,46 @@ impl<'a> ReferenceSolver<'a> {
         })
     }
 
+    /// [`ReferenceSolver::solve`], and where its optimum is farther than
+    /// `agreement` from a candidate's `z`, the retry with tighter settings:
+    /// an answer accepted at Clarabel's default gap can sit 1e-5 from the
+    /// optimum on data of size 1e2 (a generated problem's law, exact to
+    /// 1e-12 by daqp, was "2.3e-5 from Clarabel"), so before the candidate
+    /// is judged wrong the reference is asked again, more precisely. The
+    /// tighter answer replaces the first only when it is accepted.
+    pub fn solve_near(
+        &mut self,
+        theta: &DVector<f64>,
+        candidate: &DVector<f64>,
+    ) -> Result<ReferenceOutcome, VerifyError> {
+        let first = self.solve(theta)?;
+        let ReferenceOutcome::Solved(s) = &first else {
+            return Ok(first);
+        };
+        let qp = self.qp;
+        if candidate.len() != qp.n()
+            || crate::point::agreement(qp, theta, candidate, &s.z).0 <= self.tol.agreement
+        {
+            return Ok(first);
+        }
+        if self.retry.is_none() {
+            self.retry = Some(Self::build(
+                qp,
+                &self.rows,
+                self.equality_count,
+                &self.d,
+                &self.e,
+                settings(true),
+            )?);
+        }
+        self.retries += 1;
+        let rhs = rhs(qp, theta);
+        Ok(match self.attempt(theta, &rhs, true)? {
+            Attempt::Final(outcome @ ReferenceOutcome::Solved(_)) => outcome,
+            _ => first,
+        })
+    }
+
     /// One Clarabel solve of QP(theta) (first or retry solver), the
     /// active-set rule, the polish, and the KKT test of the result in the
     /// user's scaling.
@@ -634,15 +674,20 @@ fn polish(
             active.rows().iter().chain(weak.rows()).copied(),
         ));
     }
+    // A set whose point passes the KKT test at `kkt` but still violates a
+    // row by more than `primal_feasibility` (or has a negative multiplier
+    // beyond `dual_feasibility`) is corrected once more: on data of size
+    // 1e2 the `kkt` band admits a point 1e-5 from the optimum, with one
+    // weakly held row left out. It is kept as the answer only when the
+    // corrections do not converge.
+    let mut passing = None;
     for start in starts {
         let mut set = start;
         for _ in 0..POLISH_ROUNDS {
             let Some((z, lambda)) = kkt_point(qp, theta, lambda_raw, &set, tol) else {
                 break;
             };
-            if kkt_residuals(qp, theta, &z, &set, &lambda).max() <= tol.kkt {
-                return Some(classify(qp, theta, &rhs, z, &set, &lambda, tol));
-            }
+            let passes = kkt_residuals(qp, theta, &z, &set, &lambda).max() <= tol.kkt;
             // Correct the set: negative multipliers out, violated rows in
             // (both measured relative to their terms, as in `crate::kkt`).
             let gz = qp.g() * &z;
@@ -665,13 +710,19 @@ fn polish(
                     && gz[i] - rhs[i] > tol.primal_feasibility * row_terms(qp, i, &z, theta)
             }));
             let next = ActiveSet::from_rows(next);
+            if passes && next == set {
+                return Some(classify(qp, theta, &rhs, z, &set, &lambda, tol));
+            }
+            if passes && passing.is_none() {
+                passing = Some(classify(qp, theta, &rhs, z, &set, &lambda, tol));
+            }
             if next == set {
                 break;
             }
             set = next;
         }
     }
-    None
+    passing
 }
 
 /// The exact KKT point of one set: z from the KKT system, lambda as
