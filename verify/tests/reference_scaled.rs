@@ -124,3 +124,42 @@ fn traffic2d_n3_rows_times_1e6_is_solved_to_the_optimum() {
         "{lambda}"
     );
 }
+
+/// A point of `empc example random --variables 8 --rows 20 --parameters 4
+/// --seed 2` where Clarabel's answer passed the KKT test at `kkt` 2.3e-5
+/// away from the optimum, with the weakly held row 1 (multiplier 1.5e-3)
+/// left out of its active set. The optimum is the verifier's own law of
+/// the full set there (KKT holds to round-off); the reference must find it.
+#[test]
+fn a_weakly_held_row_is_not_left_out_of_the_polished_point() {
+    let tol = Tolerances::default();
+    let (qp, _) = empc::generators::random_mpqp(empc::generators::RandomMpqpSize {
+        variables: 8,
+        rows: 20,
+        parameters: 4,
+        seed: 2,
+    })
+    .unwrap();
+    let theta = DVector::from_vec(vec![-69.09968675, 60.67570266, 128.80238185, 19.129248]);
+    let set = empc::ActiveSet::from_rows([1, 3, 5, 7, 9, 11, 17, 19]);
+    let hf = empc_verify::kkt::HessianFactor::new(&qp);
+    let law = empc_verify::kkt::affine_law(&qp, &hf, &set, &tol).unwrap();
+    let (z, lambda) = (law.primal(&theta), law.dual(&theta));
+    let residuals = empc_verify::kkt::kkt_residuals(&qp, &theta, &z, &set, &lambda);
+    assert!(
+        residuals.max() < 1e-9,
+        "the law is the optimum: {residuals:?}"
+    );
+    let outcome = ReferenceSolver::new(&qp, &tol)
+        .unwrap()
+        .solve(&theta)
+        .unwrap();
+    let s = outcome.solution().unwrap();
+    let (dz, _) = agreement(&qp, &theta, &s.z, &z);
+    assert!(
+        dz <= 1e-9,
+        "reference {dz:e} from the optimum, active set {}",
+        s.active_set
+    );
+    assert_eq!(s.active_set, set);
+}
