@@ -388,16 +388,7 @@ impl<'a> ReferenceSolver<'a> {
             return Ok(first.into_outcome());
         }
         self.retries += 1;
-        if self.retry.is_none() {
-            self.retry = Some(Self::build(
-                qp,
-                &self.rows,
-                self.equality_count,
-                &self.d,
-                &self.e,
-                settings(true),
-            )?);
-        }
+        self.build_retry()?;
         let second = self.attempt(theta, &rhs, true)?;
         Ok(match (second, first) {
             (
@@ -414,6 +405,21 @@ impl<'a> ReferenceSolver<'a> {
             },
             (second, _) => second.into_outcome(),
         })
+    }
+
+    /// Builds the retry solver (tighter settings) on first use.
+    fn build_retry(&mut self) -> Result<(), VerifyError> {
+        if self.retry.is_none() {
+            self.retry = Some(Self::build(
+                self.qp,
+                &self.rows,
+                self.equality_count,
+                &self.d,
+                &self.e,
+                settings(true),
+            )?);
+        }
+        Ok(())
     }
 
     /// [`ReferenceSolver::solve`], and where its optimum is farther than
@@ -438,16 +444,7 @@ impl<'a> ReferenceSolver<'a> {
         {
             return Ok(first);
         }
-        if self.retry.is_none() {
-            self.retry = Some(Self::build(
-                qp,
-                &self.rows,
-                self.equality_count,
-                &self.d,
-                &self.e,
-                settings(true),
-            )?);
-        }
+        self.build_retry()?;
         self.retries += 1;
         let rhs = rhs(qp, theta);
         Ok(match self.attempt(theta, &rhs, true)? {
