@@ -506,11 +506,16 @@ fn check_region_facets(
             .map_or(f64::INFINITY, |n| n.chebyshev_radius);
         let reach = radius.min(region.chebyshev_radius).min(neighbour_radius);
         let probe = &point + &outward * (options.facet_probe * reach);
-        let holder = partition
-            .regions
-            .iter()
-            .find(|x| x.id != k && interior_distance(&x.polytope, &probe) > 0.0)
-            .map(|x| x.id);
+        // A scan of every region: only where the recorded neighbour does
+        // not hold the probe (or to name a missing link), so that the check
+        // stays linear in the regions on partitions of 50,000.
+        let holder = || {
+            partition
+                .regions
+                .iter()
+                .find(|x| x.id != k && interior_distance(&x.polytope, &probe) > 0.0)
+                .map(|x| x.id)
+        };
         match region.neighbors[row] {
             Some(j) if !usable_link(partition, k, j) => {}
             Some(j) => {
@@ -524,16 +529,18 @@ fn check_region_facets(
                 // The link holds a piece within the verifier's band; the laws are
                 // compared at a point of a piece within the containment
                 // tolerance, where both laws are the QP's solution.
-                let piece_with_link =
-                    shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius);
-                let linked = inside || (holder.is_some() && piece_with_link.is_some());
+                let held = if inside { None } else { holder() };
+                let linked = inside
+                    || (held.is_some()
+                        && shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius)
+                            .is_some());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
                 });
                 // Compare with the region actually across the facet here
                 // (the recorded one unless facet-to-facet fails), at a point
                 // of the piece of the facet the two regions share.
-                let across = if inside { Some(j) } else { holder };
+                let across = if inside { Some(j) } else { held };
                 let Some(across) = across else { continue };
                 let piece = shared_piece(
                     region,
@@ -571,7 +578,7 @@ fn check_region_facets(
                 report.check(check::BOUNDARY, outside, || {
                     FailureDetail::new(
                         &location,
-                        match holder {
+                        match holder() {
                             Some(h) => format!("the facet has no neighbour but region {h} lies across it (a missing link)"),
                             None => "the facet has no neighbour but the parameters across it are feasible and in no region (a hole)".to_string(),
                         },
