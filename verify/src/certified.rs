@@ -898,13 +898,20 @@ fn difference_is_thin(
             // Infeasible: empty; a failed solve cannot prove a hole.
             _ => false,
         };
-    let Some(((qa, qb), rest)) = pieces.split_first() else {
-        return !full(a, b);
+    // Pieces that miss the cell are skipped in a loop, not by recursion:
+    // around a facet of a 49,236-region partition there are thousands, and
+    // one frame each overflowed a worker's stack.
+    let mut pieces = pieces;
+    let (qa, qb, rest) = loop {
+        let Some(((qa, qb), rest)) = pieces.split_first() else {
+            return !full(a, b);
+        };
+        let (ia, ib) = stack(&[(a, b), (qa, qb)]);
+        if full(&ia, &ib) {
+            break (qa, qb, rest);
+        }
+        pieces = rest;
     };
-    let (ia, ib) = stack(&[(a, b), (qa, qb)]);
-    if !full(&ia, &ib) {
-        return difference_is_thin(a, b, rest, tol);
-    }
     // F \ Q = union over k of F ∩ {q_k y >= b_k} ∩ {q_l y <= b_l, l < k}.
     for k in 0..qa.nrows() {
         let mut ra = DMatrix::zeros(k + 1, a.ncols());
