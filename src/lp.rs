@@ -238,10 +238,8 @@ fn refine(
     }
     let ab = DMatrix::from_fn(d, d, |r, k| a(basis[r], k));
     let bb = DVector::from_fn(d, |r, _| b(basis[r]));
-    let Some(lu) = Some(ab.clone().lu()).filter(|lu| lu.is_invertible()) else {
-        return;
-    };
-    let Some(refined) = lu.solve(&bb) else {
+    // `solve` is None for a singular basis: the tableau's answer stays.
+    let Some(refined) = ab.clone().lu().solve(&bb) else {
         return;
     };
     let residual = |v: &DVector<f64>| (&ab * v - &bb).amax();
