@@ -64,6 +64,7 @@ use crate::lp::{self, stack, Backend, LpOutcome};
 use crate::error::VerifyError;
 use crate::facet_plane::{Plane, Rule};
 use crate::partition::check_structure;
+use crate::plane_index::{Near, PlaneIndex};
 use crate::point::{check_point, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
@@ -92,6 +93,11 @@ const LP_CAP: f64 = 1e8;
 /// at |theta| ~ 0.2 (laws 2e-7 apart, both optimal); 100 times below the
 /// containment band `kkt`.
 const SEAM_WIDTH: f64 = 1e-8;
+
+/// `1 + cos` of two rows taken as opposite by the overlap claim's
+/// two-row certificate: an angle up to 1.4e-3. The bound itself accounts for the tilt
+/// (over the bounding box), so this only picks the candidates.
+const OPPOSITE: f64 = 1e-6;
 
 /// How the certified checks run.
 #[derive(Clone, Copy, Default)]
@@ -193,6 +199,25 @@ impl BoundingBox {
             .chain(other.hi.iter())
             .fold(1.0_f64, |m, x| m.max(x.abs()));
         tol.kkt * size
+    }
+
+    /// The box's center and half-diagonal: a ball that holds it.
+    fn ball(&self) -> (DVector<f64>, f64) {
+        (
+            (&self.lo + &self.hi) / 2.0,
+            (&self.hi - &self.lo).norm() / 2.0,
+        )
+    }
+
+    /// The ball of the boxes' intersection (each widened by `slack`);
+    /// `None` when they do not meet.
+    fn common_ball(&self, other: &BoundingBox, slack: f64) -> Option<(DVector<f64>, f64)> {
+        if !self.meets(other, slack) {
+            return None;
+        }
+        let lo = self.lo.zip_map(&other.lo, f64::max);
+        let hi = self.hi.zip_map(&other.hi, f64::min).zip_map(&lo, f64::max);
+        Some(((&lo + &hi) / 2.0, (&hi - &lo).norm() / 2.0 + slack.max(0.0)))
     }
 
     fn meets(&self, other: &BoundingBox, slack: f64) -> bool {
@@ -722,34 +747,62 @@ fn check_geometry(
     }
 }
 
+/// What the facet checks of one region found out for the overlap claim
+/// (module docs, item 3).
+#[derive(Default)]
+struct Findings {
+    /// Some facet is not covered by regions with a facet on its hyperplane
+    /// facing back (or its link is unusable): this region and `flagged`
+    /// are checked against every region whose box meets theirs.
+    loose: bool,
+    flagged: Vec<usize>,
+    /// The regions that cover a facet from beyond: their facets need not
+    /// be exactly parallel to this region's, so each pair is checked.
+    touching: Vec<usize>,
+}
+
 /// Facet coverage and boundary checks of one region (module docs, item 2).
+#[allow(clippy::too_many_arguments)]
 fn check_facets(
     partition: &Partition,
     region: &CriticalRegion,
     boxes: &[Option<BoundingBox>],
+    index: &PlaneIndex,
     lifted: (&DMatrix<f64>, &DVector<f64>),
     tol: &Tolerances,
     backend: Backend,
     report: &mut Report,
     certs: &mut Certificates,
-) {
+) -> Findings {
     let regions = &partition.regions;
     let poly = &region.polytope;
     let p = poly.a.ncols();
+    let mut found = Findings::default();
     for row in 0..poly.len() {
         let location = format!(
             "region {}, facet row {row} ({:?})",
             region.id, poly.origins[row]
         );
         match region.neighbors[row] {
-            Some(j) if !crate::partition::usable_link(partition, region.id, j) => {}
+            Some(j) if !crate::partition::usable_link(partition, region.id, j) => {
+                found.loose = true;
+            }
             Some(j) => {
+                let plane = Plane::new(&poly.a, &poly.b, row);
                 let mut eq = DMatrix::zeros(1, p);
                 eq.row_mut(0).copy_from(&(-poly.a.row(row)));
                 let eqb = DVector::from_element(1, -poly.b[row]);
                 let (face_a, face_b) = stack(&[(&poly.a, &poly.b), (&eq, &eqb)]);
                 let neighbor = &regions[j].polytope;
                 let own = boxes[region.id].as_ref();
+                let (center, radius) = own.map_or_else(
+                    || (region.chebyshev_center.clone(), LP_CAP),
+                    BoundingBox::ball,
+                );
+                let near = Near {
+                    center: &center,
+                    radius,
+                };
                 let mut covered = match contained(
                     (&face_a, &face_b),
                     own,
@@ -760,41 +813,73 @@ fn check_facets(
                 ) {
                     Ok(exact) => {
                         certs.claim(check::FACETS, exact);
+                        found.touching.push(j);
+                        // Over the boxes' intersection, which holds F.
+                        let common = own
+                            .zip(boxes[j].as_ref())
+                            .and_then(|(a, b)| a.common_ball(b, a.band(b, tol)))
+                            .unwrap_or((center.clone(), radius));
+                        let common = Near {
+                            center: &common.0,
+                            radius: common.1,
+                        };
+                        if !plane.has_back_facing_row(&neighbor.a, &neighbor.b, common) {
+                            // The neighbour holds the facet but does not
+                            // start on its plane: it reaches back into this
+                            // region.
+                            found.loose = true;
+                            found.flagged.push(j);
+                        }
                         true
                     }
                     Err(_) => false,
                 };
                 if !covered {
-                    // No facet-to-facet property here: the set difference,
-                    // the recorded neighbour first.
-                    let mut around: Vec<&CriticalRegion> = regions
-                        .iter()
-                        .zip(boxes)
-                        .filter(|(x, bx)| {
-                            x.id != region.id
-                                && bx
-                                    .as_ref()
-                                    .zip(own)
-                                    .is_some_and(|(a, b)| a.meets(b, a.band(b, tol)))
-                        })
+                    // No facet-to-facet property here: the set difference
+                    // with the regions that have a facet on the same
+                    // hyperplane facing back (in a partition without
+                    // overlaps only they can cover F), the recorded
+                    // neighbour first.
+                    let (u, h) = plane.normal();
+                    let back = -u;
+                    let meets = |x: usize| {
+                        x != region.id
+                            && boxes[x]
+                                .as_ref()
+                                .zip(own)
+                                .is_some_and(|(a, b)| a.meets(b, a.band(b, tol)))
+                    };
+                    let ball_of = |x: usize| {
+                        if x == region.id {
+                            return None;
+                        }
+                        let (a, b) = boxes[x].as_ref().zip(own)?;
+                        a.common_ball(b, a.band(b, tol))
+                    };
+                    let mut starting: Vec<usize> = index
+                        .on_plane(regions, (&back, -h), near, ball_of)
                         .map(|(x, _)| x)
                         .collect();
-                    around.sort_by_key(|x| x.id != j);
-                    // In a partition without overlaps a region that covers
-                    // part of F has a facet on F's hyperplane, facing back:
-                    // those few first; all regions around only if they fail
-                    // (a false "not covered" costs time, never a verdict).
-                    let plane = Plane::new(&poly.a, &poly.b, row);
-                    let on_plane: Vec<&CriticalRegion> = around
-                        .iter()
-                        .copied()
-                        .filter(|x| {
-                            plane.has_back_facing_row(&x.polytope.a, &x.polytope.b, tol.kkt, tol)
-                        })
-                        .collect();
-                    covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol)
-                        || (on_plane.len() < around.len()
-                            && facet_covered(&poly.a, &poly.b, row, &polytopes(&around), tol));
+                    starting.sort_by_key(|&x| (x != j, x));
+                    starting.dedup();
+                    let on_plane: Vec<&CriticalRegion> =
+                        starting.iter().map(|&x| &regions[x]).collect();
+                    covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol);
+                    found.touching.extend(&starting);
+                    if !covered {
+                        // All regions around: a false "not covered" would
+                        // cost a verdict; these pieces reach across F.
+                        let around: Vec<usize> = (0..regions.len()).filter(|&x| meets(x)).collect();
+                        let list: Vec<&CriticalRegion> =
+                            around.iter().map(|&x| &regions[x]).collect();
+                        covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol);
+                        found.loose = true;
+                        found.flagged.extend(
+                            pieces_meeting_facet(&poly.a, &poly.b, row, &polytopes(&list), tol)
+                                .into_iter()
+                                .map(|k| around[k]),
+                        );
+                    }
                     if covered {
                         certs.claim(check::FACETS, false);
                     }
@@ -833,6 +918,7 @@ fn check_facets(
             }
         }
     }
+    found
 }
 
 /// The (A, b) of each region.
@@ -882,6 +968,41 @@ fn facet_covered(
     let refs: Vec<(&DMatrix<f64>, &DVector<f64>)> =
         restricted.iter().map(|(x, y)| (x, y)).collect();
     difference_is_thin(&face.0, &face.1, &refs, tol)
+}
+
+/// The positions in `pieces` of those that hold a (p-1)-dimensional piece
+/// of the points just beyond the facet `{a x <= b, row tight}` (in H's
+/// coordinates, as [`facet_covered`]): every region that may cover it.
+fn pieces_meeting_facet(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+) -> Vec<usize> {
+    if a.ncols() < 2 || a.row(row).norm() == 0.0 {
+        return (0..pieces.len()).collect();
+    }
+    let plane = Plane::new(a, b, row);
+    let Some(face) = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol) else {
+        return Vec::new();
+    };
+    (0..pieces.len())
+        .filter(|&k| {
+            let (qa, qb) = pieces[k];
+            plane
+                .restrict(qa, qb, None, Rule::Across, tol.kkt, tol)
+                .is_some_and(|(ra, rb)| {
+                    let (ia, ib) = stack(&[(&face.0, &face.1), (&ra, &rb)]);
+                    match lp::chebyshev(Backend::Kernel, &ia, &ib, LP_CAP) {
+                        LpOutcome::Optimal(s) => tol.is_full_dimensional(s.x[ia.ncols()]),
+                        // A failed solve cannot rule the piece out.
+                        LpOutcome::Infeasible => false,
+                        _ => true,
+                    }
+                })
+        })
+        .collect()
 }
 
 /// True when `{a y <= b}` (in H's coordinates) minus the union of
@@ -1065,7 +1186,7 @@ fn separating_rows(
     for r in 0..first {
         for s in first..m {
             let cosine = a.row(r).dot(&a.row(s)) / (norms[r] * norms[s]);
-            if cosine < -1.0 + tol.linear_independence {
+            if cosine < -1.0 + OPPOSITE {
                 let e = -(a.row(r) + a.row(s)).transpose();
                 let bound = (b[r] + b[s] + bx.support(&e)) / (norms[r] + norms[s]);
                 if bound < best {
@@ -1099,6 +1220,84 @@ impl Progress<'_> {
             f(done, self.total);
         }
     }
+}
+
+/// Pairs of regions that have facets on one hyperplane facing the same
+/// way, where one of them is an interior facet (a neighbour is recorded
+/// across it), with bounding boxes that meet.
+fn same_plane_pairs(
+    regions: &[CriticalRegion],
+    index: &PlaneIndex,
+    boxes: &[Option<BoundingBox>],
+    tol: &Tolerances,
+) -> Vec<(usize, usize)> {
+    regions
+        .par_iter()
+        .flat_map_iter(|region| {
+            let poly = &region.polytope;
+            let mut found = Vec::new();
+            let Some(own) = boxes[region.id].as_ref() else {
+                return found;
+            };
+            let (center, radius) = own.ball();
+            let near = Near {
+                center: &center,
+                radius,
+            };
+            for k in 0..poly.len() {
+                let norm = poly.a.row(k).norm();
+                if region.neighbors[k].is_none() || norm == 0.0 || !norm.is_finite() {
+                    continue;
+                }
+                let n = poly.a.row(k).transpose() / norm;
+                let ball_of = |j: usize| {
+                    if j == region.id {
+                        return None;
+                    }
+                    own.common_ball(boxes[j].as_ref()?, -tol.min_radius)
+                };
+                for (j, _) in index.on_plane(regions, (&n, poly.b[k] / norm), near, ball_of) {
+                    found.push((region.id.min(j), region.id.max(j)));
+                }
+            }
+            found
+        })
+        .collect()
+}
+
+/// The center of one of the largest regions (by stored Chebyshev radius,
+/// proven by `certified.chebyshev`) lies in no other region: some row of
+/// each is violated by more than the band, re-proven exactly where the
+/// `Some` says so. `None` when the few largest all fail.
+fn single_cover_point(regions: &[CriticalRegion], tol: &Tolerances) -> Option<bool> {
+    let mut order: Vec<usize> = (0..regions.len())
+        .filter(|&i| regions[i].chebyshev_radius.is_finite())
+        .collect();
+    order.sort_by(|&x, &y| {
+        regions[y]
+            .chebyshev_radius
+            .total_cmp(&regions[x].chebyshev_radius)
+    });
+    order.into_iter().take(5).find_map(|i| {
+        let x = &regions[i].chebyshev_center;
+        if regions[i].chebyshev_radius <= tol.min_radius || x.len() != regions[i].polytope.a.ncols()
+        {
+            return None;
+        }
+        let mut exact = true;
+        for (j, other) in regions.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let (a, b) = (&other.polytope.a, &other.polytope.b);
+            let row = (0..b.len()).find(|&k| {
+                let scale = Tolerances::row_scale(a.row(k).norm(), b[k]);
+                (a.row(k) * x)[0] - b[k] > tol.kkt * scale
+            })?;
+            exact &= exact::beyond_row(a, b, row, x);
+        }
+        Some(exact)
+    })
 }
 
 /// All certified checks (module docs), in parallel (rayon): per region the
@@ -1142,8 +1341,9 @@ pub fn check_partition_certified(
         .collect();
     let (lifted_a, lifted_b) = qp.lifted_feasible_set();
     let theta_box = BoundingBox::of(qp.theta_a(), qp.theta_b(), backend);
+    let index = PlaneIndex::new(regions);
     // 1.-2. Per region.
-    let per_region: Vec<Result<(Report, Certificates), VerifyError>> = regions
+    let per_region: Vec<Result<(Report, Certificates, Findings), VerifyError>> = regions
         .par_iter()
         .map_init(
             || ReferenceSolver::new(qp, tol),
@@ -1165,10 +1365,11 @@ pub fn check_partition_certified(
                     &mut r,
                     &mut c,
                 );
-                check_facets(
+                let findings = check_facets(
                     partition,
                     region,
                     &boxes,
+                    &index,
                     (&lifted_a, &lifted_b),
                     tol,
                     backend,
@@ -1176,22 +1377,46 @@ pub fn check_partition_certified(
                     &mut c,
                 );
                 progress.step();
-                Ok((r, c))
+                Ok((r, c, findings))
             },
         )
         .collect();
-    for r in per_region {
-        let (r, c) = r?;
+    // Regions whose every pair of meeting boxes is checked (item 3).
+    let mut loose = vec![false; regions.len()];
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    for (id, r) in per_region.into_iter().enumerate() {
+        let (r, c, findings) = r?;
+        if findings.loose {
+            loose[id] = true;
+        }
+        for x in findings.flagged {
+            loose[x] = true;
+        }
+        pairs.extend(
+            findings
+                .touching
+                .into_iter()
+                .map(|x| (id.min(x), id.max(x))),
+        );
         report.merge(r);
         certs.merge(c);
     }
-    // 3. Overlap of candidate pairs: bounding boxes that meet, found by a
-    // sweep over the first coordinate.
+    // 3. Overlap of candidate pairs (module docs, item 3): regions that
+    // start on a common hyperplane, and for loose regions every region
+    // whose bounding box meets theirs (a sweep over the first coordinate);
+    // every such pair when no point is proven to lie in exactly one region.
+    match single_cover_point(regions, tol) {
+        Some(exact) => {
+            report.pass(check::OVERLAP);
+            certs.claim(check::OVERLAP, exact);
+        }
+        None => loose.iter_mut().for_each(|x| *x = true),
+    }
     let mut order: Vec<usize> = (0..regions.len()).filter(|&i| boxes[i].is_some()).collect();
     let lo = |i: usize| boxes[i].as_ref().map_or(f64::INFINITY, |b| b.lo[0]);
     order.sort_by(|&x, &y| lo(x).total_cmp(&lo(y)));
-    let (boxes_ref, order_ref) = (&boxes, &order);
-    let pairs: Vec<(usize, usize)> = order
+    let (boxes_ref, order_ref, loose_ref) = (&boxes, &order, &loose);
+    let swept: Vec<(usize, usize)> = order
         .par_iter()
         .enumerate()
         .flat_map_iter(|(k, &i)| {
@@ -1201,9 +1426,10 @@ pub fn check_partition_certified(
                 if lo(j) > bi.hi[0] - tol.min_radius {
                     break;
                 }
-                if boxes_ref[j]
-                    .as_ref()
-                    .is_some_and(|bj| bi.meets(bj, -tol.min_radius))
+                if (loose_ref[i] || loose_ref[j])
+                    && boxes_ref[j]
+                        .as_ref()
+                        .is_some_and(|bj| bi.meets(bj, -tol.min_radius))
                 {
                     found.push((i.min(j), i.max(j)));
                 }
@@ -1211,6 +1437,10 @@ pub fn check_partition_certified(
             found
         })
         .collect();
+    pairs.extend(swept);
+    pairs.extend(same_plane_pairs(regions, &index, &boxes, tol));
+    pairs.par_sort_unstable();
+    pairs.dedup();
     let per_pair = (regions.len().max(1) as f64) / (pairs.len().max(1) as f64);
     let credited = AtomicUsize::new(0);
     let overlaps: Vec<(Report, Certificates)> = pairs

@@ -23,6 +23,7 @@
 //!    (Motzkin's transposition theorem, as a Farkas-type ray).
 //! 3. A ball inside `{A x <= b}` (a region is full-dimensional): for each row
 //!    `b_i - a_i c >= 0` and `(b_i - a_i c)^2 >= r^2 |a_i|^2`, no square root.
+//! 4. A point outside `{A x <= b}`: one row with `a_i x > b_i`.
 
 use std::cmp::Ordering;
 use std::ops::{Add, Mul, Neg, Sub};
@@ -519,6 +520,19 @@ pub fn ball_inside(a: &DMatrix<f64>, b: &DVector<f64>, center: &DVector<f64>, ra
         !slack.is_negative() && &slack * &slack >= &r2 * &dot(row.iter(), row.iter())
     })
 }
+/// Item 4 of the module docs: the point lies strictly beyond row `i` of
+/// `{A x <= b}` (`a_i x > b_i` exactly), so outside the polytope.
+pub fn beyond_row(a: &DMatrix<f64>, b: &DVector<f64>, i: usize, x: &DVector<f64>) -> bool {
+    let (Some(row), Some(bi), Some(x)) = (
+        row_of(a, i),
+        Dyadic::from_f64(b[i]),
+        dyadics(x.iter().copied()),
+    ) else {
+        return false;
+    };
+    x.len() == a.ncols() && dot(row.iter(), x.iter()) > bi
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -111,26 +111,22 @@ impl Plane {
         Some((ra, rb))
     }
 
+    /// H's unit normal u (pointing out of the facet's region) and offset h.
+    pub fn normal(&self) -> (&DVector<f64>, f64) {
+        (&self.u, self.h)
+    }
+
     /// True when a row of `{qa x <= qb}` lies on H facing back (normal
-    /// `-u`, within the parallelism test of [`Plane::restrict`] and `band`
-    /// relative to the row's scale): the polytope has a facet on H and lies
-    /// beyond it.
+    /// `-u`) over the ball `near`, see [`crate::plane_index::row_on_plane`]:
+    /// the polytope has a facet on H and lies beyond it.
     pub fn has_back_facing_row(
         &self,
         qa: &DMatrix<f64>,
         qb: &DVector<f64>,
-        band: f64,
-        tol: &Tolerances,
+        near: crate::plane_index::Near<'_>,
     ) -> bool {
-        (0..qa.nrows()).any(|k| {
-            let q = qa.row(k).transpose();
-            let norm = q.norm();
-            let along = q.dot(&self.u);
-            let in_plane = (self.basis.transpose() * &q).norm();
-            along < 0.0
-                && in_plane <= tol.linear_independence * norm.max(1.0)
-                && (qb[k] - along * self.h).abs() <= band * Tolerances::row_scale(norm, qb[k])
-        })
+        let back = -&self.u;
+        (0..qa.nrows()).any(|k| crate::plane_index::row_on_plane(qa, qb, k, (&back, -self.h), near))
     }
 
     /// The point `h u + basis y` of H.

@@ -32,6 +32,7 @@ pub mod kkt;
 pub mod lp;
 pub mod partition;
 pub mod paths;
+pub mod plane_index;
 pub mod point;
 pub mod reference;
 pub mod report;

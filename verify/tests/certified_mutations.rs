@@ -1,7 +1,7 @@
 //! The certified checks against mutated partitions (issue 11, item 8): one
 //! rhs tightened or loosened by 1e-4 (a thin hole, a thin overlap), a region
 //! shifted past the parameter set's boundary, a wrong row origin, a wrong
-//! Chebyshev center or radius. And the clean twins: the explorer's
+//! Chebyshev center or radius, a duplicated region. And the clean twins: the explorer's
 //! partitions, also of a problem whose rows and parameters are scaled by
 //! 1e6 and 1e-6, certify clean, with exact certificates counted.
 
@@ -85,6 +85,35 @@ fn thin_hole_and_thin_overlap_are_caught() {
     let (r, _) = certified(&p, false);
     assert!(r.count(cert::OVERLAP).failed > 0, "{r}");
     assert!(r.count(cert::POLYTOPE).failed > 0, "{r}");
+}
+
+/// A second copy of one region: every facet of the copy is covered and
+/// every law is right, only the overlap claim can see it. The smallest
+/// region's copy is found by the pairs that start on a common hyperplane,
+/// the largest's by the point that must lie in one region only.
+#[test]
+fn a_duplicated_region_is_caught() {
+    let clean = partition("rand4x2-s4-N2.json");
+    let by_radius = |r: &&empc_regions::CriticalRegion| r.chebyshev_radius;
+    let smallest = clean
+        .regions
+        .iter()
+        .min_by(|x, y| by_radius(x).total_cmp(&by_radius(y)));
+    let largest = clean
+        .regions
+        .iter()
+        .max_by(|x, y| by_radius(x).total_cmp(&by_radius(y)));
+    for original in [smallest, largest].map(|r| r.unwrap().id) {
+        let mut p = clean.clone();
+        let mut copy = p.regions[original].clone();
+        copy.id = p.regions.len();
+        p.regions.push(copy);
+        let (r, _) = certified(&p, false);
+        assert!(
+            r.count(cert::OVERLAP).failed > 0,
+            "copy of {original}:\n{r}"
+        );
+    }
 }
 
 #[test]
