@@ -32,11 +32,19 @@
 //!    LP on the lifted set: max a_i theta <= b_i). Theta_f is convex, so a
 //!    (p-1)-dimensional piece of its boundary spans a supporting hyperplane,
 //!    and a facet whose outside holds feasible parameters fails.
-//! 3. `certified.overlap`: no two regions' interiors intersect: for every
-//!    pair with intersecting bounding boxes (2p LPs per region, pairs by a
-//!    sweep), no ball of radius `Tolerances::min_radius` fits in the
+//! 3. `certified.overlap`: no two regions' interiors intersect. For a
+//!    candidate pair no ball of radius `Tolerances::min_radius` fits in the
 //!    intersection: two opposite rows prove it for neighbours, else the
-//!    intersection's Chebyshev LP.
+//!    intersection's Chebyshev LP. Candidates: a walk between generic points
+//!    changes the number of regions that hold it only at facets, and with
+//!    every facet covered by regions that start on its hyperplane it grows
+//!    only where two regions start on a common hyperplane. So, once one
+//!    point is proven to lie in exactly one region, the pairs are those with
+//!    facets on a common hyperplane facing the same way
+//!    ([`crate::plane_index`]), the pairs across each facet, and every pair
+//!    of meeting bounding boxes (a sweep) of a region whose facet matching
+//!    failed, and of the regions holding a piece of such a facet; without
+//!    that point, every pair of meeting boxes (docs/certificates.md).
 //!
 //! Together: the regions' union is closed under crossing any facet and
 //! meets Theta_f's boundary only on supporting hyperplanes, so (Theta_f
