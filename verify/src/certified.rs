@@ -166,32 +166,61 @@ struct BoundingBox {
 }
 
 impl BoundingBox {
-    fn of(a: &DMatrix<f64>, b: &DVector<f64>, backend: Backend) -> Option<Self> {
+    /// The box from 2p LPs whose solutions prove themselves
+    /// ([`lp::proves_itself`]; a suboptimal answer would shrink the box and
+    /// hide candidate pairs). Where neither backend's does (thin, badly
+    /// conditioned regions: a slab of radius 1.6e-8 on
+    /// ppopt-gen-x10-t5-m25-s6 defeats both), that side of `outer` (a
+    /// box of a set holding this one), without exact certificate; `None`
+    /// without `outer`.
+    fn of(
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        backend: Backend,
+        outer: Option<&BoundingBox>,
+    ) -> Option<Self> {
         let p = a.ncols();
         let mut lo = DVector::zeros(p);
         let mut hi = DVector::zeros(p);
         let mut duals = Vec::with_capacity(2 * p);
+        let mut certified = true;
         for j in 0..p {
             let mut e = DVector::zeros(p);
             e[j] = 1.0;
             for sign in [1.0, -1.0] {
                 let objective = &e * sign;
-                let outcome = match lp::maximize(backend, &objective, a, b) {
-                    LpOutcome::Optimal(s) => LpOutcome::Optimal(s),
-                    _ => lp::maximize(lp::second_opinion(backend), &objective, a, b),
+                let solve = |backend| match lp::maximize(backend, &objective, a, b) {
+                    LpOutcome::Optimal(s) if lp::proves_itself(&objective, a, b, &s) => Some(s),
+                    _ => None,
                 };
-                let LpOutcome::Optimal(s) = outcome else {
-                    return None;
+                let value = match solve(backend).or_else(|| solve(lp::second_opinion(backend))) {
+                    Some(s) => {
+                        duals.push(s.duals);
+                        s.value
+                    }
+                    None => {
+                        let o = outer?;
+                        certified = false;
+                        duals.push(DVector::zeros(a.nrows()));
+                        if sign > 0.0 {
+                            o.hi[j]
+                        } else {
+                            -o.lo[j]
+                        }
+                    }
                 };
                 if sign > 0.0 {
-                    hi[j] = s.value;
+                    hi[j] = value;
                 } else {
-                    lo[j] = -s.value;
+                    lo[j] = -value;
                 }
-                duals.push(s.duals);
             }
         }
-        let exact = exact::bounding_box(a, b, &duals);
+        let exact = if certified {
+            exact::bounding_box(a, b, &duals)
+        } else {
+            None
+        };
         Some(BoundingBox { lo, hi, exact })
     }
 
@@ -1339,16 +1368,16 @@ pub fn check_partition_certified(
         total: 3 * regions.len(),
         notify: options.progress,
     };
+    let theta_box = BoundingBox::of(qp.theta_a(), qp.theta_b(), backend, None);
     let boxes: Vec<Option<BoundingBox>> = regions
         .par_iter()
         .map(|r| {
-            let bx = BoundingBox::of(&r.polytope.a, &r.polytope.b, backend);
+            let bx = BoundingBox::of(&r.polytope.a, &r.polytope.b, backend, theta_box.as_ref());
             progress.step();
             bx
         })
         .collect();
     let (lifted_a, lifted_b) = qp.lifted_feasible_set();
-    let theta_box = BoundingBox::of(qp.theta_a(), qp.theta_b(), backend);
     let index = PlaneIndex::new(regions);
     // 1.-2. Per region.
     let per_region: Vec<Result<(Report, Certificates, Findings), VerifyError>> = regions

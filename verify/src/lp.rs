@@ -82,6 +82,30 @@ pub struct LpSolution {
     pub duals: DVector<f64>,
 }
 
+/// True when `s` solves `max q'x, A x <= b` and proves it to 1e-7
+/// (relative to the data): x feasible, multipliers y >= 0 with A'y = q,
+/// and b'y = q'x. A solver's word is not needed where this holds.
+pub fn proves_itself(q: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, s: &LpSolution) -> bool {
+    let tol = 1e-7;
+    if s.x.len() != a.ncols() || s.duals.len() != a.nrows() {
+        return false;
+    }
+    let feasible = (0..a.nrows()).all(|i| {
+        let ax = (a.row(i) * &s.x)[0];
+        let size = 1.0_f64.max(b[i].abs()).max(a.row(i).norm() * s.x.amax());
+        ax - b[i] <= tol * size
+    });
+    let dual = (a.transpose() * &s.duals - q).amax() <= tol * 1.0_f64.max(q.amax());
+    let by: f64 = b
+        .iter()
+        .zip(s.duals.iter())
+        .map(|(b, y)| (b * y).abs())
+        .sum();
+    let qx = q.dot(&s.x);
+    let gap = (b.dot(&s.duals) - qx).abs() <= tol * 1.0_f64.max(by).max(qx.abs());
+    feasible && dual && gap && s.duals.iter().all(|&y| y >= 0.0)
+}
+
 /// The end of one LP solve.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LpOutcome {

@@ -84,23 +84,7 @@ struct BackendFigures {
 /// True when the solution of `max q'x, A x <= b` proves itself (see
 /// [`BackendFigures::self_proven`]).
 fn proves_itself(l: &Instance, s: &lp::LpSolution) -> bool {
-    let tol = 1e-7;
-    let feasible = (0..l.a.nrows()).all(|i| {
-        let ax = (l.a.row(i) * &s.x)[0];
-        let size = 1.0_f64
-            .max(l.b[i].abs())
-            .max(l.a.row(i).norm() * s.x.amax());
-        ax - l.b[i] <= tol * size
-    });
-    let dual = (l.a.transpose() * &s.duals - &l.q).amax() <= tol * 1.0_f64.max(l.q.amax());
-    let by: f64 =
-        l.b.iter()
-            .zip(s.duals.iter())
-            .map(|(b, y)| (b * y).abs())
-            .sum();
-    let qx = l.q.dot(&s.x);
-    let gap = (l.b.dot(&s.duals) - qx).abs() <= tol * 1.0_f64.max(by).max(qx.abs());
-    feasible && dual && gap && s.duals.iter().all(|&y| y >= 0.0)
+    lp::proves_itself(&l.q, &l.a, &l.b, s)
 }
 
 pub fn run(args: BenchVerifyArgs) -> Result<ExitCode, CliError> {
