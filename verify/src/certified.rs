@@ -1369,10 +1369,19 @@ pub fn check_partition_certified(
         notify: options.progress,
     };
     let theta_box = BoundingBox::of(qp.theta_a(), qp.theta_b(), backend, None);
+    // Every LP's radius cap: the box of last resort, so that no region
+    // drops out of the overlap sweep (an unbounded parameter set).
+    let p = qp.p();
+    let cap_box = BoundingBox {
+        lo: DVector::from_element(p, -LP_CAP),
+        hi: DVector::from_element(p, LP_CAP),
+        exact: None,
+    };
+    let outer = theta_box.as_ref().unwrap_or(&cap_box);
     let boxes: Vec<Option<BoundingBox>> = regions
         .par_iter()
         .map(|r| {
-            let bx = BoundingBox::of(&r.polytope.a, &r.polytope.b, backend, theta_box.as_ref());
+            let bx = BoundingBox::of(&r.polytope.a, &r.polytope.b, backend, Some(outer));
             progress.step();
             bx
         })
