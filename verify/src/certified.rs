@@ -906,16 +906,21 @@ fn check_facets(
                     if !covered {
                         // All regions around: a false "not covered" would
                         // cost a verdict; these pieces reach across F.
+                        // Only those that hold a piece of F can cover it:
+                        // the set difference runs on them alone.
                         let around: Vec<usize> = (0..regions.len()).filter(|&x| meets(x)).collect();
                         let list: Vec<&CriticalRegion> =
                             around.iter().map(|&x| &regions[x]).collect();
-                        covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol);
-                        found.loose = true;
-                        found.flagged.extend(
+                        let meeting: Vec<usize> =
                             pieces_meeting_facet(&poly.a, &poly.b, row, &polytopes(&list), tol)
                                 .into_iter()
-                                .map(|k| around[k]),
-                        );
+                                .map(|k| around[k])
+                                .collect();
+                        let list: Vec<&CriticalRegion> =
+                            meeting.iter().map(|&x| &regions[x]).collect();
+                        covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol);
+                        found.loose = true;
+                        found.flagged.extend(meeting);
                     }
                     if covered {
                         certs.claim(check::FACETS, false);
