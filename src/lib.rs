@@ -25,6 +25,27 @@
 //! The KKT conditions at theta: `H z + f + F theta + G_A' lambda = 0`,
 //! `G_A z = w_A + S_A theta`, `G_I z <= w_I + S_I theta`, `lambda >= 0`
 //! (equality rows: lambda free).
+//!
+//! ## Modules and what a library user takes from them
+//!
+//! | module | for a user of the crate |
+//! |---|---|
+//! | [`mpqp`] | [`Mpqp`]: a validated mpQP (from [`MpqpData`]), its rows' [`RowKind`], the parameter set's summary |
+//! | [`mpqp_file`] | [`MpqpFile`]: the mpqp-v1 reader and writer, errors that name the field |
+//! | [`active_set`] | [`ActiveSet`]: sorted, duplicate-free row indices (validated on deserialization) |
+//! | [`mpc`] | `MpcSpec` and `condense`: an MPC problem to an mpQP; `dare`; the feasible-set report |
+//! | [`oass`] | `OnlineSolver` (cold start, `homotopy`, `advance`), `Budget` and clocks, the primal baseline, sequence runs |
+//! | [`trace`] | the empc-trace-v1 file of a homotopy |
+//! | [`kkt`] | the affine law and KKT residuals of one active set (the producer's algebra; the verifier has its own) |
+//! | [`lp`] | the dense dual simplex of the explorer and the core's validation (few variables, many rows) |
+//! | [`tolerances`] | [`Tolerances`]: every threshold of the producer in one place |
+//! | [`error`] | [`ProblemError`]: what is wrong with the input, and where |
+//! | [`examples`] | the paper's 2D traffic example as an `MpcSpec` |
+//! | `generators` | random mpQPs and MPC problems, seeded (feature `generators`) |
+//! | `traffic` | the paper's traffic study (feature `traffic`) |
+//!
+//! `serde_rows` (the row-major JSON layout of every file format) is public
+//! only for the serde derives of the workspace's other crates.
 
 pub mod active_set;
 pub mod error;
@@ -37,6 +58,7 @@ pub mod mpc;
 pub mod mpqp;
 pub mod mpqp_file;
 pub mod oass;
+#[doc(hidden)]
 pub mod serde_rows;
 pub mod tolerances;
 pub mod trace;

@@ -1,8 +1,8 @@
 //! The core crate's one LP kernel: the region explorer's many tiny LPs and
 //! the core's own validation (emptiness of the parameter set, feasibility
-//! of QP(theta), Chebyshev balls). The verifier's LPs go through good_lp
-//! (Clarabel by default) or, with `--backend kernel`, through this kernel,
-//! with the other one as a second opinion; their certificates are re-checked
+//! of QP(theta), Chebyshev balls). The verifier runs its LPs on this kernel
+//! by default with Clarabel (through good_lp) as the second opinion, or on
+//! Clarabel or HiGHS with `--backend`; their certificates are re-checked
 //! exactly (`empc_verify::exact`).
 //!
 //! The LPs here have few variables (the p parameters plus a radius) and many

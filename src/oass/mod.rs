@@ -30,16 +30,14 @@
 //!   real-time driver's sample interval), read from a [`clock::Clock`]
 //!   between steps; the point reached is optimal for theta(tau) and the
 //!   next call may aim anywhere.
-//! - Cold start: a homotopy from an auxiliary QP (see [`cold_start`]).
+//! - Cold start: a homotopy from an auxiliary QP (see [`homotopy::cold_start`]).
 //! - Baseline: the paper's "traditional" primal active-set method, started
 //!   cold from a phase-1 point for every QP ([`primal`]).
 
 pub mod clock;
-pub mod cold_start;
 pub mod factorization;
 pub mod homotopy;
 pub mod primal;
-mod records;
 pub mod sequence;
 
 use std::time::Duration;
@@ -53,7 +51,7 @@ use crate::error::ProblemError;
 use crate::trace::{Trace, TraceEvent, TracePoint, TraceStep, TRACE_FORMAT};
 
 pub use clock::{Clock, MonotonicClock, TickClock};
-pub use cold_start::{cold_solve, ColdStart};
+pub use homotopy::cold_start::{cold_solve, ColdStart};
 pub use homotopy::OnlineSolver;
 
 /// An optimum of QP(theta).

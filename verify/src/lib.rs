@@ -4,7 +4,9 @@
 //! the `empc` crate docs) and against an independent interior-point solver,
 //! Clarabel ([`reference`]). Only this crate talks to Clarabel, so that the
 //! verifier stays an oracle separate from the online solver (own
-//! factorizations) and from the region explorer (its LPs through good_lp).
+//! factorizations) and from the region explorer; what it still shares with
+//! them (data types, file readers, the LP kernel as first opinion) is listed
+//! in docs/verify.md.
 //!
 //! | module | role |
 //! |---|---|
@@ -12,6 +14,8 @@
 //! | [`certified`] | LP-certified partition checks: re-derivation, facet coverage, boundary, overlap |
 //! | [`lp`] | the judge's LPs (Clarabel or HiGHS through good_lp, or the core kernel), with multipliers |
 //! | [`exact`] | rational re-checks of the LP certificates (bounds, radii, balls) |
+//! | [`facet_plane`] | a facet's hyperplane in the units of the region's rows, and rows on it |
+//! | [`plane_index`] | every row of every region indexed by hyperplane: which regions start on a facet's plane |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
 //! | [`partition`] | sampled partition checks and region transitions of traces |
 //! | [`paths`] | seeded random OASS paths as traces |

@@ -383,7 +383,7 @@ mod tests {
         let LpOutcome::Optimal(s) = chebyshev(Backend::default(), &a, &b, 1e6) else {
             panic!()
         };
-        // Interior-point accuracy (Clarabel, the default backend).
+        // Within interior-point accuracy, whichever backend is the default.
         assert!((s.x[2] - 1.0).abs() < 1e-7, "radius {}", s.x[2]);
         b[0] = -1.0;
         let q = DVector::from_vec(vec![1.0, 0.0]);

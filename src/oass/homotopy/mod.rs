@@ -9,12 +9,18 @@
 //! affine in the data). The primal ratio test over inactive rows uses the
 //! slacks `s + t (s* - s)`, the dual ratio test the active multipliers
 //! `lambda + t (lambda* - lambda)`; both need O(m n) for `G z*`.
+//!
+//! The cold start ([`cold_start`]) and the step records are child modules
+//! so that the solver's state stays private to this module tree.
 
 use nalgebra::{DMatrix, DVector};
 
+pub mod cold_start;
+mod records;
+
+use self::records::record;
 use super::clock::{Clock, MonotonicClock};
 use super::factorization::KktFactor;
-use super::records::record;
 use super::{
     Budget, Counters, Event, Homotopy, OassError, Ratio, Solution, SolverOptions, Status, Step,
 };
@@ -35,31 +41,31 @@ pub struct Advance {
 /// homotopy calls without allocating in the loop.
 #[derive(Debug, Clone)]
 pub struct OnlineSolver {
-    pub(super) qp: Mpqp,
-    pub(super) tol: Tolerances,
-    pub(super) options: SolverOptions,
+    qp: Mpqp,
+    tol: Tolerances,
+    options: SolverOptions,
     /// G' (n x m): row i of G is a contiguous column.
-    pub(super) gt: DMatrix<f64>,
-    pub(super) kinds: Vec<RowKind>,
-    pub(super) factor: KktFactor,
-    pub(super) initialized: bool,
+    gt: DMatrix<f64>,
+    kinds: Vec<RowKind>,
+    factor: KktFactor,
+    initialized: bool,
     /// The current point: theta, z, multipliers (factor order), slacks
     /// `b(theta) - G z` of every row, and which rows are active.
-    pub(super) theta: DVector<f64>,
-    pub(super) z: DVector<f64>,
-    pub(super) lambda: DVector<f64>,
-    pub(super) slack: DVector<f64>,
-    pub(super) active: Vec<bool>,
-    pub(super) updates_since_refactorization: usize,
+    theta: DVector<f64>,
+    z: DVector<f64>,
+    lambda: DVector<f64>,
+    slack: DVector<f64>,
+    active: Vec<bool>,
+    updates_since_refactorization: usize,
     /// The target of the call: `theta1 - theta`, `g(theta1)`, `b(theta1)`.
-    pub(super) dtheta: DVector<f64>,
-    pub(super) theta_target: DVector<f64>,
-    pub(super) g1: DVector<f64>,
-    pub(super) b1: DVector<f64>,
+    dtheta: DVector<f64>,
+    theta_target: DVector<f64>,
+    g1: DVector<f64>,
+    b1: DVector<f64>,
     /// Workspace.
-    pub(super) zstar: DVector<f64>,
-    pub(super) lamstar: DVector<f64>,
-    pub(super) slack_star: DVector<f64>,
+    zstar: DVector<f64>,
+    lamstar: DVector<f64>,
+    slack_star: DVector<f64>,
     b_a: DVector<f64>,
     alpha: DVector<f64>,
     jg: DVector<f64>,
@@ -257,7 +263,7 @@ impl OnlineSolver {
         Ok(())
     }
 
-    pub(super) fn set_target_data(&mut self, theta_target: &DVector<f64>) {
+    fn set_target_data(&mut self, theta_target: &DVector<f64>) {
         self.theta_target.copy_from(theta_target);
         self.g1.copy_from(self.qp.f());
         self.g1.gemv(1.0, self.qp.f_theta(), theta_target, 1.0);
@@ -267,7 +273,7 @@ impl OnlineSolver {
 
     /// The optimum at the target data for the active set in force: `z*`,
     /// `lambda*` (factor order) and the slacks `s* = b1 - G z*`.
-    pub(super) fn target_solution(&mut self) {
+    fn target_solution(&mut self) {
         let k = self.factor.len();
         for (p, &row) in self.factor.rows().iter().enumerate() {
             self.b_a[p] = self.b1[row];
@@ -287,7 +293,7 @@ impl OnlineSolver {
 
     /// Rebuilds the factors of the active set from `L^-T`, without
     /// allocating ([`KktFactor::refactorize`]).
-    pub(super) fn refactorize(&mut self, counters: &mut Counters) {
+    fn refactorize(&mut self, counters: &mut Counters) {
         self.factor.refactorize(&self.gt);
         self.updates_since_refactorization = 0;
         counters.refactorizations += 1;
@@ -296,7 +302,7 @@ impl OnlineSolver {
     /// Copies the current point (theta, which `run` has already moved to the
     /// point reached, z and the multipliers) into the public solution, rows
     /// sorted.
-    pub(super) fn sync_solution(&mut self) {
+    fn sync_solution(&mut self) {
         let rows = self.factor.rows();
         self.order.clear();
         self.order.extend(0..rows.len());
@@ -389,7 +395,7 @@ impl OnlineSolver {
     /// The homotopy loop from tau = 0 (the current point) toward the target
     /// data `g1`, `b1`. Returns the status and the number of changes.
     /// `clock` measures `budget.max_time` (no limit without one).
-    pub(super) fn run(
+    fn run(
         &mut self,
         budget: Budget,
         mut steps: Option<&mut Vec<Step>>,
@@ -610,7 +616,7 @@ impl OnlineSolver {
 
     /// Appends `row`, whose projection is the last one the factor computed
     /// and is independent of the active rows, with multiplier `lambda`.
-    pub(super) fn add_row(&mut self, row: usize, lambda: f64) {
+    fn add_row(&mut self, row: usize, lambda: f64) {
         let k = self.factor.len();
         self.factor.add_projected(row);
         self.lambda[k] = lambda;
@@ -619,7 +625,7 @@ impl OnlineSolver {
     }
 
     /// Drops the active row at factor position `pos` and its multiplier.
-    pub(super) fn remove_position(&mut self, pos: usize) {
+    fn remove_position(&mut self, pos: usize) {
         let row = self.factor.rows()[pos];
         let k = self.factor.len();
         self.factor.remove(pos);
@@ -652,7 +658,7 @@ impl OnlineSolver {
     }
 
     /// Resets the active-set hash (the factor was reset).
-    pub(super) fn reset_hash(&mut self) {
+    fn reset_hash(&mut self) {
         self.set_hash = 0;
     }
 

@@ -17,9 +17,9 @@
 
 use nalgebra::DVector;
 
-use super::homotopy::OnlineSolver;
-use super::{Budget, Counters, OassError, Solution, Status};
+use super::OnlineSolver;
 use crate::mpqp::{Mpqp, RowKind};
+use crate::oass::{Budget, Counters, OassError, Solution, Status};
 use crate::tolerances::Tolerances;
 
 /// The outcome of a cold start.

@@ -5,9 +5,9 @@
 
 use nalgebra::DVector;
 
-use super::homotopy::OnlineSolver;
-use super::{Event, Ratio, Step};
+use super::OnlineSolver;
 use crate::active_set::ActiveSet;
+use crate::oass::{Event, Ratio, Step};
 
 /// Pushes the record `make` builds when the call keeps records (`homotopy`);
 /// `advance` passes `None` and never builds one.
