@@ -61,25 +61,9 @@ fn check_by_sampling(file: &MpqpFile, partition: &Partition, samples: usize, see
     let (lo, hi) = parameter_box(file);
     // Every other sample from the box around the regions' Chebyshev balls,
     // so that tiny feasible sets (traffic2d-N5) are sampled too.
-    let mut near_lo = lo.clone();
-    let mut near_hi = hi.clone();
-    for j in 0..qp.p() {
-        let ends = partition.regions.iter().map(|r| {
-            (
-                r.chebyshev_center[j] - r.chebyshev_radius,
-                r.chebyshev_center[j] + r.chebyshev_radius,
-            )
-        });
-        near_lo[j] = ends
-            .clone()
-            .map(|e| e.0)
-            .fold(f64::INFINITY, f64::min)
-            .max(lo[j]);
-        near_hi[j] = ends
-            .map(|e| e.1)
-            .fold(f64::NEG_INFINITY, f64::max)
-            .min(hi[j]);
-    }
+    let (balls_lo, balls_hi) = partition.ball_box();
+    let near_lo: Vec<f64> = balls_lo.iter().zip(&lo).map(|(b, l)| b.max(*l)).collect();
+    let near_hi: Vec<f64> = balls_hi.iter().zip(&hi).map(|(b, h)| b.min(*h)).collect();
     let mut rng = empc_testkit::rng(seed);
     let mut feasible = 0;
     for k in 0..samples {

@@ -12,7 +12,7 @@ use std::process::{Command, Stdio};
 
 use empc::Tolerances;
 use empc_regions::Partition;
-use empc_testkit::{empc, scratch_dir, shared_files, Rng};
+use empc_testkit::{empc, scratch_dir, shared_files};
 use nalgebra::DVector;
 
 const SAMPLES: usize = 10_000;
@@ -49,23 +49,11 @@ int main(void)
 /// Seeded theta in the regions' box widened by a fifth on each side, so
 /// that some lie outside the feasible parameter set.
 fn samples(partition: &Partition, seed: u64) -> Vec<DVector<f64>> {
-    let p = partition.problem.problem.p();
-    let mut lo = vec![f64::INFINITY; p];
-    let mut hi = vec![f64::NEG_INFINITY; p];
-    for r in &partition.regions {
-        for j in 0..p {
-            lo[j] = lo[j].min(r.chebyshev_center[j] - r.chebyshev_radius);
-            hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
-        }
-    }
+    let (lo, hi) = partition.ball_box();
     let mut rng = empc_testkit::rng(seed);
-    (0..SAMPLES)
-        .map(|_| {
-            DVector::from_fn(p, |j, _| {
-                let width = hi[j] - lo[j];
-                lo[j] - 0.2 * width + 1.4 * width * rng.random::<f64>()
-            })
-        })
+    empc_testkit::widened_box_points(&lo, &hi, 0.2, SAMPLES, &mut rng)
+        .into_iter()
+        .map(DVector::from_vec)
         .collect()
 }
 

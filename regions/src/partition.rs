@@ -324,6 +324,22 @@ fn vector(field: &str, data: &[f64], len: usize) -> Result<DVector<f64>, Regions
 }
 
 impl Partition {
+    /// The smallest box `(lo, hi)` holding every region's Chebyshev ball:
+    /// a cheap sampling box of the feasible parameter set (empty partition:
+    /// `lo = +inf`, `hi = -inf`).
+    pub fn ball_box(&self) -> (Vec<f64>, Vec<f64>) {
+        let p = self.problem.problem.p();
+        let mut lo = vec![f64::INFINITY; p];
+        let mut hi = vec![f64::NEG_INFINITY; p];
+        for r in &self.regions {
+            for j in 0..p {
+                lo[j] = lo[j].min(r.chebyshev_center[j] - r.chebyshev_radius);
+                hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
+            }
+        }
+        (lo, hi)
+    }
+
     /// The adjacency graph as undirected edges `(a, b)`, `a < b`, each once,
     /// sorted; links of a region to itself are left out.
     pub fn adjacency_edges(&self) -> Vec<(usize, usize)> {

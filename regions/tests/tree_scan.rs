@@ -88,22 +88,10 @@ fn boundary_points(part: &Partition, rng: &mut ChaCha8Rng, per_region: usize) ->
 
 /// Seeded theta in the regions' box widened by a fifth on each side.
 fn box_points(part: &Partition, rng: &mut ChaCha8Rng, count: usize) -> Vec<DVector<f64>> {
-    let p = part.problem.problem.p();
-    let mut lo = vec![f64::INFINITY; p];
-    let mut hi = vec![f64::NEG_INFINITY; p];
-    for r in &part.regions {
-        for j in 0..p {
-            lo[j] = lo[j].min(r.chebyshev_center[j] - r.chebyshev_radius);
-            hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
-        }
-    }
-    (0..count)
-        .map(|_| {
-            DVector::from_fn(p, |j, _| {
-                let width = hi[j] - lo[j];
-                lo[j] - 0.2 * width + 1.4 * width * rng.random::<f64>()
-            })
-        })
+    let (lo, hi) = part.ball_box();
+    empc_testkit::widened_box_points(&lo, &hi, 0.2, count, rng)
+        .into_iter()
+        .map(DVector::from_vec)
         .collect()
 }
 

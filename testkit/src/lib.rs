@@ -138,6 +138,29 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
 
+/// `count` seeded points uniform in the box `[lo, hi]` widened by
+/// `widen` times its width on each side (0.2: a fifth), so that some lie
+/// outside the set the box was taken from.
+pub fn widened_box_points(
+    lo: &[f64],
+    hi: &[f64],
+    widen: f64,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<f64>> {
+    (0..count)
+        .map(|_| {
+            lo.iter()
+                .zip(hi)
+                .map(|(&l, &h)| {
+                    let width = h - l;
+                    l - widen * width + (1.0 + 2.0 * widen) * width * rng.random::<f64>()
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// A rows x cols matrix, row-major, entries uniform in [-1, 1).
 pub fn uniform_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize) -> Vec<Vec<f64>> {
     (0..rows)

@@ -20,6 +20,8 @@ use empc::{MpqpFile, Tolerances};
 use empc_regions::lp::{self, LpOutcome};
 use empc_regions::{explore_file, ExploreOptions, Partition};
 use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::output::{bad_input, failed, print_json, CliError, EXIT_CHECK_FAILED};
@@ -64,20 +66,6 @@ struct Row {
     scan_ns: f64,
     /// Queries whose law differs between the methods.
     mismatches: usize,
-}
-
-/// splitmix64: a seeded, portable generator of uniform numbers in [0, 1).
-struct Sampler(u64);
-
-impl Sampler {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 pub fn run(args: BenchLocateArgs) -> Result<ExitCode, CliError> {
@@ -149,14 +137,7 @@ fn sampling_box(partition: &Partition, tol: &Tolerances) -> (Vec<f64>, Vec<f64>)
     let qp = &partition.problem.problem;
     let p = qp.p();
     let (a, b) = (qp.theta_a(), qp.theta_b());
-    let mut lo = vec![f64::INFINITY; p];
-    let mut hi = vec![f64::NEG_INFINITY; p];
-    for r in &partition.regions {
-        for j in 0..p {
-            lo[j] = lo[j].min(r.chebyshev_center[j] - r.chebyshev_radius);
-            hi[j] = hi[j].max(r.chebyshev_center[j] + r.chebyshev_radius);
-        }
-    }
+    let (mut lo, mut hi) = partition.ball_box();
     let norms: Vec<f64> = (0..a.nrows())
         .map(|i| a.row(i).norm().max(f64::MIN_POSITIVE))
         .collect();
@@ -193,7 +174,7 @@ fn measure(
     let tree = partition.tree.as_ref().expect("built by the caller");
     // 1. Seeded feasible queries, by rejection against the scan.
     let (lo, hi) = sampling_box(partition, tol);
-    let mut sampler = Sampler(args.seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut queries: Vec<DVector<f64>> = Vec::with_capacity(args.samples);
     let mut expected: Vec<usize> = Vec::with_capacity(args.samples);
     let budget = args.samples.saturating_mul(1000);
@@ -201,7 +182,7 @@ fn measure(
         if queries.len() == args.samples {
             break;
         }
-        let theta = DVector::from_fn(p, |j, _| lo[j] + (hi[j] - lo[j]) * sampler.uniform());
+        let theta = DVector::from_fn(p, |j, _| lo[j] + (hi[j] - lo[j]) * rng.random::<f64>());
         if let Some(id) = partition.locate_linear(&theta, tol) {
             queries.push(theta);
             expected.push(id);
