@@ -17,7 +17,6 @@ use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
 use empc_verify::report::Report;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
 #[derive(Debug, Clone)]
 struct Case {
@@ -107,21 +106,8 @@ fn degenerate_case() -> impl Strategy<Value = Case> {
     })
 }
 
-fn config() -> Config {
-    Config {
-        cases: 96,
-        rng_seed: RngSeed::Fixed(20081203),
-        // A failure found once is replayed first on every later run
-        // (tests/proptest-regressions/, committed).
-        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
-            "proptest-regressions",
-        ))),
-        ..Config::default()
-    }
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(empc_testkit::proptest_config(96, 20081203))]
 
     #[test]
     fn homotopy_ends_at_the_reference_optimum(case in case()) {

@@ -12,7 +12,6 @@ use empc_regions::{explore_file, Algorithm, ExploreOptions, Partition};
 use empc_verify::reference::{ReferenceOutcome, ReferenceSolver};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 
 /// How a random problem is made degenerate.
 #[derive(Debug, Clone, Copy)]
@@ -116,11 +115,7 @@ fn degeneracy() -> impl Strategy<Value = Degeneracy> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: 32,
-        rng_seed: RngSeed::Fixed(2024),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(empc_testkit::proptest_config(32, 2024))]
 
     #[test]
     fn regions_cover_and_satisfy_kkt(

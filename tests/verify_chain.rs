@@ -13,7 +13,6 @@ use empc_verify::paths::random_oass_traces;
 use empc_verify::{check_trace, ReferenceSolver, Report};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
 fn problem(duplicate_row: bool) -> impl Strategy<Value = Mpqp> {
     (2usize..4, 2usize..6, 0.2f64..1.0).prop_flat_map(move |(n, m, delta)| {
@@ -86,21 +85,8 @@ fn verify_chain(qp: Mpqp) -> Report {
     report
 }
 
-fn config() -> Config {
-    Config {
-        cases: 12,
-        rng_seed: RngSeed::Fixed(20261212),
-        // A failure found once is replayed first on every later run
-        // (tests/proptest-regressions/, committed).
-        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
-            "proptest-regressions",
-        ))),
-        ..Config::default()
-    }
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(empc_testkit::proptest_config(12, 20261212))]
 
     #[test]
     fn random_problems_verify_clean(qp in problem(false)) {

@@ -13,7 +13,6 @@ use empc_regions::{explore_file, ExploreOptions, Partition, SearchTree};
 use empc_testkit::{ChaCha8Rng, Rng};
 use nalgebra::DVector;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 
 /// A seeded unit direction: components uniform in [-1/2, 1/2), normalised.
 fn direction(rng: &mut ChaCha8Rng, p: usize) -> DVector<f64> {
@@ -150,11 +149,7 @@ fn tree_is_the_scan_on_a_generated_problem_of_over_a_thousand_regions() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: 12,
-        rng_seed: RngSeed::Fixed(13),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(empc_testkit::proptest_config(12, 13))]
 
     #[test]
     fn tree_is_the_scan_on_small_generated_problems(

@@ -132,6 +132,23 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// The proptest configuration of the workspace's property tests: `cases`
+/// cases from the fixed seed `seed` (the same cases on every run and
+/// machine), and a failure found once is written beside the test file
+/// (`proptest-regressions/`, to be committed) and replayed first on every
+/// later run.
+pub fn proptest_config(cases: u32, seed: u64) -> proptest::test_runner::Config {
+    use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+            "proptest-regressions",
+        ))),
+        ..Config::default()
+    }
+}
+
 /// Seeded randomness for tests and benches (`rng.random::<f64>()` is
 /// uniform in [0, 1), `rng.random_range(a..b)` in [a, b)).
 pub fn rng(seed: u64) -> ChaCha8Rng {
