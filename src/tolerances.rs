@@ -40,12 +40,16 @@ pub struct Tolerances {
     /// smaller than `blocking * max(1, |numerator|)` does not block. Default 1e-12.
     pub blocking: f64,
     /// Absolute in parameter space: a polytope whose Chebyshev radius is below
-    /// this is not full-dimensional. Default 1e-9 (ppopt-gen-x6 has a true
-    /// region of radius 2.8e-8; 1e-7 would drop it).
+    /// this is not full-dimensional. The region explorer measures it after
+    /// mapping the parameter set's box to a half-width of about 128 per
+    /// coordinate (`empc_regions::precondition`), the verifier in the user's
+    /// parameters. Default 1e-9 (ppopt-gen-x6, whose box keeps its scale,
+    /// has a true region of radius 2.8e-8; 1e-7 would drop it).
     pub min_radius: f64,
     /// Scaled by the row norm: feasibility tolerance of the LPs on polytopes. Default 1e-9.
     pub lp_feasibility: f64,
-    /// Relative to `max(1, |theta|_inf)`: how far beyond a facet's
+    /// Relative to `max(1, |theta|_inf)` in the explorer's scaled parameters
+    /// (see `min_radius`): how far beyond a facet's
     /// relative-interior point the region explorer probes for the neighbour.
     /// Must exceed the activity tolerances' reach in parameter space and stay
     /// below the thickness of the thinnest region to be found. Default 1e-6.

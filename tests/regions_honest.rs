@@ -1,11 +1,12 @@
-//! The explorer on badly scaled copies of the shared problems (issue 13,
-//! items 1-2): rows of `[G w S]` multiplied by 1e6, by 1e-6, or every other
-//! row by 1e6 give the same partition as the original (same count, same
+//! The explorer on badly scaled copies of the shared problems: rows of
+//! `[G w S]` multiplied by 1e6, by 1e-6, or every other row by 1e6, and
+//! parameters multiplied by 1e3 or 1e-3, give the same partition as the original (same count, same
 //! active sets in the same order, primal laws equal, multipliers scaled back
 //! to the user's rows); a rotated H with an eigenvalue of 1e-12 is rejected
 //! as inaccurate; an incomplete exploration says so and names its facets.
 
 use empc::{MpqpData, MpqpFile, Tolerances};
+use empc_regions::precondition::ParameterMap;
 use empc_regions::{explore_file, ExploreOptions, Partition, RegionsError};
 use nalgebra::{DMatrix, DVector};
 
@@ -81,6 +82,71 @@ fn traffic2d_n3_rows_times_1e6_give_all_nine_regions() {
     }
 }
 
+/// The file with parameter theta' = `factor` theta: F, S and theta_A
+/// divided by the factor.
+fn parameters_scaled(file: &MpqpFile, factor: f64) -> MpqpFile {
+    let mut data: MpqpData = file.problem.data().clone();
+    data.f_theta /= factor;
+    data.s_theta /= factor;
+    data.theta_a /= factor;
+    let qp = empc::Mpqp::new(data, &Tolerances::default()).expect("a valid scaled copy");
+    MpqpFile::new(file.name.clone(), "parameters scaled", qp)
+}
+
+/// Same partition up to the parameter map theta' = `factor` theta: equal
+/// counts, and at each original region's Chebyshev center (mapped) the copy
+/// has a region with the same primal law (a degenerate region may be found
+/// under another active set with the same law, as on traffic2d-P0-N3).
+fn assert_same_in_scaled_parameters(original: &Partition, scaled: &Partition, factor: f64) {
+    let name = &original.problem.name;
+    let tol = Tolerances::default();
+    assert!(scaled.incomplete.is_none(), "{name} x{factor:e}");
+    assert_eq!(
+        original.regions.len(),
+        scaled.regions.len(),
+        "{name}: parameters x{factor:e}"
+    );
+    for a in &original.regions {
+        let theta = &a.chebyshev_center * factor;
+        let id = scaled
+            .locate_linear(&theta, &tol)
+            .unwrap_or_else(|| panic!("{name} x{factor:e}: region {}'s center in no region", a.id));
+        let b = &scaled.regions[id];
+        // z = K theta + k = (K / factor) theta' + k.
+        let size = 1.0_f64.max(a.law.gain.amax()).max(a.law.offset.amax());
+        let gap = (&a.law.gain - &b.law.gain * factor)
+            .amax()
+            .max((&a.law.offset - &b.law.offset).amax());
+        assert!(
+            gap <= 1e-7 * size,
+            "{name} x{factor:e}: region {} law off by {gap:e} (copy's region {id})",
+            a.id
+        );
+    }
+}
+
+/// Every shared problem: rows of [G w S] times 1e6 and 1e-6, parameters
+/// times 1e3 and 1e-3. Before the parameter box was scaled, the copy of
+/// ppopt-gen-x6 with parameters x1e-3 gave 358 of 367 regions with exit 0
+/// (thin regions below the absolute thresholds were stepped over).
+#[test]
+fn scaled_copies_of_every_shared_problem_give_the_same_regions() {
+    for path in empc_testkit::shared_files("problems") {
+        let file = MpqpFile::read(&path, &Tolerances::default()).unwrap();
+        let original = explore(&file).unwrap();
+        for factor in [1e6, 1e-6] {
+            let scaled = explore(&rows_scaled(&file, |_| factor))
+                .unwrap_or_else(|e| panic!("{}: rows x{factor:e}: {e}", file.name));
+            assert_same_in_scaled_parameters(&original, &scaled, 1.0);
+        }
+        for factor in [1e3, 1e-3] {
+            let scaled = explore(&parameters_scaled(&file, factor))
+                .unwrap_or_else(|e| panic!("{}: parameters x{factor:e}: {e}", file.name));
+            assert_same_in_scaled_parameters(&original, &scaled, factor);
+        }
+    }
+}
+
 #[test]
 fn every_other_row_times_1e6_is_no_dependent_row_failure() {
     // Before: "QP solve failed ... (degenerate cycling or dependent equality
@@ -126,35 +192,39 @@ fn ill_conditioned_h_is_rejected_with_the_reason() {
     }
 }
 
-/// z = min(theta, 0.1) componentwise on [-0.3, 0.3]^2: four quadrant
-/// regions, of Chebyshev radii 0.2, 0.1, 0.1 and 0.1.
+/// z = min(theta, 0.99) componentwise on [-1, 1]^2: four quadrant
+/// regions, of Chebyshev radii 0.995, 0.005, 0.005 and 0.005.
 fn clip() -> MpqpFile {
     let data = MpqpData {
         h: DMatrix::identity(2, 2),
         f: DVector::zeros(2),
         f_theta: -DMatrix::identity(2, 2),
         g: DMatrix::identity(2, 2),
-        w: DVector::from_vec(vec![0.1, 0.1]),
+        w: DVector::from_vec(vec![0.99, 0.99]),
         s_theta: DMatrix::zeros(2, 2),
         equalities: vec![],
         theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., -1., 0., 0., 1., 0., -1.]),
-        theta_b: DVector::from_vec(vec![0.3; 4]),
+        theta_b: DVector::from_vec(vec![1.0; 4]),
     };
     MpqpFile::new(
         "clip",
-        "z = min(theta, 0.1)",
+        "z = min(theta, 0.99)",
         empc::Mpqp::new(data, &Tolerances::default()).unwrap(),
     )
 }
 
 #[test]
 fn an_incomplete_exploration_names_its_facets_and_round_trips() {
-    // A minimum radius of 0.15: the probes beyond the facets of the
-    // radius-0.2 region find the radius-0.1 regions, which do not count, so
-    // those facets stay unresolved, and the partition says so.
+    // A minimum radius of 0.006: the probes beyond the facets of the
+    // radius-0.995 region find the radius-0.005 regions, which do not count,
+    // so those facets stay unresolved, and the partition says so.
     let file = clip();
     let mut options = ExploreOptions::default();
-    options.tolerances.min_radius = 0.15;
+    // min_radius is measured in the explorer's scaled parameters (the
+    // parameter box mapped to half-width ~128): 0.006 in the user's units.
+    let scale = ParameterMap::of_parameter_set(&file.problem, &options.tolerances)
+        .map_or(1.0, |map| map.scale[0]);
+    options.tolerances.min_radius = 0.006 / scale;
     let partition = explore_file(&file, &options, &mut |_| {}).unwrap();
     assert_eq!(partition.regions.len(), 1);
     let incomplete = partition

@@ -86,15 +86,17 @@ fn bad_input_exits_2_naming_the_field() {
 
 #[test]
 fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
-    // z = min(theta, 0.1) on [-0.3, 0.3]^2: with --min-radius 0.15 only the
-    // quadrant of radius 0.2 counts; the probes beyond its facets find the
-    // radius-0.1 quadrants, which do not, so those facets stay unresolved.
+    // z = min(theta, 0.99) on [-1, 1]^2, quadrants of radii 0.995 and
+    // 0.005. The explorer measures --min-radius after mapping the box to
+    // half-width 128 (theta x128: radii 127 and 0.64): with 0.768 only the
+    // large quadrant counts; the probes beyond its facets find the thin
+    // quadrants, which do not, so those facets stay unresolved.
     // Before: exit 0, "unresolved 2" in the text only.
     let dir = scratch_dir("regions_cli_incomplete");
     let problem_path = dir.join("clip.json");
     let mut small = problem();
-    small["w"] = json!([0.1, 0.1]);
-    small["theta_b"] = json!([0.3, 0.3, 0.3, 0.3]);
+    small["w"] = json!([0.99, 0.99]);
+    small["theta_b"] = json!([1.0, 1.0, 1.0, 1.0]);
     std::fs::write(&problem_path, small.to_string()).unwrap();
     let partition_path = dir.join("partition.json");
     let (problem_arg, partition_arg) = (
@@ -105,7 +107,7 @@ fn unresolved_facets_exit_1_unless_allowed_and_readers_warn() {
         "regions",
         problem_arg,
         "--min-radius",
-        "0.15",
+        "0.768",
         "-o",
         partition_arg,
     ];

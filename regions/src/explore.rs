@@ -2,9 +2,10 @@
 //! (Tondel, Johansen, Bemporad 2003; Spjotvold et al. 2006 on the
 //! facet-to-facet property).
 //!
-//! 0. Preconditioning ([`crate::precondition`]): the rows of `[G w S]` are
-//!    scaled to unit norm of `[G_i S_i]` and H's conditioning is judged; the
-//!    multipliers are mapped back to the user's rows at the end.
+//! 0. Preconditioning ([`crate::precondition`]): the parameters are mapped
+//!    to the parameter set's box (half-width ~128), the rows of `[G w S]`
+//!    scaled to unit norm of `[G_i S_i]` and H's conditioning is judged;
+//!    regions, laws and multipliers are mapped back at the end.
 //! 1. A first region at a point of the feasible parameter set: the
 //!    Chebyshev center of the lifted set `{(theta, z)}`, else a fixed
 //!    schedule of probes around it; at each probe a cold QP solve gives a
@@ -17,8 +18,9 @@
 //!    full-dimensional and contains the probe. Otherwise a QP solved at the
 //!    probe gives the neighbour (or shows that the QP is infeasible beyond:
 //!    the boundary of the feasible parameter set).
-//! 3. A sequential, deterministic merge of the layer's findings in region and
-//!    facet order: an active set seen before maps to its region; a new region
+//! 3. A sequential, deterministic merge of the findings in region and
+//!    facet order (the layer is crossed and merged in chunks of a fixed
+//!    size, so that only one chunk's candidate regions are held at once): an active set seen before maps to its region; a new region
 //!    whose interior meets a region with the same tight rows (hence the same
 //!    law) is the same critical region under another active set and is merged
 //!    (degenerate problems: duplicate rows, LICQ violated, weakly active rows);
@@ -143,7 +145,7 @@ pub fn explore_file(
     };
     let (mut regions, mut stats, unresolved) = result?;
     for r in &mut regions {
-        scaled.unscale(r);
+        scaled.unscale(r, &options.tolerances);
     }
     stats.seconds = start.elapsed().as_secs_f64();
     stats.threads = threads;
@@ -261,56 +263,62 @@ fn graph(
     let (id, _) = collector.add(first, tol);
     let mut frontier = vec![id];
     while !frontier.is_empty() {
-        // 1. Parallel: cross every facet of the layer against a read-only view.
-        let view = &collector;
-        let results: Vec<Vec<(Crossing, Work)>> = map_all(&frontier, parallel, |&rid| {
-            let b = &view.built[rid];
-            b.facets
-                .iter()
-                .map(|f| cross(qp, &hf, view, &b.region, f, tol))
-                .collect()
-        });
-        // 2. Sequential merge in region, then facet order.
         let first_new = collector.built.len();
         let mut next = Vec::new();
-        for (&rid, crossings) in frontier.iter().zip(results) {
-            for (k, (crossing, work)) in crossings.into_iter().enumerate() {
-                stats.lps += work.lps;
-                stats.qps += work.qps;
-                stats.facet_to_facet += work.facet_to_facet;
-                stats.facets_crossed += 1;
-                let neighbor = match crossing {
-                    Crossing::Boundary => None,
-                    Crossing::Known(id) => Some(id),
-                    Crossing::Unresolved => {
-                        stats.unresolved_facets += 1;
-                        unresolved.push(UnresolvedFacet {
-                            region: rid,
-                            row: k,
-                            origin: collector.built[rid].region.polytope.origins[k],
-                        });
-                        None
-                    }
-                    Crossing::New(b) => {
-                        let (id, fresh) = collector.add(*b, tol);
-                        if fresh {
-                            next.push(id);
-                            if collector.built.len() > options.max_regions {
-                                return Err(RegionsError::TooManyRegions {
-                                    limit: options.max_regions,
-                                });
-                            }
+        // The layer in chunks of LAYER_CHUNK regions, each crossed against
+        // the collector as the earlier chunks left it (their new regions,
+        // not yet finished, count as known): at most one chunk's candidate
+        // regions (full, unreduced polytopes) are held at once. The chunk
+        // size does not depend on the thread count, so the partition does
+        // not either.
+        for chunk in frontier.chunks(LAYER_CHUNK) {
+            // 1. Parallel: cross every facet of the chunk against a read-only view.
+            let view = &collector;
+            let results: Vec<Vec<(Crossing, Work)>> = map_all(chunk, parallel, |&rid| {
+                let b = &view.built[rid];
+                b.facets
+                    .iter()
+                    .map(|f| cross(qp, &hf, view, &b.region, f, tol))
+                    .collect()
+            });
+            // 2. Sequential merge in region, then facet order.
+            for (&rid, crossings) in chunk.iter().zip(results) {
+                for (k, (crossing, work)) in crossings.into_iter().enumerate() {
+                    stats.lps += work.lps;
+                    stats.qps += work.qps;
+                    stats.facet_to_facet += work.facet_to_facet;
+                    stats.facets_crossed += 1;
+                    let neighbor = match crossing {
+                        Crossing::Boundary => None,
+                        Crossing::Known(id) => Some(id),
+                        Crossing::Unresolved => {
+                            stats.unresolved_facets += 1;
+                            unresolved.push(UnresolvedFacet {
+                                region: rid,
+                                row: k,
+                                origin: collector.built[rid].region.polytope.origins[k],
+                            });
+                            None
                         }
-                        Some(id)
-                    }
-                };
-                collector.built[rid].region.neighbors[k] = neighbor;
+                        Crossing::New(b) => {
+                            let (id, fresh) = collector.add(*b, tol);
+                            if fresh {
+                                next.push(id);
+                                if collector.built.len() > options.max_regions {
+                                    return Err(RegionsError::TooManyRegions {
+                                        limit: options.max_regions,
+                                    });
+                                }
+                            }
+                            Some(id)
+                        }
+                    };
+                    collector.built[rid].region.neighbors[k] = neighbor;
+                }
+                // The region is closed: its facet points are no longer
+                // needed (memory: a few hundred bytes a facet).
+                collector.built[rid].facets = Vec::new();
             }
-        }
-        // The layer's regions are closed: their facet points are no longer
-        // needed (memory: a few hundred bytes a facet).
-        for &rid in &frontier {
-            collector.built[rid].facets = Vec::new();
         }
         // 3. Parallel: facets of the new regions (the tail of the list).
         let fresh = &mut collector.built[first_new..];
@@ -498,6 +506,9 @@ fn reaches(
     let beyond = ((row * probe)[0] - region.polytope.b[facet.row]) / row.norm();
     polytope.interior_distance(probe) > -0.5 * beyond
 }
+
+/// Regions of a layer crossed together (see `graph`).
+const LAYER_CHUNK: usize = 512;
 
 /// QP probes per facet, as multiples of the facet step.
 const PROBE_SCALES: [f64; 5] = [1.0, 0.05, 0.0025, 20.0, 400.0];

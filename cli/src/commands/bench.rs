@@ -69,6 +69,24 @@ struct Row {
     threads: usize,
     locate_walk_us: f64,
     locate_linear_us: f64,
+    /// Peak resident set of the last run (the whole process: the problem,
+    /// the partition, the exploration's state), where the OS reports it.
+    peak_rss_kb: Option<u64>,
+    kb_per_region: Option<f64>,
+}
+
+/// Resets the kernel's peak-resident-set mark of this process (Linux:
+/// "5" into /proc/self/clear_refs); false where that is not available.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// The peak resident set since the last reset, in KB (Linux: `VmHWM` of
+/// /proc/self/status).
+fn read_peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
@@ -103,9 +121,17 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
         let file = errors::read_problem(path, &tol)?;
         let mut seconds = Vec::with_capacity(args.repeat);
         let mut last = None;
-        for _ in 0..args.repeat {
+        let mut peak_rss_kb = None;
+        for run in 0..args.repeat {
+            // The previous run's partition goes first, so that the last
+            // run's peak resident set is its own.
+            drop(last.take());
+            let measure_memory = run + 1 == args.repeat && reset_peak_rss();
             let partition = explore_file(&file, &options, &mut |_| {})
                 .map_err(|e| failed(anyhow::anyhow!("{}: {e}", file.name)))?;
+            if measure_memory {
+                peak_rss_kb = read_peak_rss_kb();
+            }
             seconds.push(partition.stats.seconds);
             last = Some(partition);
         }
@@ -132,6 +158,8 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             threads: partition.stats.threads,
             locate_walk_us: walk,
             locate_linear_us: linear,
+            peak_rss_kb,
+            kb_per_region: peak_rss_kb.map(|kb| kb as f64 / partition.regions.len().max(1) as f64),
         });
         progress.inc(1);
     }
@@ -140,11 +168,11 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
         print_json(&rows)?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("| problem | regions | truth | seconds | regions/s | PPOPT fastest s | speed-up | LPs | QPs | threads | locate walk us | locate scan us |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| problem | regions | truth | seconds | regions/s | PPOPT fastest s | speed-up | LPs | QPs | threads | locate walk us | locate scan us | peak RSS KB | KB/region |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {} | {:.5} | {:.0} | {} | {} | {} | {} | {} | {:.2} | {:.2} |",
+            "| {} | {} | {} | {:.5} | {:.0} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} | {} |",
             r.problem,
             r.regions,
             r.truth.map_or("-".into(), |t| t.to_string()),
@@ -157,7 +185,9 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             r.qps,
             r.threads,
             r.locate_walk_us,
-            r.locate_linear_us
+            r.locate_linear_us,
+            r.peak_rss_kb.map_or("-".into(), |kb| kb.to_string()),
+            r.kb_per_region.map_or("-".into(), |kb| format!("{kb:.2}"))
         );
     }
     Ok(ExitCode::SUCCESS)
@@ -170,7 +200,8 @@ fn locate_cost(partition: &Partition) -> (f64, f64) {
     if n == 0 {
         return (0.0, 0.0);
     }
-    let queries: Vec<DVector<f64>> = (0..n.max(200))
+    // At least 200 queries, at most 2,000 (the scan is O(regions) each).
+    let queries: Vec<DVector<f64>> = (0..n.clamp(200, 2_000))
         .map(|i| {
             let a = &partition.regions[i % n].chebyshev_center;
             let b = &partition.regions[(i * 7 + 3) % n].chebyshev_center;

@@ -44,7 +44,8 @@ pub struct RegionsArgs {
     #[arg(long)]
     pub soft: bool,
     /// Smallest Chebyshev radius of a full-dimensional region (overrides the
-    /// tolerance `min_radius`).
+    /// tolerance `min_radius`), in the explorer's scaled parameters: the
+    /// parameter box mapped to a half-width of about 128 per coordinate.
     #[arg(long, value_parser = positive_finite)]
     pub min_radius: Option<f64>,
     /// Where to write the partition (empc-partition-v1 JSON).
