@@ -10,12 +10,13 @@
 //!
 //! The parameters are scaled to the parameter set's bounding box first:
 //! `theta = c + D theta~` with `D_j` the power of two nearest
-//! `h_j / BOX_HALF_WIDTH` (`h_j` the box's half-width in coordinate j; a
-//! power of two keeps the scaling exact) and `c_j` the box's midpoint where
-//! the box lies far from the origin (else 0). The explorer's absolute
-//! thresholds (the smallest Chebyshev radius, the probe step, LP
-//! feasibility) then mean the same on a box of width 1e-3 as on one of
-//! width 1e3. Regions are
+//! `h_j / BOX_HALF_WIDTH` but at most 1 (`h_j` the box's half-width in
+//! coordinate j; a power of two keeps the scaling exact) and `c_j` the box's
+//! midpoint where the box lies far from the origin (else 0). A small box is
+//! thus scaled up to half-width ~128, where the explorer's absolute
+//! thresholds (the smallest Chebyshev radius, the probe step's floor, LP
+//! feasibility) were validated; a larger one is already in the regime where
+//! the probe step is relative to |theta| and keeps its scale. Regions are
 //! mapped back row by row (`A D^-1`, renormalised; `b + A D^-1 c`), laws by
 //! `K D^-1` and `k - K D^-1 c`; the Chebyshev ball scales with an isotropic
 //! D and is recomputed otherwise. A coordinate in which the set is
@@ -44,11 +45,12 @@ pub struct Preconditioned {
     pub parameters: Option<ParameterMap>,
 }
 
-/// The half-width each coordinate of the parameter box is scaled to (up
-/// to a factor of 2^(1/2)). The explorer's thresholds were validated on
-/// boxes of this size (ppopt-gen-x6 and -x8, half-widths 145 and 119, with
-/// true regions of radius 3e-8): a box of half-width 1 would make such
-/// regions thinner than `min_radius` and the probe step.
+/// The half-width a smaller coordinate of the parameter box is scaled up
+/// to (within a factor of 2^(1/2)). The explorer's thresholds were
+/// validated on boxes of this size and larger (ppopt-gen-x6 and -x8,
+/// half-widths 145 and 119, with true regions of radius 3e-8; -x10, 727): a
+/// box of half-width 1 would make such regions thinner than `min_radius`
+/// and the probe step, which is absolute below |theta| = 1.
 pub const BOX_HALF_WIDTH: f64 = 128.0;
 
 /// The affine map of the parameters: `theta = center + scale .* theta~`.
@@ -93,7 +95,12 @@ impl ParameterMap {
             if !bounded || !half.is_finite() || half <= 0.0 {
                 continue;
             }
-            scale[j] = 2f64.powi((half / BOX_HALF_WIDTH).log2().round() as i32);
+            // Scaled up, never down: above BOX_HALF_WIDTH the probe step is
+            // already relative to |theta| over nearly all of the box, and
+            // scaling down would coarsen it near the origin (ppopt-gen-x10,
+            // half-width 727, loses 20 regions of thickness ~3e-6 there).
+            let exponent = (half / BOX_HALF_WIDTH).log2().round().min(0.0);
+            scale[j] = 2f64.powi(exponent as i32);
             let mid = 0.5 * (hi + lo);
             if mid.abs() > 2.0 * half {
                 center[j] = mid;
