@@ -1,4 +1,4 @@
-//! Benchmarks of the online active set strategy (issue 3).
+//! Benchmarks of the online active set strategy.
 //!
 //! - `sequence/*`: the shared sequences, per QP (criterion's throughput is
 //!   one element per QP after the first): warm (OASS from the previous

@@ -1,4 +1,4 @@
-//! The search tree answers what the linear scan answers (issue 13): at
+//! The search tree answers what the linear scan answers: at
 //! seeded theta in a box reaching beyond the feasible parameter set, and at
 //! theta placed just inside and just outside the containment tolerance of
 //! region boundaries (where the previous trees said "outside" while the scan

@@ -1,4 +1,4 @@
-//! The certified checks against mutated partitions (issue 11, item 8): one
+//! The certified checks against mutated partitions: one
 //! rhs tightened or loosened by 1e-4 (a thin hole, a thin overlap), a region
 //! shifted past the parameter set's boundary, a wrong row origin, a wrong
 //! Chebyshev center or radius, a duplicated region. And the clean twins: the explorer's
