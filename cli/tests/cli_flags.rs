@@ -178,7 +178,7 @@ fn cases(dir: &Path) -> Vec<Case> {
                 pair("-o", &out("paper")),
             ],
             positional: vec![],
-            numeric: vec!["--seed", "--sweep", "--cycles"],
+            numeric: vec!["--seed", "--seeds", "--repeats", "--sweep", "--cycles"],
             other: vec!["--output"],
         },
         Case {

@@ -1,5 +1,6 @@
-//! `empc paper` on a short run writes a report with every section and the
-//! paper's numbers beside ours.
+//! `empc paper` on a short run writes a report with every section, the
+//! paper's numbers beside ours, Tables 2-3 as intervals over the seeds, a
+//! sentence per claim, and Figs. 3-8 under the paper's numbers.
 
 use empc_testkit::{empc, scratch_dir};
 
@@ -7,7 +8,7 @@ use empc_testkit::{empc, scratch_dir};
 fn paper_writes_every_section() {
     let dir = scratch_dir("paper_short");
     let out = dir.to_str().unwrap();
-    empc!(&["paper", "--cycles", "4", "--sweep", "2", "-o", out]).ok();
+    empc!(&["paper", "--cycles", "4", "--sweep", "2", "--seeds", "2", "-o", out]).ok();
     let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
     for needle in [
         "## 1. The 2D example",
@@ -15,21 +16,58 @@ fn paper_writes_every_section() {
         "[62, 64, 61, 65]",
         "## 3.1 Toy network, constant scenario",
         "## 3.2 Toy network, random scenario",
-        "MPC 1024 / 835",
+        "## 3.3 Table 2 over 2 seeds",
+        "| MaxTime ms, mean [95 % interval] over 2 seeds | paper | AvgTime ms, mean [95 % interval] | paper |",
+        "## 3.4 Table 3 over 2 seeds",
+        "| rho from timings: % of cycles, mean [95 % interval] | rho from change counts (exact) | paper |",
         "## 4. Choosing n_s",
         "n_s sweep, real-time, predicted targets",
         "| real-time (",
+        "## 5. The change budget",
+        "| unlimited | constant |",
+        "## 6. The paper's claims, measured",
+        "- **Remark 1**",
+        "- **The n_s rule**",
+        "- **The cycle time**",
+        "- **Table 3's columns** sum to 100 % (constant) and 90 % (random)",
+        "- **Constant demand**",
+        "- **Hard state constraints at cycle 0**",
+        "## Run time",
     ] {
         assert!(report.contains(needle), "missing `{needle}`");
     }
+    // Table rows carry `mean [lo, hi]` cells.
+    let row = report
+        .lines()
+        .find(|l| l.starts_with("| MPC-oass | constant |"))
+        .expect("a Table 2 row for MPC-oass");
+    assert_eq!(row.matches(" [").count(), 2, "{row}");
     assert!(dir.join("traffic-random.json").exists());
-    for figure in [
-        "changes-constant.svg",
-        "changes-random.svg",
-        "sweep-constant.svg",
+    for (number, figure) in [
+        (3, "fig3-partition-oass"),
+        (4, "fig4-partition-realtime"),
+        (5, "fig5-toy-network"),
+        (6, "fig6-ns-sweep"),
+        (7, "fig7-changes-constant"),
+        (8, "fig8-changes-random"),
     ] {
-        let svg = std::fs::read_to_string(dir.join(figure)).unwrap();
+        let svg = std::fs::read_to_string(dir.join(format!("{figure}.svg"))).unwrap();
         assert!(svg.contains("<svg"), "{figure}");
-        assert!(report.contains(figure), "{figure} not linked");
+        assert!(dir.join(format!("{figure}.png")).exists(), "{figure}.png");
+        assert!(
+            report.contains(&format!("**Figure {number}.**"))
+                && report.contains(&format!("![Figure {number}]({figure}.svg)")),
+            "{figure} not captioned and linked"
+        );
     }
+    // Figs. 7-8 leave cycle 0 out and say so.
+    let fig7 = std::fs::read_to_string(dir.join("fig7-changes-constant.svg")).unwrap();
+    assert!(fig7.contains("cycle 0 left out"));
+}
+
+#[test]
+fn paper_rejects_zero_seeds() {
+    let dir = scratch_dir("paper_zero_seeds");
+    let run = empc!(&["paper", "--seeds", "0", "-o", dir.to_str().unwrap()]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
 }

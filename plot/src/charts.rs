@@ -1,7 +1,7 @@
 //! Charts for the traffic study, from plain series so they do not depend on
 //! the traffic crate's JSON: active-set changes per control cycle for the
-//! three strategies (the paper's Figures 4 and 5, as grouped bars or lines),
-//! average changes against the number of sample intervals n_s (Figure 2),
+//! three strategies (the paper's Figs. 7 and 8, as grouped bars or lines),
+//! average changes against the number of sample intervals n_s (Fig. 6),
 //! CPU time per cycle and queue trajectories (lines). Several charts stack
 //! vertically into one image, one panel each, so that the three strategies
 //! can also be compared panel by panel on a shared x range.

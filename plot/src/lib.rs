@@ -1,7 +1,7 @@
 //! Pictures of explicit MPC: a 2D partition of the parameter space into
 //! critical regions, with homotopy paths of the online active set strategy
-//! drawn over it (the paper's Figures 3 and 6), and line and bar charts for
-//! the traffic study (its Figures 2, 4 and 5), as SVG and PNG through
+//! drawn over it (the paper's Figs. 3 and 4), and line and bar charts for
+//! the traffic study (its Figs. 6, 7 and 8), as SVG and PNG through
 //! plotters.
 //!
 //! The renderer works on a small scene description ([`PartitionScene`]) rather
@@ -61,6 +61,7 @@ pub mod geometry;
 pub mod html;
 pub mod labels;
 mod legend;
+pub mod network;
 pub mod overlay;
 mod paths;
 pub mod scene;
@@ -172,7 +173,7 @@ pub enum PathStyle {
     /// paper's Figure 3).
     Homotopy,
     /// The homotopy of sample interval `interval` (1-based) inside control
-    /// cycle `cycle`: a dotted line ending in a small marker (Figure 6).
+    /// cycle `cycle`: a dotted line ending in a small marker (Fig. 4).
     SampleInterval { cycle: usize, interval: usize },
 }
 

@@ -6,7 +6,7 @@
 //! ends early (infeasible QP ahead, change budget spent) ends its path there
 //! with a distinct marker.
 //!
-//! The real-time variant of the paper (its Section 3.2 and Figure 6) splits
+//! The real-time variant of the paper (its Section 3.2 and Fig. 4) splits
 //! one control cycle into sample intervals, each with its own homotopy; its
 //! traces become one dotted sub-path each ([`sample_interval_paths`]).
 

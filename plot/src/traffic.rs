@@ -1,10 +1,10 @@
 //! The traffic study's figures from its run records
 //! (`empc::traffic::closed_loop::RunRecord`, one per strategy): active-set
 //! changes per control cycle for MPC, MPC-oass and the real-time variant
-//! (the paper's "ours"; its Figures 4 and 5; for the real-time variant the
+//! (the paper's "ours"; its Figs. 7 and 8; for the real-time variant the
 //! changes of the last sample interval,
 //! the ones that bound the real-time computation), the mean changes against
-//! the number of sample intervals n_s (Figure 2), CPU time per cycle on a
+//! the number of sample intervals n_s (Fig. 6), CPU time per cycle on a
 //! logarithmic axis (the strategies differ by orders of magnitude, the
 //! paper's Table 2), and the queue trajectories of one run.
 
@@ -29,7 +29,7 @@ pub fn strategy_label(record: &RunRecord) -> String {
     }
 }
 
-/// Figures 4 and 5: one panel per strategy, bars of the active-set changes
+/// Figs. 7 and 8: one panel per strategy, bars of the active-set changes
 /// per cycle, all panels on the same cycles.
 pub fn changes_panels(scenario: &str, records: &[&RunRecord]) -> Vec<Chart> {
     records
@@ -50,7 +50,7 @@ pub fn changes_panels(scenario: &str, records: &[&RunRecord]) -> Vec<Chart> {
         .collect()
 }
 
-/// Figures 4 and 5 in one panel: a line per strategy.
+/// Figs. 7 and 8 in one panel: a line per strategy.
 pub fn changes_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
     let mut chart = Chart::new(
         ChartKind::Line,
@@ -67,6 +67,70 @@ pub fn changes_chart(scenario: &str, records: &[&RunRecord]) -> Chart {
         ));
     }
     chart
+}
+
+/// The paper's Figs. 7 and 8: one bar panel per strategy (each on its own
+/// y axis, so that no strategy hides under another) of the active-set
+/// changes per cycle from cycle 1 on; cycle 0, a cold start on the empty
+/// network for every strategy, is left out and its count named in the
+/// panel's title.
+pub fn changes_panels_after_cold_start(scenario: &str, records: &[&RunRecord]) -> Vec<Chart> {
+    records
+        .iter()
+        .map(|r| {
+            let cold = r.changes.first().copied().unwrap_or(0);
+            Chart::new(
+                ChartKind::Bar,
+                format!(
+                    "{scenario} scenario: {} (cycle 0 left out: {cold} changes)",
+                    strategy_label(r)
+                ),
+                "control cycle",
+                "active-set changes",
+            )
+            .with_x((1..r.changes.len()).map(|c| c as f64).collect())
+            .with_series(Series::new(
+                strategy_label(r),
+                r.changes.iter().skip(1).map(|&c| c as f64).collect(),
+            ))
+        })
+        .collect()
+}
+
+/// The paper's Fig. 6 with both sides of the trade-off: the mean changes of
+/// the last sample interval against n_s (top) and the mean changes per
+/// cycle over all intervals (bottom), one line per named sweep of
+/// `(n_s, last, total)` rows.
+pub fn sweep_tradeoff_panels(sweeps: &[empc::traffic::report::NamedSweep]) -> Vec<Chart> {
+    let x: Vec<f64> = sweeps
+        .first()
+        .map(|(_, rows)| rows.iter().map(|r| r.0 as f64).collect())
+        .unwrap_or_default();
+    let mut last = Chart::new(
+        ChartKind::Line,
+        "changes in the last sample interval (the real-time work at the cycle end)",
+        "sample intervals per cycle n_s",
+        "mean changes per cycle",
+    )
+    .with_x(x.clone());
+    let mut total = Chart::new(
+        ChartKind::Line,
+        "changes per cycle over all sample intervals",
+        "sample intervals per cycle n_s",
+        "mean changes per cycle",
+    )
+    .with_x(x);
+    for (name, rows) in sweeps {
+        last = last.with_series(Series::new(
+            name.clone(),
+            rows.iter().map(|r| r.1).collect(),
+        ));
+        total = total.with_series(Series::new(
+            name.clone(),
+            rows.iter().map(|r| r.2).collect(),
+        ));
+    }
+    vec![last, total]
 }
 
 /// CPU time per cycle (ms), logarithmic.
@@ -108,7 +172,7 @@ pub fn queue_chart(title: &str, record: &RunRecord, link_names: &[String]) -> Ch
     chart
 }
 
-/// Figure 2: mean last-interval changes against n_s, and the mean changes
+/// Fig. 6: mean last-interval changes against n_s, and the mean changes
 /// per cycle in total, from `(n_s, last, total)` rows.
 pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
     let x: Vec<f64> = sweep.iter().map(|r| r.0 as f64).collect();
@@ -140,9 +204,9 @@ pub fn sweep_panels(sweep: &[(usize, f64, f64)]) -> Vec<Chart> {
 
 /// Writes the study's figures for one scenario as PNGs into `dir`, with
 /// `prefix` (e.g. `constant-`) before each name: `changes-panels.png`
-/// (Figure 4 or 5, one panel per strategy), `changes.png` (the same in one
+/// (Fig. 7 or 8, one panel per strategy), `changes.png` (the same in one
 /// panel), `cpu.png`, `queues-<strategy>.png` per record, and, when a sweep
-/// is given, `ns-sweep.png` (Figure 2). Returns the files written.
+/// is given, `ns-sweep.png` (Fig. 6). Returns the files written.
 pub fn write_figures(
     dir: &Path,
     prefix: &str,
@@ -250,6 +314,17 @@ mod tests {
         let q = queue_chart("queues", &mpc, &["A-B".into()]);
         assert_eq!(q.series.len(), 2);
         assert_eq!(q.series[1].name, "link 2");
+        // Figs. 7-8: cycle 0 is left out and named in the title.
+        let after = changes_panels_after_cold_start("constant", &records);
+        assert_eq!(after[0].x.as_deref(), Some(&[1.0, 2.0, 3.0][..]));
+        assert_eq!(after[0].series[0].values, vec![5.0, 7.0, 6.0]);
+        assert!(after[0].title.contains("cycle 0 left out: 6 changes"));
+        let tradeoff = sweep_tradeoff_panels(&[
+            ("a".into(), vec![(1, 2.0, 6.0), (2, 1.0, 7.0)]),
+            ("b".into(), vec![(1, 1.5, 5.0), (2, 0.5, 8.0)]),
+        ]);
+        assert_eq!(tradeoff.len(), 2);
+        assert_eq!(tradeoff[1].series[1].values, vec![5.0, 8.0]);
         let sweep = sweep_panels(&[(1, 2.0, 6.0), (10, 0.5, 6.5), (30, 0.1, 7.0)]);
         assert_eq!(sweep[0].x.as_deref(), Some(&[1.0, 10.0, 30.0][..]));
     }

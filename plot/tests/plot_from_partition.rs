@@ -82,7 +82,7 @@ fn partition_scene_draws_every_region_and_its_paths() {
     }
     assert!(breakpoints >= 2, "the cycles cross region boundaries");
     // The real-time variant: cycle 2 split into four sample intervals whose
-    // measured states bend away from the straight line (Figure 6).
+    // measured states bend away from the straight line (Fig. 4).
     let samples = [
         [70.0, 40.0],
         [62.0, 52.0],

@@ -270,7 +270,7 @@ fn bf_relabel(mut scene: PartitionScene, bf: &BruteForce) -> PartitionScene {
 }
 
 /// 44 Voronoi cells of seeded sites, clustered so that some cells are
-/// tiny: the size of the paper's Figure 6 partition, with active-set-like
+/// tiny: the size of the paper's Fig. 4 partition, with active-set-like
 /// labels to crowd it.
 fn voronoi_scene(n: usize) -> PartitionScene {
     use empc_plot::geometry::halfplane_polygon;

@@ -5,6 +5,7 @@
 //! ([`closed_loop`]).
 
 pub mod baselines;
+pub mod claims;
 pub mod closed_loop;
 pub mod formulations;
 pub mod network;
@@ -12,6 +13,8 @@ pub mod paper;
 pub mod plant;
 pub mod report;
 pub mod scenario;
+pub mod seeds;
+pub mod stats;
 pub mod strategies;
 pub mod study;
 

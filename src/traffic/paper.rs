@@ -1,19 +1,26 @@
 //! The whole reproduction of Zou, Lu and Li (Sections 2.3 and 4) as one
 //! markdown report: the 2D example's feasible parameter sets and its change
-//! counts, the toy network's strategies in both scenarios (the paper's
-//! Tables 2 and 3), the n_s rule and sweep (its Figure 2), each beside the
-//! paper's numbers with a sentence on the difference. `empc paper` writes it.
+//! counts, the toy network's strategies in both scenarios, the paper's
+//! Tables 2 and 3 as mean and 95 % interval over several seeds (rho from
+//! repeated timings and exactly from change counts), the n_s rule and sweep
+//! (its Fig. 6), the change budget's effect, and a sentence per claim of
+//! the paper that the measurements bear on, each formatted from the values
+//! of the run ([`super::claims`]). `empc paper` writes it with the figures.
 
 use std::fmt::Write;
+use std::time::Instant;
 
+use super::claims::{claims_section, ClaimInputs};
 use super::closed_loop::TrafficError;
 use super::network::Network;
-use super::report::{
-    rho_histogram, rho_table, strategy_tables, sweep_table, NamedSweep, StudyJson, Summary,
-};
+use super::report::{strategy_tables, sweep_table, NamedSweep, Summary, SweepRow};
 use super::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
+use super::seeds::{
+    budget_effect, budget_table, run_seeds, table2_seeds, table3_seeds, BudgetRow, ScenarioSeeds,
+};
+use super::stats::parallel_map;
 use super::strategies::{strategy_name, IntervalSettings, Strategy};
-use super::study::{paper_samples, run_all, sweep};
+use super::study::{paper_samples, run_all, run_strategy, traffic_qp};
 use crate::examples::{traffic2d, Traffic2dVariant};
 use crate::mpc::{condense_with, feasible_set_report};
 use crate::mpqp::SUMMARY_RADIUS_CAP;
@@ -29,6 +36,32 @@ pub const PAPER_TABLE3: [[f64; 4]; 2] = [[27.0, 59.0, 12.0, 2.0], [56.0, 25.0, 5
 /// The paper's 2D example: changes per cycle for MPC, OASS, and the last
 /// intervals of its variant.
 pub const PAPER_2D: [[usize; 4]; 3] = [[62, 64, 61, 65], [7, 3, 4, 1], [1, 1, 1, 0]];
+/// The paper's Table 1: the cycle time T_c (s) and the simulated horizon
+/// (s, "6000s (100 cycles)").
+pub const PAPER_CYCLE_SECONDS: f64 = 55.0;
+pub const PAPER_HORIZON_SECONDS: f64 = 6000.0;
+/// The n_s the paper chose from its sweep (Section 4.3).
+pub const PAPER_NS: usize = 30;
+
+/// The sweep takes every n_s up to this, then every [`SWEEP_STEP`]-th.
+pub const SWEEP_DENSE: usize = 20;
+pub const SWEEP_STEP: usize = 5;
+
+/// The n_s of the sweep up to `max`: 1..=20, then 25, 30, ... and `max`
+/// itself: a run costs time linear in n_s, and beyond 20 both curves
+/// change slowly (`empc traffic --sweep 60` gives every n_s).
+pub fn sweep_grid(max: usize) -> Vec<usize> {
+    let mut grid: Vec<usize> = (1..=max.min(SWEEP_DENSE)).collect();
+    let mut ns = SWEEP_DENSE + SWEEP_STEP;
+    while ns <= max {
+        grid.push(ns);
+        ns += SWEEP_STEP;
+    }
+    if grid.last() != Some(&max) {
+        grid.push(max);
+    }
+    grid
+}
 
 /// Grid points per axis when measuring the 2D feasible parameter sets.
 const GRID: usize = 41;
@@ -36,7 +69,15 @@ const GRID: usize = 41;
 /// What the report is built from.
 #[derive(Debug, Clone)]
 pub struct PaperSettings {
+    /// The first seed; the seeds are seed, seed + 1, ...
     pub seed: u64,
+    /// Seeds of Tables 2 and 3 and of the budget table (>= 1).
+    pub seeds: usize,
+    /// Timings per cycle-end homotopy (the minimum is kept).
+    pub repeats: usize,
+    /// Worker threads of the runs that count changes only (the sweep, the
+    /// budget table); the timed runs are sequential.
+    pub threads: usize,
     pub cycles: usize,
     pub samples: usize,
     pub budget: usize,
@@ -52,8 +93,11 @@ impl Default for PaperSettings {
     fn default() -> Self {
         Self {
             seed: 1,
+            seeds: 10,
+            repeats: 5,
+            threads: 2,
             cycles: PAPER_CYCLES,
-            samples: 30,
+            samples: PAPER_NS,
             budget: 2,
             sweep_max: 60,
             horizon_2d: 10,
@@ -62,13 +106,20 @@ impl Default for PaperSettings {
     }
 }
 
-/// The report and the JSON of both scenario studies.
+/// The report and what its figures are drawn from.
 pub struct PaperOutput {
     pub markdown: String,
-    pub studies: Vec<StudyJson>,
-    /// The n_s sweeps on the constant scenario: (strategy, rows (n_s, mean
-    /// last-interval changes, mean total changes)).
+    /// Both scenarios over the seeds (`main`: the first seed's full study,
+    /// written as JSON and drawn in the per-cycle figures).
+    pub scenarios: Vec<ScenarioSeeds>,
+    /// The n_s sweeps on the constant scenario, first seed: (strategy, rows
+    /// (n_s, mean last-interval changes, mean total changes)).
     pub sweeps: Vec<NamedSweep>,
+    pub budgets: Vec<BudgetRow>,
+    /// n_s by the paper's rule (constant scenario, first seed).
+    pub rule_samples: usize,
+    /// Wall time of each stage (s).
+    pub stages: Vec<(String, f64)>,
 }
 
 /// Builds the report; `progress` is told each stage.
@@ -79,12 +130,18 @@ pub fn paper_report(
     progress: &mut dyn FnMut(&str),
 ) -> Result<PaperOutput, TrafficError> {
     let tol = Tolerances::default();
+    let mut stages = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &str, stages: &mut Vec<(String, f64)>| {
+        stages.push((name.to_string(), clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
     let mut md = String::new();
     let _ = writeln!(
         md,
         "# Reproduction of Zou, Lu and Li: computation load balancing real-time MPC\n"
     );
-    let _ = writeln!(md, "Generated by `empc paper` ({}); seed {}, {} cycles, n_s = {}, budget {} changes per intermediate interval. Change counts are exact and machine independent; CPU times are wall times of this build on this machine, compared by ratios (the paper's are Matlab/qpOASES on 2018 hardware).\n", settings.build, settings.seed, settings.cycles, settings.samples, settings.budget);
+    let _ = writeln!(md, "Generated by `empc paper` ({}); seeds {}..{} ({} seeds; the first seed's runs give the per-scenario tables, the JSON and the figures), {} cycles, n_s = {}, budget {} changes per intermediate interval, each cycle-end homotopy timed {} times (minimum kept). Change counts are exact and machine independent; CPU times are wall times of this build on this machine, compared by ratios (the paper's are Matlab/qpOASES on 2018 hardware). Figures are numbered as in the paper (Figs. 3-8), tables too (Tables 2-3).\n", settings.build, settings.seed, settings.seed.wrapping_add(settings.seeds.max(1) as u64 - 1), settings.seeds.max(1), settings.cycles, settings.samples, settings.budget, settings.repeats.max(1));
 
     // 1. The 2D example: feasible parameter sets.
     progress("2D feasible sets");
@@ -157,70 +214,160 @@ pub fn paper_report(
     }
     let _ = writeln!(md, "\nCold-start counts depend on the solver and the horizon (the paper gives neither); the OASS and last-interval counts agree in order of magnitude: the homotopy needs a few changes per cycle, the interval strategy almost none at the cycle end.\n");
 
-    // 3. The toy network, both scenarios.
-    let mut studies = Vec::new();
-    for (i, kind) in [ScenarioKind::Constant, ScenarioKind::Random]
-        .into_iter()
-        .enumerate()
-    {
-        progress(&format!("toy network, {kind}"));
-        let scenario = Scenario::new(kind, settings.cycles, settings.seed);
-        let study = run_all(
+    lap("2D example", &mut stages);
+
+    // 3. The toy network: every seed of both scenarios, timed sequentially.
+    let interval_settings = IntervalSettings {
+        samples: settings.samples,
+        budget: settings.budget,
+    };
+    let mut scenarios = Vec::new();
+    for kind in [ScenarioKind::Constant, ScenarioKind::Random] {
+        let seeds = run_seeds(
             toy,
-            &scenario,
-            &Strategy::ALL,
-            IntervalSettings {
-                samples: settings.samples,
-                budget: settings.budget,
-            },
+            kind,
+            settings.cycles,
+            settings.seed,
+            settings.seeds,
+            interval_settings,
+            settings.repeats,
             &tol,
-            &mut |_| {},
+            &mut |seed| progress(&format!("toy network, {kind} scenario, seed {seed}")),
         )?;
-        let _ = writeln!(md, "## 3.{} Toy network, {kind} scenario\n", i + 1);
+        scenarios.push(seeds);
+    }
+    lap("toy network, timed runs over the seeds", &mut stages);
+    for (i, sc) in scenarios.iter().enumerate() {
+        let study = &sc.main;
+        let _ = writeln!(
+            md,
+            "## 3.{} Toy network, {} scenario, seed {}\n",
+            i + 1,
+            sc.kind,
+            study.seed
+        );
         let recs: Vec<_> = study.strategies.values().collect();
         md.push_str(&strategy_tables(&recs));
         let sum = |k: &str| Summary::of(&study.strategies[k]);
         let (m, o, u) = (sum("mpc"), sum("oass"), sum("ours"));
         let p = PAPER_TABLE2[i];
-        let _ = writeln!(md, "\nThe paper's Table 2 (ms, max / avg): MPC {} / {}, MPC-oass {} / {}, real-time (its \"ours\") {} / {}.", p[0].0, p[0].1, p[1].0, p[1].1, p[2].0, p[2].1);
-        let _ = writeln!(md, "Average-time ratios, measured vs paper: oass/mpc {:.3} vs {:.4}; real-time/oass {:.3} vs {:.3}. Our cold start is a homotopy in the same compiled solver, so it is far less expensive relative to OASS than the paper's Matlab baseline; the last-interval work of the interval strategy falls further below OASS than in the paper ({:.2} changes on average against {:.2} for oass).\n", o.cpu_ms_mean / m.cpu_ms_mean, p[1].1 / p[0].1, u.cpu_ms_mean / o.cpu_ms_mean, p[2].1 / p[1].1, u.changes_mean, o.changes_mean);
-        md.push_str(&rho_table(
-            &rho_histogram(&study.strategies["ours"], &study.strategies["oass"]),
-            Some(&PAPER_TABLE3[i]),
-        ));
-        let _ = writeln!(md, "\nThe three strategies apply the same green times (last column of the performance table), hence the same traffic performance, as the paper's method requires.\n");
-        studies.push(study);
+        let _ = writeln!(md, "\nAverage-time ratios of this seed, measured vs paper: oass/mpc {:.3} vs {:.4}; real-time/oass {:.3} vs {:.3}. Our cold start is a homotopy in the same compiled solver, so it is far less expensive relative to OASS than the paper's Matlab baseline; the last-interval work of the interval strategy falls further below OASS than in the paper ({:.2} changes on average against {:.2} for oass). The three strategies apply the same green times (last column), hence the same traffic performance, as the paper's method requires.\n", o.cpu_ms_mean / m.cpu_ms_mean, p[1].1 / p[0].1, u.cpu_ms_mean / o.cpu_ms_mean, p[2].1 / p[1].1, u.changes_mean, o.changes_mean);
     }
+    let n_seeds = scenarios[0].seeds.len();
+    let _ = writeln!(md, "## 3.3 Table 2 over {n_seeds} seeds\n\nMaximum and average CPU time per cycle (cycle 0, a cold start for every strategy, left out) per seed, then the mean and the 95 % t-interval of those over the seeds. MPC's cold starts are timed once per cycle; MPC-oass and the real-time variant's last interval take the minimum of {} timings from the same solver state.\n", settings.repeats.max(1));
+    md.push_str(&table2_seeds(&scenarios, &PAPER_TABLE2));
+    let _ = writeln!(md, "\n## 3.4 Table 3 over {n_seeds} seeds\n\nrho = time(real-time, last interval) / time(MPC-oass) per cycle, and the exact rho = (changes(real-time, last interval) + 1) / (changes(MPC-oass) + 1) (a homotopy with k changes runs k + 1 segments); the share of the cycles after the first in each bin, mean and 95 % interval over the seeds (cut to [0, 100]).\n");
+    md.push_str(&table3_seeds(&scenarios, &PAPER_TABLE3));
 
-    // 4. n_s: the paper's rule and the sweep.
+    // 4. n_s: the paper's rule and the sweep (change counts only: parallel).
     progress("n_s rule and sweep");
     let constant = Scenario::new(ScenarioKind::Constant, settings.cycles, settings.seed);
-    let (n_a, ns) = paper_samples(&studies[0].strategies["oass"]);
-    let _ = writeln!(md, "## 4. Choosing n_s\n\nThe paper's rule T_s = T_c / (n_a + 1) with n_a = {n_a:.2} (mean changes per cycle of oass, constant scenario) gives n_s = {ns}; the paper settled on n_s = 30 from its sweep.\n");
-    let mut sweeps = Vec::new();
-    for strategy in [Strategy::Ours, Strategy::OursPredicted] {
-        let rows = sweep(
-            toy,
-            &constant,
-            strategy,
-            1..=settings.sweep_max,
-            settings.budget,
-            &tol,
-            &mut |_| {},
-        )?;
+    let (n_a, rule_samples) = paper_samples(&scenarios[0].main.strategies["oass"]);
+    let _ = writeln!(md, "\n## 4. Choosing n_s\n\nThe paper's rule T_s = T_c / (n_a + 1) with n_a = {n_a:.2} (mean changes per cycle of MPC-oass, constant scenario, seed {}) gives n_s = {rule_samples}; the paper settled on n_s = {PAPER_NS} from its sweep (Fig. 6).\n", settings.seed);
+    let qp = traffic_qp(toy, &tol)?;
+    let sweep_strategies = [Strategy::Ours, Strategy::OursPredicted];
+    let jobs: Vec<(Strategy, usize)> = sweep_strategies
+        .iter()
+        .flat_map(|&s| {
+            sweep_grid(settings.sweep_max)
+                .into_iter()
+                .map(move |ns| (s, ns))
+        })
+        .collect();
+    let rows = parallel_map(&jobs, settings.threads, |&(strategy, ns)| {
+        let settings = IntervalSettings {
+            samples: ns,
+            budget: settings.budget,
+        };
+        run_strategy(toy, &qp, &constant, strategy, settings, &tol).map(|r| {
+            let s = Summary::of(&r);
+            (ns, s.changes_mean, s.changes_total_mean)
+        })
+    });
+    let mut sweeps: Vec<NamedSweep> = Vec::new();
+    let mut rows = rows.into_iter();
+    for strategy in sweep_strategies {
+        let mut table: Vec<SweepRow> = Vec::new();
+        for _ in sweep_grid(settings.sweep_max) {
+            table.push(rows.next().expect("one row per job")?);
+        }
         let _ = writeln!(
             md,
-            "n_s sweep, {} (the paper's Figure 2):\n",
-            strategy_name(strategy.key(), None)
+            "n_s sweep, {} (the paper's Fig. 6; constant scenario, seed {}):\n",
+            strategy_name(strategy.key(), None),
+            settings.seed
         );
-        md.push_str(&sweep_table(&rows));
+        md.push_str(&sweep_table(&table));
         md.push('\n');
-        sweeps.push((strategy.key().to_string(), rows));
+        sweeps.push((strategy.key().to_string(), table));
     }
-    let _ = writeln!(md, "The predicted-state variant (our proposal) aims each intermediate homotopy at the model's prediction of the cycle-end queues; compare the two sweeps: it helps most where few samples are taken.");
+    let _ = writeln!(md, "The predicted-state variant (our proposal) aims each intermediate homotopy at the model's prediction of the cycle-end queues; compare the two sweeps: it helps most where few samples are taken.\n");
+    lap("n_s sweep", &mut stages);
+
+    // 5. The change budget (change counts only: parallel).
+    progress("change budget");
+    // The study's own budget comes from the timed runs; the others run here.
+    let others: Vec<Option<usize>> = [Some(1), Some(settings.budget.max(2)), None]
+        .into_iter()
+        .filter(|&b| b != Some(settings.budget))
+        .collect();
+    let mut budgets = budget_effect(
+        toy,
+        &[ScenarioKind::Constant],
+        settings.cycles,
+        settings.seed,
+        settings.seeds,
+        settings.samples,
+        &others,
+        settings.threads,
+        &tol,
+    )?;
+    budgets.push(BudgetRow {
+        budget: Some(settings.budget),
+        scenario: ScenarioKind::Constant.to_string(),
+        last: scenarios[0].interval(|f| f.ours.changes_mean),
+        total: scenarios[0].interval(|f| f.ours.changes_total_mean),
+    });
+    budgets.sort_by_key(|r| r.budget.unwrap_or(usize::MAX));
+    let _ = writeln!(md, "## 5. The change budget\n\nThe real-time variant ({} intervals, constant scenario) with a few or unlimited active-set changes per intermediate interval (the last interval always runs to its target), over the {n_seeds} seeds:\n", settings.samples);
+    md.push_str(&budget_table(&budgets));
+    md.push('\n');
+    lap("change budget", &mut stages);
+
+    // 6. The paper's claims, measured.
+    progress("claims");
+    let inputs = ClaimInputs {
+        toy,
+        net_2d,
+        scenarios: &scenarios,
+        sweeps: &sweeps,
+        n_a,
+        rule_samples,
+        cycles: settings.cycles,
+        seed: settings.seed,
+    };
+    md.push_str(&claims_section(&inputs, &tol)?);
+    lap("claims", &mut stages);
     Ok(PaperOutput {
         markdown: md,
-        studies,
+        scenarios,
         sweeps,
+        budgets,
+        rule_samples,
+        stages,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sweep_grid_is_dense_then_coarse() {
+        assert_eq!(sweep_grid(3), vec![1, 2, 3]);
+        let grid = sweep_grid(60);
+        assert_eq!(grid.len(), 20 + 8);
+        assert!(grid.contains(&PAPER_NS) && grid.ends_with(&[55, 60]));
+        assert_eq!(sweep_grid(22).last(), Some(&22));
+    }
 }

@@ -1,7 +1,7 @@
 //! Tables of the traffic study (the paper's Section 4.3): active-set changes
 //! per cycle, CPU time per cycle (its Table 2), the histogram of
 //! rho = time(real-time, last interval) / time(oass) in its four bins (its Table 3), the n_s sweep
-//! (its Figure 2), and traffic performance, as markdown; and the JSON object
+//! (its Fig. 6), and traffic performance, as markdown; and the JSON object
 //! of `empc traffic --json`.
 
 use std::collections::BTreeMap;

@@ -117,6 +117,10 @@ pub struct MpcController {
     solver: OnlineSolver,
     settings: IntervalSettings,
     net: Option<Network>,
+    /// Timings of each cycle-end homotopy (oass, and the last interval of
+    /// the real-time variants): the minimum over this many runs from the
+    /// same solver state (>= 1; the cold starts of `mpc` are timed once).
+    timing_repeats: usize,
 }
 
 impl MpcController {
@@ -165,7 +169,34 @@ impl MpcController {
             solver: OnlineSolver::with_options(qp, tol, options),
             settings,
             net: net.cloned(),
+            timing_repeats: 1,
         })
+    }
+
+    /// Times every cycle-end homotopy `repeats` times (from clones of the
+    /// same solver state; the clones are made outside the timed region) and
+    /// records the minimum, so that the ratio rho of the paper's Table 3 is
+    /// not a ratio of single timings of a few microseconds. 0 counts as 1.
+    pub fn with_timing_repeats(mut self, repeats: usize) -> Self {
+        self.timing_repeats = repeats.max(1);
+        self
+    }
+
+    /// The fastest of `timing_repeats - 1` extra runs of the cycle-end
+    /// homotopy to `theta`, each from a clone of the current solver state
+    /// (infinity when there are none).
+    fn repeated_cycle_end_ms(&self, theta: &DVector<f64>) -> f64 {
+        let mut best = f64::INFINITY;
+        for _ in 1..self.timing_repeats {
+            let mut copy = self.solver.clone();
+            let ms = if copy.is_initialized() {
+                timed(|| copy.advance(theta, Budget::unlimited())).1
+            } else {
+                timed(|| copy.cold_start(theta)).1
+            };
+            best = best.min(ms);
+        }
+        best
     }
 
     fn first_input(&self, z: &DVector<f64>) -> DVector<f64> {
@@ -297,7 +328,9 @@ impl Controller for MpcController {
                 ))
             }
             _ => {
+                let best_repeat = self.repeated_cycle_end_ms(queues);
                 let (result, ms) = timed(|| self.homotopy_to(cycle, queues, Budget::unlimited()));
+                let ms = ms.min(best_repeat);
                 let (changes, reached) = result?;
                 if !reached {
                     return Err(TrafficError::Solver {

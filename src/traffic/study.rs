@@ -1,5 +1,5 @@
 //! One traffic study: every strategy on one scenario, the n_s sweep of the
-//! paper's Figure 2, and the paper's rule for n_s, `T_s = T_c / (n_a + 1)`
+//! paper's Fig. 6, and the paper's rule for n_s, `T_s = T_c / (n_a + 1)`
 //! with n_a the mean active-set changes per cycle of a closed-loop `oass` run.
 
 use std::collections::BTreeMap;
@@ -27,7 +27,22 @@ pub fn run_strategy(
     settings: IntervalSettings,
     tol: &Tolerances,
 ) -> Result<RunRecord, TrafficError> {
-    let mut controller = MpcController::new(strategy, qp, net.n_inputs, *tol, settings, Some(net))?;
+    run_strategy_repeated(net, qp, scenario, strategy, settings, 1, tol)
+}
+
+/// [`run_strategy`] with every cycle-end homotopy timed `repeats` times
+/// (the minimum is recorded; see [`MpcController::with_timing_repeats`]).
+pub fn run_strategy_repeated(
+    net: &Network,
+    qp: &Mpqp,
+    scenario: &Scenario,
+    strategy: Strategy,
+    settings: IntervalSettings,
+    repeats: usize,
+    tol: &Tolerances,
+) -> Result<RunRecord, TrafficError> {
+    let mut controller = MpcController::new(strategy, qp, net.n_inputs, *tol, settings, Some(net))?
+        .with_timing_repeats(repeats);
     run(net, scenario, &mut controller)
 }
 
@@ -40,13 +55,26 @@ pub fn run_all(
     tol: &Tolerances,
     progress: &mut dyn FnMut(Strategy),
 ) -> Result<StudyJson, TrafficError> {
+    run_all_repeated(net, scenario, strategies, settings, 1, tol, progress)
+}
+
+/// [`run_all`] with repeated cycle-end timings ([`run_strategy_repeated`]).
+pub fn run_all_repeated(
+    net: &Network,
+    scenario: &Scenario,
+    strategies: &[Strategy],
+    settings: IntervalSettings,
+    repeats: usize,
+    tol: &Tolerances,
+    progress: &mut dyn FnMut(Strategy),
+) -> Result<StudyJson, TrafficError> {
     let qp = traffic_qp(net, tol)?;
     let mut out = BTreeMap::new();
     for &s in strategies {
         progress(s);
         out.insert(
             s.key().to_string(),
-            run_strategy(net, &qp, scenario, s, settings, tol)?,
+            run_strategy_repeated(net, &qp, scenario, s, settings, repeats, tol)?,
         );
     }
     Ok(StudyJson {

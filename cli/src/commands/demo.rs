@@ -51,8 +51,8 @@ const MAX_CYCLES: usize = 1_000;
 /// regions, and active-set changes per cycle of its four-cycle run.
 const PAPER_REGIONS: usize = 44;
 const PAPER_MPC_CHANGES: [usize; 4] = [62, 64, 61, 65];
-const PAPER_OASS_CHANGES: [usize; 4] = [7, 3, 4, 1];
-const PAPER_LAST_INTERVAL_CHANGES: [usize; 4] = [1, 1, 1, 0];
+pub(crate) const PAPER_OASS_CHANGES: [usize; 4] = [7, 3, 4, 1];
+pub(crate) const PAPER_LAST_INTERVAL_CHANGES: [usize; 4] = [1, 1, 1, 0];
 
 #[derive(Args)]
 pub struct DemoArgs {
@@ -79,11 +79,11 @@ const START_QUEUES: [f64; 2] = [20.0, 15.0];
 const DEMAND_FACTORS: [f64; 4] = [1.3, 0.7, 1.2, 0.9];
 
 /// One cycle of the closed loop as the three controllers saw it.
-struct CycleRecord {
+pub(crate) struct CycleRecord {
     theta: DVector<f64>,
     cold_changes: usize,
-    warm_changes: usize,
-    realtime_changes: Vec<usize>,
+    pub(crate) warm_changes: usize,
+    pub(crate) realtime_changes: Vec<usize>,
     traces: Vec<Trace>,
 }
 
@@ -93,10 +93,112 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         .with_context(|| format!("creating {}", args.output.display()))
         .map_err(failed)?;
     let progress = Progress::new("demo", None);
-    progress.message("partition");
 
+    // 1-2. The problem, its partition and the closed loop.
+    let example = build_example(args.horizon, args.ns, args.cycles, &tol, &mut |stage| {
+        progress.message(stage)
+    })?;
+    let (file, qp, partition, records) = (
+        &example.file,
+        &example.qp,
+        &example.partition,
+        &example.records,
+    );
+    let problem_path = args.output.join("problem.json");
+    atomic::write_via_path(&problem_path, |tmp| file.write(tmp))?;
+    let partition_path = args.output.join("partition.json");
+    atomic::write_via_path(&partition_path, |tmp| partition.write(tmp))?;
+
+    // 3. Verification of every step against Clarabel.
+    progress.message("verification");
+    let mut report = Report::new();
+    let mut reference = ReferenceSolver::new(qp, &tol).map_err(failed)?;
+    for (c, record) in records.iter().enumerate() {
+        for (k, trace) in record.traces.iter().enumerate() {
+            let label = if k == 0 {
+                format!("cycle {} oass", c + 1)
+            } else {
+                format!("cycle {} interval {k}", c + 1)
+            };
+            check_trace(qp, trace, &tol, &mut reference, &label, &mut report).map_err(failed)?;
+        }
+    }
+    let traces_dir = args.output.join("traces");
+    for (c, record) in records.iter().enumerate() {
+        for (k, trace) in record.traces.iter().enumerate() {
+            let name = if k == 0 {
+                format!("cycle{}-oass.json", c + 1)
+            } else {
+                format!("cycle{}-interval{k}.json", c + 1)
+            };
+            atomic::write_via_path(&traces_dir.join(name), |tmp| trace.write(tmp))?;
+        }
+    }
+
+    // 4. The pictures: the partition with the OASS path of every cycle, and
+    //    with the real-time variant's sub-paths.
+    progress.message("pictures");
+    let mut written = Vec::new();
+    for (name, realtime_paths) in [("partition-oass", false), ("partition-realtime", true)] {
+        let scene = demo_scene(partition, records, realtime_paths).map_err(failed)?;
+        let svg_path = args.output.join(format!("{name}.svg"));
+        let png_path = args.output.join(format!("{name}.png"));
+        let svg = render_svg(&scene, &PlotOptions::default()).map_err(failed)?;
+        atomic::write_bytes(&svg_path, svg)?;
+        atomic::write_via_path(&png_path, |tmp| {
+            render_png(&scene, &PlotOptions::default(), tmp, 1200, 900)
+                .map_err(|e| anyhow::anyhow!(crate::errors::one_line(&e.to_string())))
+        })?;
+        written.push(svg_path);
+        written.push(png_path);
+    }
+
+    // 5. The summary.
+    progress.finish();
+    let summary = summary_markdown(&args, partition, records, &report);
+    let summary_path = args.output.join("SUMMARY.md");
+    atomic::write_bytes(&summary_path, &summary)?;
+    println!("{summary}");
+    println!("wrote {}", problem_path.display());
+    println!("wrote {}", partition_path.display());
+    for path in &written {
+        println!("wrote {}", path.display());
+    }
+    println!(
+        "wrote {}/ (one empc-trace-v1 file per homotopy)",
+        traces_dir.display()
+    );
+    println!("wrote {}", summary_path.display());
+    Ok(if report.ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(crate::output::EXIT_CHECK_FAILED)
+    })
+}
+
+/// The demo's example: the problem file, its QP, its partition and the
+/// closed loop's cycles (shared with `empc paper`'s Figs. 3 and 4).
+pub(crate) struct Example {
+    pub file: MpqpFile,
+    pub qp: empc::Mpqp,
+    pub partition: Partition,
+    pub records: Vec<CycleRecord>,
+}
+
+/// Steps 1 and 2 of the demo: the paper's 2D example (soft state
+/// constraints, `horizon`), its partition, and `cycles` cycles of the closed
+/// loop with the three controllers, the real-time one at `ns` intervals.
+pub(crate) fn build_example(
+    horizon: usize,
+    ns: usize,
+    cycles: usize,
+    tol: &Tolerances,
+    stage: &mut dyn FnMut(&'static str),
+) -> Result<Example, CliError> {
+    let tol = *tol;
+    stage("partition");
     // 1. The problem and its partition.
-    let spec = traffic2d(args.horizon, Traffic2dVariant::Base, true);
+    let spec = traffic2d(horizon, Traffic2dVariant::Base, true);
     let qp = condense(&spec).map_err(failed)?;
     let mut file = MpqpFile::new(
         spec.name.clone(),
@@ -110,16 +212,12 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         "names": spec.names,
         "row_labels": spec.row_labels(),
     }));
-    let problem_path = args.output.join("problem.json");
-    atomic::write_via_path(&problem_path, |tmp| file.write(tmp))?;
     let options = ExploreOptions {
         tolerances: tol,
         ..ExploreOptions::default()
     };
     let partition = explore_file(&file, &options, &mut |_| {}).map_err(failed)?;
-    let partition_path = args.output.join("partition.json");
-    atomic::write_via_path(&partition_path, |tmp| partition.write(tmp))?;
-    progress.message("closed loop");
+    stage("closed loop");
 
     // 2. The closed loop with the three controllers.
     let mut records = Vec::new();
@@ -128,11 +226,11 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     let mut theta = DVector::from_row_slice(&START_QUEUES);
     warm.cold_start(&theta).map_err(failed)?;
     realtime.cold_start(&theta).map_err(failed)?;
-    for cycle in 0..args.cycles {
+    for cycle in 0..cycles {
         let u = warm.solution().z.rows(0, 2).into_owned();
         let demand = TRAFFIC2D_ARRIVALS * DEMAND_FACTORS[cycle % DEMAND_FACTORS.len()];
-        let measured: Vec<DVector<f64>> = (1..=args.ns)
-            .map(|k| queues_within_cycle(&theta, &u, demand, k as f64 / args.ns as f64))
+        let measured: Vec<DVector<f64>> = (1..=ns)
+            .map(|k| queues_within_cycle(&theta, &u, demand, k as f64 / ns as f64))
             .collect();
         let next = measured.last().expect("ns >= 1").clone();
 
@@ -160,78 +258,18 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         });
         theta = next;
     }
-
-    // 3. Verification of every step against Clarabel.
-    progress.message("verification");
-    let mut report = Report::new();
-    let mut reference = ReferenceSolver::new(&qp, &tol).map_err(failed)?;
-    for (c, record) in records.iter().enumerate() {
-        for (k, trace) in record.traces.iter().enumerate() {
-            let label = if k == 0 {
-                format!("cycle {} oass", c + 1)
-            } else {
-                format!("cycle {} interval {k}", c + 1)
-            };
-            check_trace(&qp, trace, &tol, &mut reference, &label, &mut report).map_err(failed)?;
-        }
-    }
-    let traces_dir = args.output.join("traces");
-    for (c, record) in records.iter().enumerate() {
-        for (k, trace) in record.traces.iter().enumerate() {
-            let name = if k == 0 {
-                format!("cycle{}-oass.json", c + 1)
-            } else {
-                format!("cycle{}-interval{k}.json", c + 1)
-            };
-            atomic::write_via_path(&traces_dir.join(name), |tmp| trace.write(tmp))?;
-        }
-    }
-
-    // 4. The pictures: the partition with the OASS path of every cycle, and
-    //    with the real-time variant's sub-paths.
-    progress.message("pictures");
-    let mut written = Vec::new();
-    for (name, realtime_paths) in [("partition-oass", false), ("partition-realtime", true)] {
-        let scene = demo_scene(&partition, &records, realtime_paths).map_err(failed)?;
-        let svg_path = args.output.join(format!("{name}.svg"));
-        let png_path = args.output.join(format!("{name}.png"));
-        let svg = render_svg(&scene, &PlotOptions::default()).map_err(failed)?;
-        atomic::write_bytes(&svg_path, svg)?;
-        atomic::write_via_path(&png_path, |tmp| {
-            render_png(&scene, &PlotOptions::default(), tmp, 1200, 900)
-                .map_err(|e| anyhow::anyhow!(crate::errors::one_line(&e.to_string())))
-        })?;
-        written.push(svg_path);
-        written.push(png_path);
-    }
-
-    // 5. The summary.
-    progress.finish();
-    let summary = summary_markdown(&args, &partition, &records, &report);
-    let summary_path = args.output.join("SUMMARY.md");
-    atomic::write_bytes(&summary_path, &summary)?;
-    println!("{summary}");
-    println!("wrote {}", problem_path.display());
-    println!("wrote {}", partition_path.display());
-    for path in &written {
-        println!("wrote {}", path.display());
-    }
-    println!(
-        "wrote {}/ (one empc-trace-v1 file per homotopy)",
-        traces_dir.display()
-    );
-    println!("wrote {}", summary_path.display());
-    Ok(if report.ok() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(crate::output::EXIT_CHECK_FAILED)
+    Ok(Example {
+        file,
+        qp,
+        partition,
+        records,
     })
 }
 
 /// The partition with, per cycle, either the OASS path (one straight
 /// homotopy from cycle end to cycle end) or the real-time variant's
 /// sub-paths (one homotopy per sample interval).
-fn demo_scene(
+pub(crate) fn demo_scene(
     partition: &Partition,
     records: &[CycleRecord],
     realtime_paths: bool,

@@ -1,7 +1,7 @@
 //! `empc traffic`: the traffic study of Zou, Lu and Li, Section 4, on a
 //! network file (the toy network by default): the strategies in closed loop
 //! with the queue-level plant, tables (markdown) and JSON; optionally the
-//! n_s sweep of the paper's Figure 2.
+//! n_s sweep of the paper's Fig. 6.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -59,7 +59,7 @@ pub struct TrafficArgs {
     /// Hard state constraints (infeasible cycles are then reported as errors).
     #[arg(long)]
     pub hard: bool,
-    /// Also sweep n_s = 1..=MAX for the real-time variant (the paper's Figure 2 uses 60;
+    /// Also sweep n_s = 1..=MAX for the real-time variant (the paper's Fig. 6 uses 60;
     /// 1 to 1000).
     #[arg(long, value_parser = bounded::<1, MAX_NS>)]
     pub sweep: Option<usize>,
@@ -219,7 +219,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             .map_err(traffic_err)?;
             bar.finish();
             md.push_str(&format!(
-                "\nn_s sweep ({}; the paper's Figure 2):\n\n",
+                "\nn_s sweep ({}; the paper's Fig. 6):\n\n",
                 empc::traffic::strategies::strategy_name(strategy.key(), None)
             ));
             md.push_str(&sweep_table(&rows));
@@ -294,7 +294,7 @@ fn baseline_section(
 
 /// Writes the study's figures as SVG into `dir` (through the plots module of
 /// empc-regions): changes and CPU time per cycle per strategy (the paper's
-/// Figures 4-5) and, when given, the n_s sweep (its Figure 2). Returns the
+/// Figs. 7-8) and, when given, the n_s sweep (its Fig. 6). Returns the
 /// file names.
 pub fn write_figures(
     dir: &std::path::Path,
