@@ -331,19 +331,24 @@ mod tests {
     fn the_toy_network_is_drawn_from_its_file() {
         let net = Network::toy();
         let svg = network_svg(&net, "toy network", 1200, 800).unwrap();
-        for link in &net.spec.links {
-            assert!(
-                svg.contains(&format!(">{}<", link.name)),
-                "link {}",
-                link.name
-            );
-        }
-        for j in &net.spec.junctions {
-            assert!(
-                svg.contains(&format!(">{}<", j.name)),
-                "junction {}",
-                j.name
-            );
+        // The contents of the <text> elements.
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                t.split_once('>')
+                    .and_then(|(_, rest)| rest.split_once("</text>"))
+            })
+            .map(|(content, _)| content.trim())
+            .collect();
+        for name in net
+            .spec
+            .links
+            .iter()
+            .map(|l| &l.name)
+            .chain(net.spec.junctions.iter().map(|j| &j.name))
+        {
+            assert!(texts.contains(&name.as_str()), "{name}: {texts:?}");
         }
         // Link 10 leaves F eastward and arrives at D northbound: one bend.
         assert_eq!(
