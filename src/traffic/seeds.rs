@@ -164,8 +164,13 @@ pub fn table2_seeds(scenarios: &[ScenarioSeeds], paper: &[[(f64, f64); 3]; 2]) -
                     strategy_name("ours", Some(sc.seeds[0].ours.samples_per_cycle))
                 ),
             };
-            let max = sc.interval(|f| pick(f, k).cpu_ms_max);
-            let avg = sc.interval(|f| pick(f, k).cpu_ms_mean);
+            // Times are positive; a skewed figure's t-interval can reach below 0.
+            let max = sc
+                .interval(|f| pick(f, k).cpu_ms_max)
+                .clamped(0.0, f64::INFINITY);
+            let avg = sc
+                .interval(|f| pick(f, k).cpu_ms_mean)
+                .clamped(0.0, f64::INFINITY);
             let p = paper.get(i).map(|p| p[k]);
             let _ = writeln!(
                 out,
