@@ -38,7 +38,8 @@ fn unit((a, b): &(Vec<f64>, f64)) -> (Vec<f64>, f64) {
 }
 
 fn wrong_side_links(problem: &Path, name: &str) -> Vec<String> {
-    let out = scratch_dir("neighbour-sides").join(format!("{name}.partition.json"));
+    // One directory per problem: scratch_dir empties it, and the tests run in parallel.
+    let out = scratch_dir(&format!("neighbour-sides-{name}")).join("partition.json");
     let run = empc!(&[
         "regions",
         problem.to_str().unwrap(),
