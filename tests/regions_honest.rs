@@ -147,6 +147,57 @@ fn scaled_copies_of_every_shared_problem_give_the_same_regions() {
     }
 }
 
+/// A shifted, anisotropic box: theta' = c + d .* theta with c = (1000, 0)
+/// and d = (0.5, 1e-3) takes the clip problem's box [-1, 1]^2 to
+/// [999.5, 1000.5] x [-1e-3, 1e-3], so the explorer shifts the first
+/// coordinate and scales the two differently (a Chebyshev LP per region on
+/// the way back). Same regions, and the same z at corresponding points.
+#[test]
+fn a_shifted_anisotropic_parameter_box_gives_the_same_regions() {
+    let file = clip();
+    let (c, d) = ([1000.0, 0.0], [0.5, 1e-3]);
+    let mut data: MpqpData = file.problem.data().clone();
+    // theta = D^-1 (theta' - c): F' = F D^-1, f' = f - F' c, and so on.
+    for j in 0..2 {
+        data.f_theta.column_mut(j).scale_mut(1.0 / d[j]);
+        data.s_theta.column_mut(j).scale_mut(1.0 / d[j]);
+        data.theta_a.column_mut(j).scale_mut(1.0 / d[j]);
+    }
+    let shift = DVector::from_row_slice(&c);
+    data.f -= &data.f_theta * &shift;
+    data.w -= &data.s_theta * &shift;
+    data.theta_b += &data.theta_a * &shift;
+    let copy = MpqpFile::new(
+        "clip-shifted",
+        "",
+        empc::Mpqp::new(data, &Tolerances::default()).unwrap(),
+    );
+    let tol = Tolerances::default();
+    let map = empc_regions::precondition::ParameterMap::of_parameter_set(&copy.problem, &tol)
+        .expect("a shifted, anisotropic box is mapped");
+    assert!(
+        map.center[0] != 0.0 && map.scale[0] != map.scale[1],
+        "{map:?}"
+    );
+    let original = explore(&file).unwrap();
+    let scaled = explore(&copy).unwrap();
+    assert_eq!(original.regions.len(), scaled.regions.len());
+    for a in &original.regions {
+        let theta = DVector::from_fn(2, |j, _| c[j] + d[j] * a.chebyshev_center[j]);
+        let id = scaled
+            .locate_linear(&theta, &tol)
+            .unwrap_or_else(|| panic!("region {}'s center in no region of the copy", a.id));
+        let b = &scaled.regions[id];
+        let gap = (a.law.primal(&a.chebyshev_center) - b.law.primal(&theta)).amax();
+        assert!(gap <= 1e-9, "region {}: z differs by {gap:e}", a.id);
+        // The copy's ball lies in its region, in the copy's coordinates.
+        assert!(
+            b.polytope.interior_distance(&b.chebyshev_center) >= b.chebyshev_radius * (1.0 - 1e-6)
+        );
+        assert!(b.chebyshev_radius > 0.0);
+    }
+}
+
 #[test]
 fn every_other_row_times_1e6_is_no_dependent_row_failure() {
     // Before: "QP solve failed ... (degenerate cycling or dependent equality
