@@ -41,9 +41,9 @@ pub struct Tolerances {
     pub blocking: f64,
     /// Absolute in parameter space: a polytope whose Chebyshev radius is below
     /// this is not full-dimensional. The region explorer measures it after
-    /// mapping the parameter set's box to a half-width of about 128 per
-    /// coordinate (`empc_regions::precondition`), the verifier in the user's
-    /// parameters. Default 1e-9 (ppopt-gen-x6, whose box keeps its scale,
+    /// scaling each coordinate of a parameter box narrower than about 128
+    /// up to that half-width (`empc_regions::precondition`), the verifier in
+    /// the user's parameters. Default 1e-9 (ppopt-gen-x6, whose box keeps its scale,
     /// has a true region of radius 2.8e-8; 1e-7 would drop it).
     pub min_radius: f64,
     /// Scaled by the row norm: feasibility tolerance of the LPs on polytopes. Default 1e-9.

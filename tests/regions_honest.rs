@@ -271,8 +271,8 @@ fn an_incomplete_exploration_names_its_facets_and_round_trips() {
     // so those facets stay unresolved, and the partition says so.
     let file = clip();
     let mut options = ExploreOptions::default();
-    // min_radius is measured in the explorer's scaled parameters (the
-    // parameter box mapped to half-width ~128): 0.006 in the user's units.
+    // min_radius is measured in the explorer's scaled parameters (this
+    // box, half-width 1, is scaled up to ~128): 0.006 in the user's units.
     let scale = ParameterMap::of_parameter_set(&file.problem, &options.tolerances)
         .map_or(1.0, |map| map.scale[0]);
     options.tolerances.min_radius = 0.006 / scale;

@@ -63,8 +63,9 @@ pub struct ParameterMap {
 
 impl ParameterMap {
     /// The map to the box of `theta_A theta <= theta_b` (2p LPs), `None`
-    /// when the box already has about [`BOX_HALF_WIDTH`] around the origin
-    /// (or the set is unbounded in every coordinate).
+    /// when it is the identity: every coordinate's half-width is about
+    /// [`BOX_HALF_WIDTH`] or more (or unbounded) and the box lies near the
+    /// origin.
     pub fn of_parameter_set(qp: &Mpqp, tol: &Tolerances) -> Option<Self> {
         let (a, b) = (qp.theta_a(), qp.theta_b());
         let p = qp.p();

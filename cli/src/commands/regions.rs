@@ -44,8 +44,9 @@ pub struct RegionsArgs {
     #[arg(long)]
     pub soft: bool,
     /// Smallest Chebyshev radius of a full-dimensional region (overrides the
-    /// tolerance `min_radius`), in the explorer's scaled parameters: the
-    /// parameter box mapped to a half-width of about 128 per coordinate.
+    /// tolerance `min_radius`), in the explorer's scaled parameters: each
+    /// coordinate of a parameter box narrower than about 128 is scaled up
+    /// to that half-width.
     #[arg(long, value_parser = positive_finite)]
     pub min_radius: Option<f64>,
     /// Where to write the partition (empc-partition-v1 JSON).
