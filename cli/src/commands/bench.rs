@@ -4,11 +4,15 @@
 //! Prints per problem: regions (and the file's consensus count), median wall
 //! seconds over `--repeat` runs, regions per second, the speed-up over the
 //! reference, and the cost of one point location by the adjacency walk and
-//! by the linear scan.
+//! by the linear scan. With `--ppopt PYTHON` it also runs PPOPT itself on
+//! each file in the same run (ppopt_run.py, the call that made the files'
+//! references), so that the speed-up is measured on one machine: the
+//! recorded references come from another, faster one.
 
-use std::path::PathBuf;
-use std::process::ExitCode;
-use std::time::Instant;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::{Duration, Instant};
 
 use clap::{Args, Subcommand};
 use empc::Tolerances;
@@ -53,6 +57,32 @@ pub struct BenchRegionsArgs {
     /// Print the rows as JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
+    /// A Python interpreter with PPOPT, numpy and gurobipy (as in the
+    /// anchors' README): runs PPOPT once per file in this same run, with
+    /// the file's fastest algorithm (`truth.ppopt_fastest`) unless
+    /// `--ppopt-algorithm` names one.
+    #[arg(long, value_name = "PYTHON")]
+    pub ppopt: Option<PathBuf>,
+    /// PPOPT's algorithm for every file (e.g. graph, combinatorial_graph,
+    /// geometric).
+    #[arg(long, requires = "ppopt")]
+    pub ppopt_algorithm: Option<String>,
+    /// Seconds after which a PPOPT run is stopped and reported as a timeout.
+    #[arg(long, default_value_t = 300, requires = "ppopt", value_parser = bounded::<1, 86400>)]
+    pub ppopt_timeout: usize,
+}
+
+/// PPOPT's run on one file in the same benchmark.
+#[derive(Serialize)]
+struct PpoptRun {
+    algorithm: String,
+    /// Regions PPOPT returned (it may return a region more than once).
+    regions: Option<u64>,
+    seconds: Option<f64>,
+    /// Our median's speed-up over this run.
+    speedup: Option<f64>,
+    /// "ok", "timeout" or the failure's last line.
+    status: String,
 }
 
 #[derive(Serialize)]
@@ -73,6 +103,8 @@ struct Row {
     /// the partition, the exploration's state), where the OS reports it.
     peak_rss_kb: Option<u64>,
     kb_per_region: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ppopt_here: Option<PpoptRun>,
 }
 
 /// Resets the kernel's peak-resident-set mark of this process (Linux:
@@ -143,6 +175,19 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             .and_then(|t| t.get("ppopt_fastest_seconds"))
             .and_then(|v| v.as_f64());
         let (walk, linear) = locate_cost(&partition);
+        let ppopt_here = args.ppopt.as_deref().map(|python| {
+            let algorithm = args.ppopt_algorithm.clone().unwrap_or_else(|| {
+                truth
+                    .and_then(|t| t.get("ppopt_fastest"))
+                    .and_then(|v| v.as_str())
+                    .unwrap_or("combinatorial_graph")
+                    .to_string()
+            });
+            progress.message(format!("{}: PPOPT {algorithm}", path.display()));
+            let mut run = run_ppopt(python, path, &algorithm, args.ppopt_timeout);
+            run.speedup = run.seconds.map(|s| s / median);
+            run
+        });
         rows.push(Row {
             problem: file.name.clone(),
             regions: partition.regions.len(),
@@ -160,6 +205,7 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             locate_linear_us: linear,
             peak_rss_kb,
             kb_per_region: peak_rss_kb.map(|kb| kb as f64 / partition.regions.len().max(1) as f64),
+            ppopt_here,
         });
         progress.inc(1);
     }
@@ -190,7 +236,119 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             r.kb_per_region.map_or("-".into(), |kb| format!("{kb:.2}"))
         );
     }
+    if args.ppopt.is_some() {
+        println!();
+        println!("PPOPT in this run (one run per file):");
+        println!();
+        println!(
+            "| problem | algorithm | PPOPT regions | PPOPT s | our median s | speed-up | status |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+        for r in &rows {
+            let Some(run) = &r.ppopt_here else { continue };
+            println!(
+                "| {} | {} | {} | {} | {:.5} | {} | {} |",
+                r.problem,
+                run.algorithm,
+                run.regions.map_or("-".into(), |n| n.to_string()),
+                run.seconds.map_or("-".into(), |s| format!("{s:.4}")),
+                r.seconds,
+                run.speedup.map_or("-".into(), |s| format!("{s:.0}x")),
+                run.status
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The PPOPT runner, passed to the interpreter with `-c`.
+const PPOPT_RUNNER: &str = include_str!("ppopt_run.py");
+
+/// Runs PPOPT on one file, stopping it after `timeout` seconds. A failure
+/// is a row's status, not the benchmark's: the anchor is optional.
+fn run_ppopt(python: &Path, file: &Path, algorithm: &str, timeout: usize) -> PpoptRun {
+    let mut run = PpoptRun {
+        algorithm: algorithm.to_string(),
+        regions: None,
+        seconds: None,
+        speedup: None,
+        status: String::new(),
+    };
+    let child = Command::new(python)
+        .arg("-c")
+        .arg(PPOPT_RUNNER)
+        .arg(file)
+        .arg(algorithm)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => {
+            run.status = format!("cannot start {}: {e}", python.display());
+            return run;
+        }
+    };
+    // Drained by threads, so that a chatty run cannot fill a pipe and stall.
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut text = Vec::new();
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_end(&mut text);
+            }
+            text
+        })
+    };
+    let out = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let err = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let deadline = Instant::now() + Duration::from_secs(timeout as u64);
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) if Instant::now() >= deadline => {
+                let _ = child.kill();
+                let _ = child.wait();
+                run.status = format!("timeout ({timeout} s)");
+                return run;
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => {
+                run.status = format!("wait failed: {e}");
+                return run;
+            }
+        }
+    };
+    let output = std::process::Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    };
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let parsed = stdout
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok());
+    match parsed {
+        Some(v) if output.status.success() => {
+            run.regions = v.get("regions").and_then(|x| x.as_u64());
+            run.seconds = v.get("seconds").and_then(|x| x.as_f64());
+            run.status = "ok".into();
+        }
+        _ => {
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            let last = stderr.lines().rev().find(|l| !l.trim().is_empty());
+            run.status = format!(
+                "failed ({}): {}",
+                output.status,
+                last.unwrap_or("no message")
+                    .chars()
+                    .take(160)
+                    .collect::<String>()
+            );
+        }
+    }
+    run
 }
 
 /// Microseconds per query of `locate` and `locate_linear`, over queries at
