@@ -87,9 +87,6 @@ const EXACT_ALL_PAIRS: usize = 4096;
 /// in practice (depth stays near log2 of the region count).
 const MAX_DEPTH: usize = 128;
 
-/// Marks a leaf in the flat node array.
-const LEAF: u32 = u32::MAX;
-
 /// One node of the tree.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -139,11 +136,20 @@ pub struct SearchTree {
     hyperplanes: Vec<Hyperplane>,
     nodes: Vec<Node>,
     stats: TreeStats,
-    /// Per node: (hyperplane or LEAF, le or leaf start, gt or leaf end).
-    flat_nodes: Vec<[u32; 3]>,
-    /// Hyperplanes, `dim + 1` numbers each (a, then b).
-    flat_planes: Vec<f64>,
-    leaf_regions: Vec<u32>,
+    /// The descent, one record of `dim + 2` numbers per node in preorder
+    /// (so the `le` child of a node is the next record): a split holds its
+    /// hyperplane (a, then b) and, as bits, the offset of its `gt` child's
+    /// record; a leaf holds [`LEAF_BIT`] | its index in `leaves`. One record
+    /// is all a level reads.
+    descent: Vec<f64>,
+    /// Per leaf: its candidates' range in `candidates`.
+    leaves: Vec<(u32, u32)>,
+    /// Per leaf candidate: the region, and the range in `checks` of the
+    /// region rows that its leaf's path does not already imply.
+    candidates: Vec<(u32, u32, u32)>,
+    /// Indices of region rows (into `region_rows`), candidate after
+    /// candidate.
+    checks: Vec<u32>,
     /// Region rows, `dim + 1` numbers each (a, then b), region after region.
     region_rows: Vec<f64>,
     /// Per region row: `Tolerances::row_scale` of the row.
@@ -153,6 +159,9 @@ pub struct SearchTree {
     /// Start row of each region; one more entry than regions.
     region_start: Vec<u32>,
 }
+
+/// Marks a leaf record's link in the descent.
+const LEAF_BIT: u64 = 1 << 63;
 
 /// Which side of a hyperplane a region (within a node's cell) lies on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -184,6 +193,24 @@ fn dot(a: &[f64], x: &[f64]) -> f64 {
     a.iter().zip(x).map(|(u, v)| u * v).sum()
 }
 
+/// `dot` with two accumulators: a shorter dependency chain in the descent,
+/// where each level waits for the last. It rounds a few ulps differently
+/// from a sequential sum (the C export's), far below the round-off
+/// thickness ([`POOL_ULPS`]) the construction allows on either side of a
+/// hyperplane.
+fn dot_pairwise(a: &[f64], x: &[f64]) -> f64 {
+    let (mut even, mut odd) = (0.0, 0.0);
+    let mut pairs = a.chunks_exact(2).zip(x.chunks_exact(2));
+    for (u, v) in pairs.by_ref() {
+        even += u[0] * v[0];
+        odd += u[1] * v[1];
+    }
+    if a.len() % 2 == 1 {
+        even += a[a.len() - 1] * x[a.len() - 1];
+    }
+    even + odd
+}
+
 impl SearchTree {
     /// Builds the tree of the given regions (their polytopes and ids as in
     /// the partition: `regions[i].id == i`).
@@ -208,23 +235,6 @@ impl SearchTree {
             || hyperplanes.first().map_or(0, |h| h.a.len()),
             |r| r.polytope.dim(),
         );
-        let mut flat_nodes = Vec::with_capacity(nodes.len());
-        let mut leaf_regions = Vec::new();
-        for node in &nodes {
-            flat_nodes.push(match node {
-                Node::Split { hyperplane, le, gt } => [*hyperplane as u32, *le as u32, *gt as u32],
-                Node::Leaf(ids) => {
-                    let from = leaf_regions.len() as u32;
-                    leaf_regions.extend(ids.iter().map(|&id| id as u32));
-                    [LEAF, from, leaf_regions.len() as u32]
-                }
-            });
-        }
-        let mut flat_planes = Vec::with_capacity(hyperplanes.len() * (dim + 1));
-        for h in &hyperplanes {
-            flat_planes.extend_from_slice(&h.a);
-            flat_planes.push(h.b);
-        }
         let mut region_rows = Vec::new();
         let mut region_scales = Vec::new();
         let mut region_norms = Vec::new();
@@ -240,14 +250,17 @@ impl SearchTree {
             }
             region_start.push(region_scales.len() as u32);
         }
+        let (descent, leaves, candidates, checks) =
+            descent_layout(dim, &hyperplanes, &nodes, regions, &region_start);
         let mut tree = Self {
             dim,
             hyperplanes,
             nodes,
             stats: TreeStats::default(),
-            flat_nodes,
-            flat_planes,
-            leaf_regions,
+            descent,
+            leaves,
+            candidates,
+            checks,
             region_rows,
             region_scales,
             region_norms,
@@ -319,29 +332,67 @@ impl SearchTree {
     /// may answer `None` where the scan finds a region. Allocation-free.
     pub fn locate(&self, theta: &[f64], tol: &Tolerances) -> Option<usize> {
         debug_assert_eq!(theta.len(), self.dim);
-        let stride = self.dim + 1;
-        let mut node = 0usize;
-        loop {
-            let [plane, le, gt] = *self.flat_nodes.get(node)?;
-            if plane == LEAF {
-                let mut best: Option<(usize, f64)> = None;
-                for &id in &self.leaf_regions[le as usize..gt as usize] {
-                    let id = id as usize;
-                    if let Some(depth) = self.depth_in(id, theta, tol) {
-                        if best.is_none_or(|(_, d)| depth > d) {
-                            best = Some((id, depth));
-                        }
-                    }
-                }
-                return best.map(|(id, _)| id);
+        let dim = self.dim;
+        let stride = dim + 2;
+        // `at` is the offset of the current record; links hold offsets.
+        let mut at = 0usize;
+        let leaf = loop {
+            let record = self.descent.get(at..at + stride)?;
+            let link = record[dim + 1].to_bits();
+            if link & LEAF_BIT != 0 {
+                break (link & !LEAF_BIT) as usize;
             }
-            let h = &self.flat_planes[plane as usize * stride..(plane as usize + 1) * stride];
-            node = if dot(&h[..self.dim], theta) <= h[self.dim] {
-                le as usize
+            at = if dot_pairwise(&record[..dim], theta) > record[dim] {
+                link as usize
             } else {
-                gt as usize
+                at + stride
             };
+        };
+        // Which candidates hold theta: only the rows the path leaves open
+        // can be violated. Of two or more, the deepest (over all rows).
+        let (from, to) = self.leaves[leaf];
+        let candidates = &self.candidates[from as usize..to as usize];
+        let mut found = None;
+        for (k, &(_, first, last)) in candidates.iter().enumerate() {
+            if self.holds(first, last, theta, tol) {
+                if let Some(j) = found {
+                    return self.deepest(&candidates[j..], theta, tol);
+                }
+                found = Some(k);
+            }
         }
+        found.map(|k| candidates[k].0 as usize)
+    }
+
+    /// True when theta violates none of the rows `checks[first..last]`.
+    fn holds(&self, first: u32, last: u32, theta: &[f64], tol: &Tolerances) -> bool {
+        let stride = self.dim + 1;
+        self.checks[first as usize..last as usize].iter().all(|&i| {
+            let i = i as usize;
+            let row = &self.region_rows[i * stride..(i + 1) * stride];
+            let slack = row[self.dim] - dot(&row[..self.dim], theta);
+            !tol.is_violated(slack, self.region_scales[i])
+        })
+    }
+
+    /// The scan's rule among `candidates` (the first of which holds theta):
+    /// the deepest, the first on a tie.
+    fn deepest(
+        &self,
+        candidates: &[(u32, u32, u32)],
+        theta: &[f64],
+        tol: &Tolerances,
+    ) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for &(id, _, _) in candidates {
+            let id = id as usize;
+            if let Some(depth) = self.depth_in(id, theta, tol) {
+                if best.is_none_or(|(_, d)| depth > d) {
+                    best = Some((id, depth));
+                }
+            }
+        }
+        best.map(|(id, _)| id)
     }
 
     /// The smallest scaled slack of theta in region `id` (as
@@ -458,6 +509,97 @@ impl SearchTree {
         tree.stats.build_seconds = doc.stats.build_seconds;
         Ok(tree)
     }
+}
+
+/// The query's layout of a tree (see [`SearchTree`]'s `descent`): the nodes
+/// in preorder with their hyperplanes inline, the leaves, and for every
+/// leaf candidate the region's rows that the leaf's path does not imply. A row is
+/// implied when its hyperplane (unit, signed as the pool signs it) is on
+/// the path, taken on the region's side: theta in the leaf's cell then
+/// satisfies the row up to the pool's round-off, far inside the scan's
+/// tolerance.
+#[allow(clippy::type_complexity)]
+fn descent_layout(
+    dim: usize,
+    hyperplanes: &[Hyperplane],
+    nodes: &[Node],
+    regions: &[CriticalRegion],
+    region_start: &[u32],
+) -> (Vec<f64>, Vec<(u32, u32)>, Vec<(u32, u32, u32)>, Vec<u32>) {
+    let stride = dim + 2;
+    let mut descent = Vec::with_capacity(nodes.len() * stride);
+    let mut leaves = Vec::new();
+    let mut candidates = Vec::new();
+    let mut checks = Vec::new();
+    if nodes.is_empty() {
+        return (descent, leaves, candidates, checks);
+    }
+    // Preorder: (node, path of (hyperplane, went le)); the gt child's link
+    // is patched when it is placed.
+    let mut stack: Vec<(usize, Vec<(usize, bool)>, Option<usize>)> = vec![(0, Vec::new(), None)];
+    while let Some((index, path, parent_link)) = stack.pop() {
+        if let Some(link) = parent_link {
+            descent[link] = f64::from_bits(descent.len() as u64);
+        }
+        match &nodes[index] {
+            Node::Split { hyperplane, le, gt } => {
+                let h = &hyperplanes[*hyperplane];
+                descent.extend_from_slice(&h.a);
+                descent.push(h.b);
+                descent.push(0.0);
+                let link = descent.len() - 1;
+                let mut gt_path = path.clone();
+                gt_path.push((*hyperplane, false));
+                let mut le_path = path;
+                le_path.push((*hyperplane, true));
+                stack.push((*gt, gt_path, Some(link)));
+                stack.push((*le, le_path, None));
+            }
+            Node::Leaf(ids) => {
+                descent.extend(std::iter::repeat_n(0.0, dim + 1));
+                descent.push(f64::from_bits(LEAF_BIT | leaves.len() as u64));
+                let from = candidates.len() as u32;
+                for &id in ids {
+                    let poly = &regions[id].polytope;
+                    let first = checks.len() as u32;
+                    for i in 0..poly.len() {
+                        let norm = poly.a.row(i).norm();
+                        let row: Vec<f64> = poly.a.row(i).iter().copied().collect();
+                        let implied = norm > 0.0
+                            && path.iter().any(|&(h, went_le)| {
+                                implies(&hyperplanes[h], went_le, &row, poly.b[i], norm)
+                            });
+                        if !implied {
+                            checks.push(region_start[id] + i as u32);
+                        }
+                    }
+                    candidates.push((id as u32, first, checks.len() as u32));
+                }
+                leaves.push((from, candidates.len() as u32));
+            }
+        }
+    }
+    (descent, leaves, candidates, checks)
+}
+
+/// True when the half-space `h` (its `le` side when `went_le`, else its
+/// `gt` side) implies the row `a'theta <= b` (normal norm `norm`): the same
+/// hyperplane within the pool's round-off, the row's side taken.
+fn implies(h: &Hyperplane, went_le: bool, a: &[f64], b: f64, norm: f64) -> bool {
+    let quantum = 2.0 * POOL_ULPS * f64::EPSILON;
+    let lead = (0..a.len())
+        .max_by(|&j, &k| a[j].abs().total_cmp(&a[k].abs()))
+        .unwrap_or(0);
+    let sign = if a[lead] >= 0.0 { 1.0 } else { -1.0 };
+    let unit_b = sign * b / norm;
+    let same = a
+        .iter()
+        .zip(&h.a)
+        .all(|(x, y)| (sign * x / norm - y).abs() <= quantum)
+        && (unit_b - h.b).abs() <= quantum * unit_b.abs().max(1.0);
+    // The row is a'theta <= b: on the pooled plane's le side when it kept its
+    // sign, on its gt side when it was flipped.
+    same && (went_le == (sign > 0.0))
 }
 
 /// Keeps the hyperplanes that split nodes, renumbered in order of first use.
