@@ -30,11 +30,11 @@
 //!    remembers which pooled hyperplanes bound it and on which side.
 //! 2. A bounding box of each region (2p LPs, over the region widened across
 //!    its boundary facets), for cheap side tests.
-//! 3. At a node with candidate regions N: score sampled hyperplanes (the rows
-//!    of a stride sample of N) on a sample of N by the cheap tests (the
-//!    region's own row, its box; inconclusive counts as both sides), ranking
-//!    by Tondel's criterion: the larger child first, then the total.
-//! 4. Classify all of N exactly for the best few: own row (not a boundary
+//! 3. At a node with candidate regions N: score every hyperplane of a stride
+//!    sample of N ([`SAMPLE_REGIONS`]) on that sample by the cheap tests
+//!    (the region's own row, its box; inconclusive counts as both sides),
+//!    ranking by Tondel's criterion: the larger child first, then the total.
+//! 4. Classify all of N exactly for the best [`EXACT_TRIALS`]: own row (not a boundary
 //!    facet), then box, then LPs over the (widened) region intersected with
 //!    the node's cell (its path of half-spaces). A region goes to a side
 //!    where its part is thicker than round-off; one that misses the cell is
@@ -46,6 +46,10 @@
 //! largest leaf, the worst-case number of comparisons of one query (the
 //! hyperplanes of the longest path plus every row of the leaf's candidates),
 //! LPs and seconds of the construction.
+//!
+//! Queries read a layout built from the nodes ([`SearchTree`]'s `descent`):
+//! one record per level, and leaves that test only the rows their path has
+//! not already decided.
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -76,13 +80,8 @@ const POOL_ULPS: f64 = 4096.0;
 
 /// Regions of a node sampled to score hyperplanes (step 3).
 const SAMPLE_REGIONS: usize = 96;
-/// Hyperplanes scored per node (step 3).
-const SAMPLE_PLANES: usize = 64;
 /// Best-scored hyperplanes classified exactly per node (step 4).
-const EXACT_TRIALS: usize = 3;
-/// Below this many (region, hyperplane) pairs a node classifies every
-/// candidate hyperplane exactly instead of sampling.
-const EXACT_ALL_PAIRS: usize = 4096;
+const EXACT_TRIALS: usize = 8;
 /// A guard on the depth; the progress rule of step 5 ends every path first
 /// in practice (depth stays near log2 of the region count).
 const MAX_DEPTH: usize = 128;
@@ -939,34 +938,29 @@ impl<'a> Builder<'a> {
         if pool.is_empty() {
             return None;
         }
-        let exact_all = n * pool.len() <= EXACT_ALL_PAIRS;
-        let trials: Vec<usize> = if exact_all {
-            pool
-        } else {
-            let step = pool.len().div_ceil(SAMPLE_PLANES).max(1);
-            let mut scored: Vec<((usize, usize), usize)> = pool
-                .iter()
-                .step_by(step)
-                .map(|&h| {
-                    let (mut le, mut gt) = (0, 0);
-                    for &r in &sample {
-                        match self.cheap_side(r, h) {
-                            Some(Side::Le) => le += 1,
-                            Some(Side::Gt) => gt += 1,
-                            _ => {
-                                le += 1;
-                                gt += 1;
-                            }
+        // Rank the whole pool by the cheap tests and classify the best few
+        // exactly. (Classifying every pair at small nodes cost most of the
+        // construction's LPs for trees no smaller.)
+        let mut scored: Vec<((usize, usize), usize)> = pool
+            .iter()
+            .map(|&h| {
+                let (mut le, mut gt) = (0, 0);
+                for &r in &sample {
+                    match self.cheap_side(r, h) {
+                        Some(Side::Le) => le += 1,
+                        Some(Side::Gt) => gt += 1,
+                        _ => {
+                            le += 1;
+                            gt += 1;
                         }
                     }
-                    ((le.max(gt), le + gt), h)
-                })
-                .collect();
-            scored.sort_unstable();
-            scored.iter().take(EXACT_TRIALS).map(|&(_, h)| h).collect()
-        };
+                }
+                ((le.max(gt), le + gt), h)
+            })
+            .collect();
+        scored.sort_unstable();
         let mut best: Option<Candidate> = None;
-        for h in trials {
+        for &(_, h) in scored.iter().take(EXACT_TRIALS) {
             let (le, gt, lps) = self.split(candidates, h, path);
             self.lps += lps;
             let score = (le.len().max(gt.len()), le.len() + gt.len());
