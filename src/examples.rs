@@ -111,6 +111,8 @@ pub fn traffic2d(horizon: usize, variant: Traffic2dVariant, soft: bool) -> MpcSp
                 Traffic2dVariant::P0 => vec![vec![0.0, 0.0], vec![0.0, 0.0]],
                 _ => q,
             }),
+            x_ref: None,
+            u_ref: None,
         },
         inputs: Constraints {
             lower: Some(vec![5.0, 5.0]),

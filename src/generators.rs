@@ -356,6 +356,8 @@ pub fn random_mpc(size: RandomMpcSize) -> Result<(MpcSpec, RandomMpcDraw), Probl
             q: scaled_identity(nx, 1.0),
             r: scaled_identity(nu, MPC_INPUT_WEIGHT),
             p: Some(rows_of(&terminal_p)),
+            x_ref: None,
+            u_ref: None,
         },
         inputs: Constraints {
             lower: Some(vec![-MPC_INPUT_BOUND; nu]),

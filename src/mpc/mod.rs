@@ -92,6 +92,12 @@ pub struct Cost {
     /// Terminal weight of x(N); Q when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub p: Option<Vec<Vec<f64>>>,
+    /// State reference (nx): the state terms weigh `x(k) - x_ref`; zero when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_ref: Option<Vec<f64>>,
+    /// Input reference (nu): the input terms weigh `u(k) - u_ref`; zero when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_ref: Option<Vec<f64>>,
 }
 
 /// One polyhedral row `coefficients' v <= bound` (or `=` when `equality`).
@@ -178,6 +184,9 @@ pub struct Model {
     pub q: DMatrix<f64>,
     pub r: DMatrix<f64>,
     pub p: DMatrix<f64>,
+    /// References of the cost (zero when the spec has none).
+    pub x_ref: DVector<f64>,
+    pub u_ref: DVector<f64>,
 }
 
 impl Model {
@@ -268,6 +277,14 @@ impl MpcSpec {
             Some(p) => dense("cost.p", p, nx, nx)?,
             None => q.clone(),
         };
+        let x_ref = match &self.cost.x_ref {
+            Some(v) => vector("cost.x_ref", v, nx)?,
+            None => DVector::zeros(nx),
+        };
+        let u_ref = match &self.cost.u_ref {
+            Some(v) => vector("cost.u_ref", v, nu)?,
+            None => DVector::zeros(nu),
+        };
         for (field, m) in [("cost.q", &q), ("cost.r", &r), ("cost.p", &p)] {
             if (m - m.transpose()).amax() > 0.0 {
                 return Err(ProblemError::invalid(field, "is not symmetric"));
@@ -357,7 +374,16 @@ impl MpcSpec {
                 }
             }
         }
-        Ok(Model { a, b, e, q, r, p })
+        Ok(Model {
+            a,
+            b,
+            e,
+            q,
+            r,
+            p,
+            x_ref,
+            u_ref,
+        })
     }
 
     /// Number of rows per input step and per state step.
@@ -550,20 +576,24 @@ pub fn condense_with(spec: &MpcSpec, tol: &Tolerances) -> Result<Mpqp, ProblemEr
     let n_u = nu * horizon;
     let pred = Prediction::new(&model, horizon);
 
-    // 1. Cost: J = sum_k x(k)' W_k x(k) + U' Rbar U with W_k = Q (k < N), P (k = N);
-    //    k = 0 does not depend on U and is dropped.
+    // 1. Cost: J = sum_k (x(k) - x_ref)' W_k (x(k) - x_ref) + sum_k (u(k) - u_ref)' R
+    //    (u(k) - u_ref) with W_k = Q (k < N), P (k = N); k = 0 does not depend
+    //    on U and is dropped, as are the constants of the references.
     let mut hu = DMatrix::zeros(n_u, n_u);
     let mut fu = DVector::zeros(n_u);
     let mut fth = DMatrix::zeros(n_u, nx);
+    let r_uref = &model.r * &model.u_ref * -2.0;
     for k in 0..horizon {
         let mut block = hu.view_mut((k * nu, k * nu), (nu, nu));
         block += &model.r * 2.0;
+        let mut rows = fu.rows_mut(k * nu, nu);
+        rows += &r_uref;
     }
     for k in 1..=horizon {
         let weight = if k == horizon { &model.p } else { &model.q };
         let gw = pred.gamma[k].transpose() * weight;
         hu += &gw * &pred.gamma[k] * 2.0;
-        fu += &gw * &pred.c[k] * 2.0;
+        fu += &gw * (&pred.c[k] - &model.x_ref) * 2.0;
         fth += &gw * &pred.phi[k] * 2.0;
     }
 

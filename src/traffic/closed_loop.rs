@@ -88,16 +88,9 @@ pub struct FixedTime {
 
 impl FixedTime {
     pub fn new(net: &Network) -> Self {
-        let mut greens = DVector::zeros(net.n_inputs);
-        for (j, junction) in net.spec.junctions.iter().enumerate() {
-            let k = junction.phases.len();
-            let g = ((net.spec.cycle - junction.lost_time) / k as f64)
-                .clamp(net.spec.g_min, net.spec.g_max);
-            for i in 0..k {
-                greens[net.junction_first_input[j] + i] = g;
-            }
+        Self {
+            greens: net.fixed_time_greens(),
         }
-        Self { greens }
     }
 }
 
@@ -152,7 +145,7 @@ pub fn run(
     scenario: &Scenario,
     controller: &mut dyn Controller,
 ) -> Result<RunRecord, TrafficError> {
-    let mut plant = Plant::new(net, scenario.seed);
+    let mut plant = Plant::with_options(net, scenario.seed, scenario.plant);
     let ns = controller.samples_per_cycle().max(1);
     let steps = plant.steps_per_cycle();
     let cycles = scenario.cycles();

@@ -11,6 +11,7 @@ pub mod formulations;
 pub mod network;
 pub mod paper;
 pub mod plant;
+pub mod quality;
 pub mod report;
 pub mod scenario;
 pub mod seeds;

@@ -89,6 +89,9 @@ pub struct LinkSpec {
     /// veh/h; the network default when absent.
     #[serde(default)]
     pub saturation_flow: Option<f64>,
+    /// Metres; the network default when absent (plant travel times only).
+    #[serde(default)]
+    pub length: Option<f64>,
 }
 
 /// A signalized junction: its phases in signal order, each a list of the
@@ -141,6 +144,85 @@ pub enum StateMode {
     Hard,
 }
 
+/// The junction rows `sum_i u_{j,i} + L_j <= C` of the MPC, or `= C`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CycleRow {
+    /// `<=`, as the paper prints it: a junction may leave green unused.
+    #[default]
+    Inequality,
+    /// `=`: every junction uses its whole cycle (fixed cycle time, as in TUC).
+    Equality,
+}
+
+/// What the input weight R penalises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InputReference {
+    /// `u' R u`, as the paper prints it: green itself costs.
+    #[default]
+    Zero,
+    /// `(u - u_fixed)' R (u - u_fixed)`, with u_fixed the fixed-time plan
+    /// (each junction's cycle minus lost time split evenly): departures from
+    /// the nominal plan cost, as in TUC (Diakaki et al. 2002).
+    FixedTime,
+}
+
+/// A named controller formulation (`empc traffic --controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlVariant {
+    /// The paper's eq. 12 as printed: cycle row `<=`, `u' R u`.
+    #[default]
+    Paper,
+    /// TUC-style: the cycle row as an equality and R on the departure from
+    /// the fixed-time plan. Every junction runs its fixed cycle and the MPC
+    /// only moves green between phases, which is what a traffic engineer
+    /// configures in practice.
+    Tuc,
+}
+
+impl ControlVariant {
+    pub const ALL: [Self; 2] = [Self::Paper, Self::Tuc];
+
+    /// The command-line name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Tuc => "tuc",
+        }
+    }
+
+    /// The formulation's cycle row and input reference.
+    pub fn formulation(self) -> (CycleRow, InputReference) {
+        match self {
+            Self::Paper => (CycleRow::Inequality, InputReference::Zero),
+            Self::Tuc => (CycleRow::Equality, InputReference::FixedTime),
+        }
+    }
+}
+
+impl std::fmt::Display for ControlVariant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+impl std::str::FromStr for ControlVariant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|v| v.key() == s)
+            .ok_or_else(|| format!("unknown controller `{s}` (expected paper or tuc)"))
+    }
+}
+
+/// Default link length (m) when the network file gives none.
+pub const DEFAULT_LINK_LENGTH: f64 = 250.0;
+/// Default free-flow speed (km/h) when the network file gives none.
+pub const DEFAULT_FREE_FLOW_SPEED: f64 = 50.0;
+
 /// The network file (`network-v1`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,6 +247,25 @@ pub struct NetworkSpec {
     pub state_constraints: StateMode,
     /// Exact-penalty weights of the soft state constraints.
     pub soft: SoftPenalty,
+    /// The junction rows: `inequality` (default, as printed) or `equality`.
+    #[serde(default)]
+    pub cycle_row: CycleRow,
+    /// What R penalises: `zero` (default, `u' R u`) or `fixed-time`.
+    #[serde(default)]
+    pub input_reference: InputReference,
+    /// The queue every predicted link queue is steered to (veh; the state
+    /// reference of the cost, 0 by default). A negative target makes the
+    /// state cost increase with the queue over [target, capacity], so that a
+    /// predicted negative queue is rewarded rather than penalised.
+    #[serde(default)]
+    pub queue_target: f64,
+    /// Default link length (m) and free-flow speed (km/h), used by the plant
+    /// when travel times are on ([`DEFAULT_LINK_LENGTH`],
+    /// [`DEFAULT_FREE_FLOW_SPEED`] when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_flow_speed: Option<f64>,
     pub source: SourceSpec,
     pub sink: SinkSpec,
     pub junctions: Vec<JunctionSpec>,
@@ -185,6 +286,8 @@ pub struct Network {
     /// Per link: capacity (veh) and saturation flow (veh/s).
     pub capacity: Vec<f64>,
     pub saturation: Vec<f64>,
+    /// Per link: free-flow travel time (s), length / free-flow speed.
+    pub travel_time: Vec<f64>,
     /// Per link: next link for [left, right, straight] (None: leaves the network).
     pub next: Vec<[Option<usize>; 3]>,
     /// Per link: share of the source demand.
@@ -233,6 +336,14 @@ impl Network {
         Self::from_toml_str(TOY_NETWORK).expect("the bundled toy network is valid")
     }
 
+    /// A bundled network by name ([`BUNDLED_NETWORKS`]): `toy` or `grid2x2`.
+    pub fn bundled(name: &str) -> Option<Self> {
+        BUNDLED_NETWORKS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| Self::from_toml_str(text).expect("bundled networks are valid"))
+    }
+
     /// Validates a spec and resolves names to indices.
     pub fn new(spec: NetworkSpec) -> Result<Self, ProblemError> {
         if spec.format != NETWORK_FORMAT {
@@ -262,6 +373,19 @@ impl Network {
                     spec.g_min, spec.g_max
                 ),
             ));
+        }
+        for (field, v) in [
+            ("length", spec.length),
+            ("free_flow_speed", spec.free_flow_speed),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(bad(field, format!("must be positive, got {v}")));
+                }
+            }
+        }
+        if !spec.queue_target.is_finite() {
+            return Err(bad("queue_target", "must be finite"));
         }
         if !(spec.model_demand.is_finite() && spec.model_demand >= 0.0) {
             return Err(bad("model_demand", "must be nonnegative"));
@@ -330,6 +454,7 @@ impl Network {
             for (field, v) in [
                 ("capacity", link.capacity),
                 ("saturation_flow", link.saturation_flow),
+                ("length", link.length),
             ] {
                 if let Some(v) = v {
                     if !(v.is_finite() && v > 0.0) {
@@ -447,8 +572,15 @@ impl Network {
             .iter()
             .map(|l| l.saturation_flow.unwrap_or(spec.saturation_flow) / 3600.0)
             .collect();
+        let speed = spec.free_flow_speed.unwrap_or(DEFAULT_FREE_FLOW_SPEED) / 3.6;
+        let travel_time = spec
+            .links
+            .iter()
+            .map(|l| l.length.or(spec.length).unwrap_or(DEFAULT_LINK_LENGTH) / speed)
+            .collect();
         Ok(Self {
             n_inputs: input,
+            travel_time,
             spec,
             link_junction,
             link_phase,
@@ -459,6 +591,54 @@ impl Network {
             source_share,
             junction_first_input,
         })
+    }
+
+    /// Sets the MPC formulation of a named controller variant.
+    pub fn set_controller(&mut self, variant: ControlVariant) {
+        let (row, reference) = variant.formulation();
+        self.spec.cycle_row = row;
+        self.spec.input_reference = reference;
+        self.spec.queue_target = 0.0;
+    }
+
+    /// The formulation in words, e.g. `cycle row =, R on u - u_fixed, queue target 0 veh`.
+    pub fn formulation_text(&self) -> String {
+        format!(
+            "cycle row {}, R on {}, queue target {} veh",
+            match self.spec.cycle_row {
+                CycleRow::Inequality => "<=",
+                CycleRow::Equality => "=",
+            },
+            match self.spec.input_reference {
+                InputReference::Zero => "u",
+                InputReference::FixedTime => "u - u_fixed",
+            },
+            self.spec.queue_target
+        )
+    }
+
+    /// The named variant the spec's formulation is, if any (the queue
+    /// target must be 0).
+    pub fn controller(&self) -> Option<ControlVariant> {
+        ControlVariant::ALL.into_iter().find(|v| {
+            v.formulation() == (self.spec.cycle_row, self.spec.input_reference)
+                && self.spec.queue_target == 0.0
+        })
+    }
+
+    /// The fixed-time plan: every junction splits its cycle minus lost time
+    /// evenly among its phases (clamped to the green bounds).
+    pub fn fixed_time_greens(&self) -> DVector<f64> {
+        let mut greens = DVector::zeros(self.n_inputs);
+        for (j, junction) in self.spec.junctions.iter().enumerate() {
+            let k = junction.phases.len();
+            let g = ((self.spec.cycle - junction.lost_time) / k as f64)
+                .clamp(self.spec.g_min, self.spec.g_max);
+            for i in 0..k {
+                greens[self.junction_first_input[j] + i] = g;
+            }
+        }
+        greens
     }
 
     /// Number of links (states).
@@ -534,7 +714,7 @@ impl Network {
                 LinearRow {
                     coefficients,
                     bound: self.spec.cycle - junction.lost_time,
-                    equality: false,
+                    equality: self.spec.cycle_row == CycleRow::Equality,
                 }
             })
             .collect();
@@ -556,6 +736,9 @@ impl Network {
                 q: rows(&q),
                 r: rows(&r),
                 p: None,
+                x_ref: (self.spec.queue_target != 0.0).then(|| vec![self.spec.queue_target; n]),
+                u_ref: (self.spec.input_reference == InputReference::FixedTime)
+                    .then(|| self.fixed_time_greens().iter().copied().collect()),
             },
             inputs: Constraints {
                 lower: Some(vec![self.spec.g_min; nu]),
@@ -632,6 +815,13 @@ impl Network {
 /// The bundled toy network.
 pub const TOY_NETWORK: &str = include_str!("../../data/toy-network.toml");
 
+/// The second toy layout, a 2 x 2 grid (`data/grid2x2-network.toml`).
+pub const GRID2X2_NETWORK: &str = include_str!("../../data/grid2x2-network.toml");
+
+/// The bundled networks selectable by name (`empc traffic --network NAME`).
+pub const BUNDLED_NETWORKS: [(&str, &str); 2] =
+    [("toy", TOY_NETWORK), ("grid2x2", GRID2X2_NETWORK)];
+
 /// The paper's 2D example as a network (`data/traffic2d-network.toml`).
 pub const TRAFFIC2D_NETWORK: &str = include_str!("../../data/traffic2d-network.toml");
 
@@ -668,7 +858,64 @@ mod tests {
     }
 
     #[test]
+    fn the_grid_layout_is_valid_and_variants_change_only_their_rows() {
+        let grid = Network::bundled("grid2x2").unwrap();
+        assert_eq!(
+            (grid.n_links(), grid.spec.junctions.len(), grid.n_inputs),
+            (8, 4, 8)
+        );
+        assert!((grid.travel_time[0] - 200.0 / (50.0 / 3.6)).abs() < 1e-9);
+        assert!(Network::bundled("nope").is_none());
+        assert_eq!(grid.fixed_time_greens(), DVector::from_element(8, 28.0));
+        let mut net = Network::toy();
+        assert_eq!(net.controller(), Some(ControlVariant::Paper));
+        let paper = crate::mpc::condense(&net.mpc_spec()).unwrap();
+        net.set_controller(ControlVariant::Tuc);
+        assert_eq!(net.controller(), Some(ControlVariant::Tuc));
+        let spec = net.mpc_spec();
+        assert!(spec.inputs.rows.iter().all(|r| r.equality));
+        let tuc = crate::mpc::condense(&spec).unwrap();
+        // Same Hessian; the equalities are the cycle rows of every step.
+        assert!((paper.h() - tuc.h()).amax() < 1e-12);
+        assert_eq!(tuc.equalities().len(), 5 * net.spec.horizon);
+        // The fixed-time plan is feasible for the equality rows.
+        let u = net.fixed_time_greens();
+        for row in &spec.inputs.rows {
+            let lhs: f64 = row
+                .coefficients
+                .iter()
+                .zip(u.iter())
+                .map(|(a, b)| a * b)
+                .sum();
+            assert!((lhs - row.bound).abs() < 1e-12);
+        }
+        // The input reference enters the linear term only: -2 R u_ref per step.
+        let df = tuc.f() - paper.f();
+        for k in 0..net.spec.horizon {
+            for i in 0..net.n_inputs {
+                assert!((df[k * net.n_inputs + i] + 2.0 * net.spec.r * u[i]).abs() < 1e-9);
+            }
+        }
+        assert_eq!(
+            "tuc".parse::<ControlVariant>().unwrap(),
+            ControlVariant::Tuc
+        );
+        assert!("x".parse::<ControlVariant>().is_err());
+    }
+
+    #[test]
     fn bad_networks_name_the_field() {
+        let bad_length = TOY_NETWORK.replace("length = 250.0", "length = -1.0");
+        assert!(Network::from_toml_str(&bad_length)
+            .unwrap_err()
+            .to_string()
+            .contains("length"));
+        let bad_row =
+            TOY_NETWORK.replace("name = \"toy\"", "name = \"toy\"\ncycle_row = \"maybe\"");
+        assert!(Network::from_toml_str(&bad_row)
+            .unwrap_err()
+            .to_string()
+            .contains("cycle_row"));
         let bad_link = TOY_NETWORK.replacen("to = \"B\"", "to = \"Q\"", 1);
         let err = Network::from_toml_str(&bad_link).unwrap_err();
         assert!(err.to_string().contains("links[0].to"), "{err}");

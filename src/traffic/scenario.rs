@@ -9,6 +9,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::plant::PlantOptions;
+
 /// Which demand profile.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -53,6 +55,9 @@ pub struct Scenario {
     pub kind: ScenarioKind,
     pub seed: u64,
     pub demand: Vec<f64>,
+    /// How the plant realizes the demand and the links (Poisson arrivals,
+    /// random turns and instantaneous travel by default).
+    pub plant: PlantOptions,
 }
 
 impl Scenario {
@@ -79,7 +84,18 @@ impl Scenario {
                     .collect()
             }
         };
-        Self { kind, seed, demand }
+        Self {
+            kind,
+            seed,
+            demand,
+            plant: PlantOptions::default(),
+        }
+    }
+
+    /// The same demand on a plant with `options`.
+    pub fn with_plant(mut self, options: PlantOptions) -> Self {
+        self.plant = options;
+        self
     }
 
     pub fn cycles(&self) -> usize {

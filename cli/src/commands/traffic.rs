@@ -27,9 +27,45 @@ const MAX_BUDGET: usize = 1_000_000;
 
 #[derive(Args)]
 pub struct TrafficArgs {
-    /// Network file (network-v1 TOML); the bundled toy network when absent.
+    /// A bundled network by name (`toy`, `grid2x2`: the 2 x 2 grid of
+    /// data/grid2x2-network.toml) or a network file (network-v1 TOML); the
+    /// toy network when absent.
     #[arg(long)]
     pub network: Option<PathBuf>,
+    /// The MPC formulation: `paper` (the paper's eq. 12: cycle row <=, R on
+    /// u) or `tuc` (cycle row =, R on the departure from the fixed-time
+    /// plan; see docs/traffic.md).
+    #[arg(long, default_value = "paper")]
+    pub controller: String,
+    /// Overrides the controller's junction rows: `inequality` or `equality`.
+    #[arg(long)]
+    pub cycle_row: Option<String>,
+    /// Overrides what R weighs: `zero` (u) or `fixed-time` (u minus the
+    /// fixed-time plan).
+    #[arg(long)]
+    pub input_reference: Option<String>,
+    /// The state reference of the cost (veh, -1000 to 1000): the MPC steers
+    /// every predicted queue to it; a negative target rewards predicted
+    /// negative queues instead of penalising them.
+    #[arg(long, allow_hyphen_values = true, value_parser = queue_target)]
+    pub queue_target: Option<f64>,
+    /// The linear weight of the soft state constraints (positive; the
+    /// network file's when absent).
+    #[arg(long, value_parser = positive)]
+    pub soft_linear: Option<f64>,
+    /// Plant arrivals: `poisson` (random arrivals and turns) or
+    /// `deterministic` (evenly spaced arrivals, turns by accumulated shares).
+    #[arg(long, default_value = "poisson")]
+    pub arrivals: String,
+    /// Plant travel along links: `instant` (point queues) or `free-flow`
+    /// (length / free-flow speed before joining the queue).
+    #[arg(long, default_value = "instant")]
+    pub travel: String,
+    /// Also compare the TTS of fixed-time control and of the `paper` and
+    /// `tuc` formulations (and this run's, when it is neither) over this many
+    /// seeds from --seed (0 for none, up to 1000).
+    #[arg(long, default_value_t = 0, value_parser = bounded::<0, 1000>)]
+    pub tts_seeds: usize,
     /// constant (1200 veh/h) or random (200-2400 veh/h per cycle).
     #[arg(long, default_value = "constant")]
     pub scenario: String,
@@ -88,6 +124,74 @@ fn demand(text: &str) -> Result<f64, String> {
     Ok(value)
 }
 
+fn queue_target(text: &str) -> Result<f64, String> {
+    let value: f64 = text
+        .parse()
+        .map_err(|_| format!("expected a number, found `{text}`"))?;
+    if !(value.is_finite() && value.abs() <= 1000.0) {
+        return Err(format!("{value} veh is outside -1000..=1000"));
+    }
+    Ok(value)
+}
+
+fn positive(text: &str) -> Result<f64, String> {
+    let value = nonnegative_finite(text)?;
+    if value <= 0.0 {
+        return Err("must be positive".into());
+    }
+    Ok(value)
+}
+
+/// The network of `--network`: a bundled name, else a file.
+pub fn load_network(arg: Option<&std::path::Path>) -> Result<Network, CliError> {
+    match arg {
+        None => Ok(Network::toy()),
+        Some(path) => match path.to_str().and_then(Network::bundled) {
+            Some(net) if !path.exists() => Ok(net),
+            _ => Network::read(path).map_err(bad_input),
+        },
+    }
+}
+
+/// Applies --controller and the formulation overrides.
+fn apply_formulation(net: &mut Network, args: &TrafficArgs) -> Result<(), CliError> {
+    use empc::traffic::network::{ControlVariant, CycleRow, InputReference};
+    let variant: ControlVariant = args
+        .controller
+        .parse()
+        .map_err(|e: String| bad_input(anyhow::anyhow!("--controller: {e}")))?;
+    net.set_controller(variant);
+    if let Some(row) = &args.cycle_row {
+        net.spec.cycle_row = match row.as_str() {
+            "inequality" => CycleRow::Inequality,
+            "equality" => CycleRow::Equality,
+            other => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "--cycle-row: unknown `{other}` (expected inequality or equality)"
+                )))
+            }
+        };
+    }
+    if let Some(reference) = &args.input_reference {
+        net.spec.input_reference = match reference.as_str() {
+            "zero" => InputReference::Zero,
+            "fixed-time" => InputReference::FixedTime,
+            other => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "--input-reference: unknown `{other}` (expected zero or fixed-time)"
+                )))
+            }
+        };
+    }
+    if let Some(target) = args.queue_target {
+        net.spec.queue_target = target;
+    }
+    if let Some(w) = args.soft_linear {
+        net.spec.soft.linear = w;
+    }
+    Ok(())
+}
+
 fn traffic_err(e: TrafficError) -> CliError {
     match e {
         TrafficError::Problem(p) => bad_input(p),
@@ -96,16 +200,24 @@ fn traffic_err(e: TrafficError) -> CliError {
 }
 
 pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
-    let mut net = match &args.network {
-        Some(path) => Network::read(path).map_err(bad_input)?,
-        None => Network::toy(),
-    };
+    let mut net = load_network(args.network.as_deref())?;
     if let Some(n) = args.horizon {
         net.spec.horizon = n;
     }
     if args.hard {
         net.spec.state_constraints = empc::traffic::network::StateMode::Hard;
     }
+    apply_formulation(&mut net, &args)?;
+    let plant = empc::traffic::plant::PlantOptions {
+        arrivals: args
+            .arrivals
+            .parse()
+            .map_err(|e: String| bad_input(anyhow::anyhow!("--arrivals: {e}")))?,
+        travel: args
+            .travel
+            .parse()
+            .map_err(|e: String| bad_input(anyhow::anyhow!("--travel: {e}")))?,
+    };
     let kind: ScenarioKind = args
         .scenario
         .parse()
@@ -119,7 +231,8 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             .map_err(|e: String| bad_input(anyhow::anyhow!("--strategy: {e}")))?]
     };
     let tol = Tolerances::default();
-    let scenario = Scenario::with_constant_demand(kind, args.cycles, args.seed, args.demand);
+    let scenario =
+        Scenario::with_constant_demand(kind, args.cycles, args.seed, args.demand).with_plant(plant);
     let bar = Progress::new("traffic", Some((strategies.len() * args.cycles) as u64));
     let mut notes = Vec::new();
     let samples = if args.ns == "paper" {
@@ -173,6 +286,14 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         if args.hard { "hard" } else { "soft" },
         if cfg!(debug_assertions) { "debug: not for timing" } else { "release" }
     ));
+    md.push_str(&format!(
+        "Controller: {} ({}). Plant: {} arrivals, {} travel.\n\n",
+        net.controller()
+            .map_or("custom".to_string(), |v| v.to_string()),
+        net.formulation_text(),
+        plant.arrivals,
+        plant.travel
+    ));
     for n in &notes {
         md.push_str(&format!("{n}\n\n"));
     }
@@ -202,6 +323,45 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     }
     if args.baselines > 0 {
         md.push_str(&baseline_section(&net, &study, args.baselines, &tol)?);
+    }
+    if args.tts_seeds > 0 {
+        use empc::traffic::network::ControlVariant;
+        use empc::traffic::quality::{tts_over_seeds, tts_table, Candidate};
+        let mut candidates = vec![Candidate::fixed()];
+        candidates.extend(
+            ControlVariant::ALL
+                .into_iter()
+                .map(|v| Candidate::variant(&net, v)),
+        );
+        if net.controller().is_none() {
+            candidates.push(Candidate {
+                name: format!("MPC, {}", net.formulation_text()),
+                net: Some(net.clone()),
+            });
+        }
+        let bar = Progress::new("TTS over seeds", None);
+        let rows = tts_over_seeds(
+            &net,
+            &candidates,
+            kind,
+            args.demand,
+            args.cycles,
+            args.seed,
+            args.tts_seeds,
+            plant,
+            std::thread::available_parallelism().map_or(1, |n| n.get()),
+            &tol,
+        )
+        .map_err(traffic_err)?;
+        bar.finish();
+        md.push_str(&format!(
+            "\nTTS over seeds {}..{} ({} scenario, {} cycles; MPC rows: one MPC-oass run per seed, every strategy applies the same optimum):\n\n{}",
+            args.seed,
+            args.seed.wrapping_add(args.tts_seeds as u64 - 1),
+            kind,
+            args.cycles,
+            tts_table(&rows)
+        ));
     }
     let mut sweeps = Vec::new();
     if let Some(max) = args.sweep {
