@@ -101,7 +101,7 @@ pub fn hard_start(net: &Network, tol: &Tolerances) -> Result<HardStart, TrafficE
 
 /// The markdown section "The paper's claims, measured".
 pub fn claims_section(input: &ClaimInputs<'_>, tol: &Tolerances) -> Result<String, TrafficError> {
-    let mut md = String::from("## 6. The paper's claims, measured\n\n");
+    let mut md = String::from("## 7. The paper's claims, measured\n\n");
     let by_kind = |k: ScenarioKind| input.scenarios.iter().find(|s| s.kind == k);
     let n = input.scenarios.first().map_or(0, |s| s.seeds.len());
 

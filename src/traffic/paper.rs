@@ -12,7 +12,11 @@ use std::time::Instant;
 
 use super::claims::{claims_section, ClaimInputs};
 use super::closed_loop::TrafficError;
-use super::network::Network;
+use super::network::{ControlVariant, Network};
+use super::plant::PlantOptions;
+use super::quality::{
+    comparison_table, oass_comparison, tts_over_seeds, tts_table, Candidate, TtsRow,
+};
 use super::report::{strategy_tables, sweep_table, NamedSweep, Summary, SweepRow};
 use super::scenario::{Scenario, ScenarioKind, PAPER_CYCLES};
 use super::seeds::{
@@ -334,7 +338,19 @@ pub fn paper_report(
     md.push('\n');
     lap("change budget", &mut stages);
 
-    // 6. The paper's claims, measured.
+    // 6. Control quality: the tuc variant against fixed-time control, and
+    // the paper's comparison redone on it (change counts: parallel).
+    progress("control quality");
+    md.push_str(&quality_section(
+        toy,
+        &scenarios,
+        settings,
+        interval_settings,
+        &tol,
+    )?);
+    lap("control quality", &mut stages);
+
+    // 7. The paper's claims, measured.
     progress("claims");
     let inputs = ClaimInputs {
         toy,
@@ -356,6 +372,81 @@ pub fn paper_report(
         rule_samples,
         stages,
     })
+}
+
+/// Seeds of the OASS / real-time comparison on the tuc variant (at most):
+/// its change counts vary little between seeds, and the report's time
+/// budget is spent on the paper's own tables.
+pub const TUC_COMPARISON_SEEDS: usize = 3;
+
+/// Section 6: TTS of fixed-time control and of the `paper` and `tuc`
+/// formulations over the seeds of both scenarios (the `paper` rows from the
+/// timed MPC-oass runs), and MPC-oass against the real-time variant on `tuc`.
+fn quality_section(
+    toy: &Network,
+    scenarios: &[ScenarioSeeds],
+    settings: &PaperSettings,
+    interval_settings: IntervalSettings,
+    tol: &Tolerances,
+) -> Result<String, TrafficError> {
+    let mut md = String::from("## 6. Control quality: fixed-time control and the tuc variant\n\n");
+    let tuc = Candidate::variant(toy, ControlVariant::Tuc);
+    let _ = writeln!(md, "The paper's formulation (eq. 12: the cycle row `sum u + L <= C`, R on u) loses to fixed-time control (even splits) on the toy network; the tuc variant ({}: every junction runs its whole cycle, R weighs the departure from the fixed-time plan, as in TUC) beats it. Total time spent over the seeds (MPC, paper: the timed MPC-oass runs above; the other rows run here; docs/traffic.md has the experiments that isolate the cause):\n", tuc.net.as_ref().map_or(String::new(), |n| n.formulation_text()));
+    let mut summary = Vec::new();
+    for sc in scenarios {
+        let mut rows = tts_over_seeds(
+            toy,
+            &[Candidate::fixed(), tuc.clone()],
+            sc.kind,
+            super::scenario::CONSTANT_DEMAND,
+            settings.cycles,
+            settings.seed,
+            settings.seeds,
+            PlantOptions::default(),
+            Strategy::Oass,
+            settings.threads,
+            tol,
+        )?;
+        rows.insert(
+            1,
+            TtsRow {
+                name: "MPC, paper".into(),
+                tts: sc.seeds.iter().map(|f| f.oass.tts_veh_h).collect(),
+                green_share: sc.seeds.iter().map(|f| f.green_share).collect(),
+            },
+        );
+        let _ = writeln!(md, "{} scenario:\n\n{}", sc.kind, tts_table(&rows));
+        summary.push((sc.kind, rows));
+    }
+    let seeds = settings.seeds.clamp(1, TUC_COMPARISON_SEEDS);
+    let tuc_net = tuc.net.as_ref().expect("an MPC candidate has a network");
+    let rows = oass_comparison(
+        tuc_net,
+        &[ScenarioKind::Constant, ScenarioKind::Random],
+        settings.cycles,
+        settings.seed,
+        seeds,
+        interval_settings,
+        settings.threads,
+        tol,
+    )?;
+    let _ = writeln!(md, "The paper's comparison on the tuc variant: MPC-oass against the real-time variant ({} intervals, budget {}), change counts per cycle after the first, mean [95 % interval] over seeds {}..{} (exact rho from change counts; both apply the same optimum, the last column):\n\n{}", interval_settings.samples, interval_settings.budget, settings.seed, settings.seed.wrapping_add(seeds as u64 - 1), comparison_table(&rows));
+    for ((kind, tts), row) in summary.iter().zip(&rows) {
+        let (fixed, paper, tuc) = (&tts[0], &tts[1], &tts[2]);
+        let below = tuc
+            .tts
+            .iter()
+            .zip(&fixed.tts)
+            .filter(|(a, b)| a < b)
+            .count();
+        let paper_oass = scenarios
+            .iter()
+            .find(|s| s.kind == *kind)
+            .map_or(f64::NAN, |s| s.interval(|f| f.oass.changes_mean).mean);
+        let _ = writeln!(md, "- {kind}: tuc {:.2} veh h against fixed-time {:.2} and paper {:.2} (below fixed-time in {below} of {} seeds); the paper's formulation gives {:.1} % of the green a junction could use, tuc all of it. On tuc MPC-oass changes its active set {:.2} times per cycle (paper: {paper_oass:.2}), so the real-time variant has little to spread: its last interval does {:.2} changes, all intervals {:.2}.", tuc.interval().mean, fixed.interval().mean, paper.interval().mean, tuc.tts.len(), paper.green_share.iter().sum::<f64>() / paper.green_share.len().max(1) as f64, row.oass.mean, row.last.mean, row.total.mean);
+    }
+    md.push('\n');
+    Ok(md)
 }
 
 #[cfg(test)]

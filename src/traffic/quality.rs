@@ -4,8 +4,11 @@
 //! (the paper's comparison redone on another controller).
 //!
 //! Every MPC strategy applies the same optimum ([`super::strategies`]), so
-//! one `oass` run per seed gives a formulation's traffic figures; the
-//! real-time variant is run only where its change counts are wanted.
+//! one run per seed gives a formulation's traffic figures: a cold start per
+//! cycle (`mpc`), which is exact on every formulation tried (the warm
+//! homotopy drifts past the KKT tolerance on some ill-conditioned ones, see
+//! docs/traffic.md); the real-time variant is run only where its change
+//! counts are wanted.
 
 use std::fmt::Write;
 
@@ -48,11 +51,29 @@ impl Candidate {
     }
 }
 
-/// TTS of each candidate per seed.
+/// TTS of each candidate per seed, and the share of each junction's
+/// cycle (minus lost time) given as green, averaged over junctions and
+/// cycles (%).
 #[derive(Debug, Clone)]
 pub struct TtsRow {
     pub name: String,
     pub tts: Vec<f64>,
+    pub green_share: Vec<f64>,
+}
+
+/// Mean over cycles and junctions of `sum_i u_{j,i} / (C - L_j)` (%).
+pub fn green_share(net: &Network, u: &[Vec<f64>]) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for greens in u {
+        for (j, junction) in net.spec.junctions.iter().enumerate() {
+            let first = net.junction_first_input[j];
+            let used: f64 = greens[first..first + junction.phases.len()].iter().sum();
+            sum += used / (net.spec.cycle - junction.lost_time);
+            n += 1;
+        }
+    }
+    100.0 * sum / n.max(1) as f64
 }
 
 impl TtsRow {
@@ -62,8 +83,10 @@ impl TtsRow {
 }
 
 /// TTS of every candidate on seeds `first..first + seeds` of one scenario
-/// (constant demand `demand`), each run on `plant`'s plant; runs in
-/// parallel on `threads` (TTS does not depend on timing).
+/// (constant demand `demand`), each run on `plant`'s plant, the MPC
+/// candidates with `strategy` (`mpc` is exact on every formulation, `oass`
+/// is cheaper); runs in parallel on `threads` (TTS does not depend on
+/// timing).
 #[allow(clippy::too_many_arguments)]
 pub fn tts_over_seeds(
     plant_net: &Network,
@@ -74,6 +97,7 @@ pub fn tts_over_seeds(
     first: u64,
     seeds: usize,
     plant: PlantOptions,
+    strategy: Strategy,
     threads: usize,
     tol: &Tolerances,
 ) -> Result<Vec<TtsRow>, TrafficError> {
@@ -91,26 +115,29 @@ pub fn tts_over_seeds(
                 net,
                 qp,
                 &scenario,
-                Strategy::Oass,
+                strategy,
                 IntervalSettings {
                     samples: 1,
                     budget: 1,
                 },
                 tol,
-            )
-            .map(|r| r.tts_veh_h),
-            _ => run(plant_net, &scenario, &mut FixedTime::new(plant_net)).map(|r| r.tts_veh_h),
+            ),
+            _ => run(plant_net, &scenario, &mut FixedTime::new(plant_net)),
         }
+        .map(|r| (r.tts_veh_h, green_share(plant_net, &r.u)))
     });
     let mut rows: Vec<TtsRow> = candidates
         .iter()
         .map(|c| TtsRow {
             name: c.name.clone(),
             tts: Vec::new(),
+            green_share: Vec::new(),
         })
         .collect();
     for (&(c, _), r) in jobs.iter().zip(results) {
-        rows[c].tts.push(r?);
+        let (tts, share) = r?;
+        rows[c].tts.push(tts);
+        rows[c].green_share.push(share);
     }
     Ok(rows)
 }
@@ -119,7 +146,7 @@ pub fn tts_over_seeds(
 /// seeds each controller beats the first row (fixed-time control).
 pub fn tts_table(rows: &[TtsRow]) -> String {
     let mut md = String::from(
-        "| controller | TTS (veh h), mean [95 % interval] | min | max | seeds below the first row |\n|---|---|---|---|---|\n",
+        "| controller | TTS (veh h), mean [95 % interval] | min | max | seeds below the first row | green used (% of C - L) |\n|---|---|---|---|---|---|\n",
     );
     let base = rows.first().map(|r| r.tts.clone()).unwrap_or_default();
     for (i, row) in rows.iter().enumerate() {
@@ -131,11 +158,12 @@ pub fn tts_table(rows: &[TtsRow]) -> String {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.2} | {:.2} | {wins} |",
+            "| {} | {} | {:.2} | {:.2} | {wins} | {:.1} |",
             row.name,
             row.interval().format(2),
             row.tts.iter().copied().fold(f64::INFINITY, f64::min),
             row.tts.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Interval::of(&row.green_share).mean,
         );
     }
     md
@@ -203,11 +231,12 @@ pub fn oass_comparison(
             rho.push(rho_histogram_changes(&r, &o)[0]);
             max_du = max_du.max(super::report::control_difference(&o, &r));
         }
+        let count = |v: &[f64]| Interval::of(v).clamped(0.0, f64::INFINITY);
         rows.push(ComparisonRow {
             scenario: kind,
-            oass: Interval::of(&oass),
-            last: Interval::of(&last),
-            total: Interval::of(&total),
+            oass: count(&oass),
+            last: count(&last),
+            total: count(&total),
             rho_le_half: Interval::of(&rho).clamped(0.0, 100.0),
             max_du,
         });
@@ -245,15 +274,21 @@ mod tests {
             TtsRow {
                 name: "fixed-time".into(),
                 tts: vec![10.0, 12.0, 11.0],
+                green_share: vec![100.0; 3],
             },
             TtsRow {
                 name: "MPC, tuc".into(),
                 tts: vec![9.0, 12.5, 10.0],
+                green_share: vec![80.0; 3],
             },
         ];
         let md = tts_table(&rows);
         assert!(md.contains("| MPC, tuc | 10.50 ["), "{md}");
-        assert!(md.contains("| 2 / 3 |"), "{md}");
+        assert!(md.contains("| 2 / 3 | 80.0 |"), "{md}");
         assert!(md.contains("| fixed-time | 11.00 ["), "{md}");
+        let net = Network::toy();
+        let full = net.fixed_time_greens().iter().copied().collect::<Vec<_>>();
+        let half: Vec<f64> = full.iter().map(|g| g / 2.0).collect();
+        assert!((green_share(&net, &[full.clone(), half]) - 75.0).abs() < 1e-12);
     }
 }

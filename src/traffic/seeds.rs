@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use super::closed_loop::{RunRecord, TrafficError};
 use super::network::Network;
+use super::quality::green_share;
 use super::report::{rho_histogram, StudyJson, Summary};
 use super::scenario::{Scenario, ScenarioKind};
 use super::stats::{parallel_map, rho_histogram_changes, Interval};
@@ -39,6 +40,9 @@ pub struct SeedFigures {
     /// Mean over the cycles after the first of the largest change of a
     /// measured queue between consecutive cycle ends (veh).
     pub queue_step: f64,
+    /// Share of each junction's cycle minus lost time given as green (%,
+    /// [`green_share`]); NaN until [`run_seeds`] sets it.
+    pub green_share: f64,
 }
 
 impl SeedFigures {
@@ -58,6 +62,7 @@ impl SeedFigures {
             oass_changing_share: 100.0 * changing(oass) as f64 / later as f64,
             ours_changing_share: 100.0 * changing(ours) as f64 / later as f64,
             queue_step: queue_step(oass),
+            green_share: f64::NAN,
         }
     }
 }
@@ -127,7 +132,9 @@ pub fn run_seeds(
             tol,
             &mut |_| {},
         )?;
-        figures.push(SeedFigures::of(&study));
+        let mut f = SeedFigures::of(&study);
+        f.green_share = green_share(net, &study.strategies["oass"].u);
+        figures.push(f);
         if k == 0 {
             main = Some(study);
         }

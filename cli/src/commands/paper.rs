@@ -142,7 +142,7 @@ fn write_paper_figures(
     out: &PaperOutput,
     stage: &mut dyn FnMut(&'static str),
 ) -> Result<String, CliError> {
-    let mut md = String::from("\n## 7. Figures (numbered as in the paper)\n\n");
+    let mut md = String::from("\n## 8. Figures (numbered as in the paper)\n\n");
     let tol = Tolerances::default();
 
     // Figs. 3-4: the 2D partition with the closed loop's paths.

@@ -349,13 +349,14 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             args.seed,
             args.tts_seeds,
             plant,
+            Strategy::Mpc,
             std::thread::available_parallelism().map_or(1, |n| n.get()),
             &tol,
         )
         .map_err(traffic_err)?;
         bar.finish();
         md.push_str(&format!(
-            "\nTTS over seeds {}..{} ({} scenario, {} cycles; MPC rows: one MPC-oass run per seed, every strategy applies the same optimum):\n\n{}",
+            "\nTTS over seeds {}..{} ({} scenario, {} cycles; MPC rows: one run per seed with a cold start per cycle, the optimum every strategy applies):\n\n{}",
             args.seed,
             args.seed.wrapping_add(args.tts_seeds as u64 - 1),
             kind,
