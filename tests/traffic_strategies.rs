@@ -88,3 +88,129 @@ fn study_options_give_kkt_points_on_degenerate_traffic_qps() {
         );
     }
 }
+
+/// The second layout (the 2 x 2 grid) loads and runs a closed loop with
+/// every strategy and fixed-time control, on the default plant and on the
+/// deterministic plant with travel times; the strategies agree there too.
+#[test]
+fn the_grid_layout_runs_every_strategy() {
+    use empc::traffic::closed_loop::FixedTime;
+    use empc::traffic::plant::{Arrivals, PlantOptions, Travel};
+    let net = Network::bundled("grid2x2").unwrap();
+    let qp = condense(&net.mpc_spec()).unwrap();
+    let tol = Tolerances::default();
+    let settings = IntervalSettings {
+        samples: 4,
+        budget: 1,
+    };
+    for plant in [
+        PlantOptions::default(),
+        PlantOptions {
+            arrivals: Arrivals::Deterministic,
+            travel: Travel::FreeFlow,
+        },
+    ] {
+        let scenario = Scenario::new(ScenarioKind::Random, 10, 2).with_plant(plant);
+        let mut records = Vec::new();
+        for strategy in Strategy::ALL {
+            let mut c =
+                MpcController::new(strategy, &qp, net.n_inputs, tol, settings, Some(&net)).unwrap();
+            let r = run(&net, &scenario, &mut c).unwrap();
+            assert_eq!(r.u.len(), 10);
+            assert!(
+                r.served > 0 && r.arrived >= r.served,
+                "{plant:?} {strategy}"
+            );
+            records.push(r);
+        }
+        for r in &records[1..] {
+            assert!(
+                control_difference(&records[0], r) < 1e-6,
+                "{plant:?}: {}",
+                r.strategy
+            );
+        }
+        let fixed = run(&net, &scenario, &mut FixedTime::new(&net)).unwrap();
+        assert!(fixed.u.iter().all(|u| u.iter().all(|&g| g == 28.0)));
+    }
+}
+
+/// With even fixed-time splits the tuc variant's reference adds only a
+/// constant on the equality rows (sum (u - a)^2 = sum u^2 - 2 a sum u + ...),
+/// so tuc and the equality row alone apply the same control.
+#[test]
+fn tuc_equals_the_equality_row_alone_with_even_splits() {
+    use empc::traffic::network::{ControlVariant, CycleRow};
+    let mut tuc = Network::toy();
+    tuc.set_controller(ControlVariant::Tuc);
+    let mut eq = Network::toy();
+    eq.spec.cycle_row = CycleRow::Equality;
+    let tol = Tolerances::default();
+    let settings = IntervalSettings {
+        samples: 1,
+        budget: 1,
+    };
+    let scenario = Scenario::new(ScenarioKind::Random, 15, 4);
+    let runs: Vec<_> = [&tuc, &eq]
+        .iter()
+        .map(|net| {
+            let qp = condense(&net.mpc_spec()).unwrap();
+            let mut c =
+                MpcController::new(Strategy::Oass, &qp, net.n_inputs, tol, settings, None).unwrap();
+            run(net, &scenario, &mut c).unwrap()
+        })
+        .collect();
+    assert!(control_difference(&runs[0], &runs[1]) < 1e-6);
+    assert_eq!(runs[0].queues, runs[1].queues);
+    // Every junction uses its whole cycle.
+    for u in &runs[0].u {
+        for j in 0..tuc.spec.junctions.len() {
+            let k = tuc.junction_first_input[j];
+            assert!((u[k] + u[k + 1] - tuc.spec.cycle).abs() < 1e-6);
+        }
+    }
+}
+
+/// The tuc variant beats fixed-time control's TTS on the toy network on
+/// every one of three seeds, in both scenarios, and the paper's
+/// formulation does not (the measurement docs/traffic.md explains).
+#[test]
+fn tuc_beats_fixed_time_on_the_toy_network() {
+    use empc::traffic::network::ControlVariant;
+    use empc::traffic::plant::PlantOptions;
+    use empc::traffic::quality::{tts_over_seeds, Candidate};
+    let toy = Network::toy();
+    let candidates = [
+        Candidate::fixed(),
+        Candidate::variant(&toy, ControlVariant::Paper),
+        Candidate::variant(&toy, ControlVariant::Tuc),
+    ];
+    for kind in [ScenarioKind::Constant, ScenarioKind::Random] {
+        let rows = tts_over_seeds(
+            &toy,
+            &candidates,
+            kind,
+            1200.0,
+            40,
+            1,
+            3,
+            PlantOptions::default(),
+            Strategy::Oass,
+            2,
+            &Tolerances::default(),
+        )
+        .unwrap();
+        let (fixed, paper, tuc) = (&rows[0], &rows[1], &rows[2]);
+        for s in 0..3 {
+            assert!(tuc.tts[s] < fixed.tts[s], "{kind} seed {}: {rows:?}", s + 1);
+            assert!(
+                paper.tts[s] > fixed.tts[s],
+                "{kind} seed {}: {rows:?}",
+                s + 1
+            );
+        }
+        assert!(fixed.green_share.iter().all(|&g| (g - 100.0).abs() < 1e-9));
+        assert!(tuc.green_share.iter().all(|&g| (g - 100.0).abs() < 1e-6));
+        assert!(paper.green_share.iter().all(|&g| g < 90.0), "{rows:?}");
+    }
+}

@@ -51,6 +51,80 @@ fn traffic_bad_arguments_exit_2() {
         let run = empc!(&args);
         assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
     }
+    for (flag, value) in [
+        ("--controller", "smart"),
+        ("--cycle-row", "sometimes"),
+        ("--input-reference", "nominal"),
+        ("--arrivals", "bursty"),
+        ("--travel", "teleport"),
+        ("--queue-target", "1e9"),
+        ("--soft-linear", "0"),
+    ] {
+        let run = empc!(&["traffic", "--cycles", "2", flag, value]);
+        assert_eq!(run.code, 2, "{flag} {value}: {}", run.stderr);
+        assert!(run.stderr.contains(flag), "{flag}: {}", run.stderr);
+    }
+}
+
+#[test]
+fn traffic_plant_layout_and_controller_options() {
+    let run = empc!(&[
+        "traffic",
+        "--network",
+        "grid2x2",
+        "--controller",
+        "tuc",
+        "--arrivals",
+        "deterministic",
+        "--travel",
+        "free-flow",
+        "--cycles",
+        "5",
+        "--ns",
+        "3",
+        "--tts-seeds",
+        "2",
+    ])
+    .ok();
+    for needle in [
+        "network `grid2x2`",
+        "Controller: tuc (cycle row =, R on u - u_fixed, queue target 0 veh, soft weight 10)",
+        "Plant: deterministic arrivals, free-flow travel.",
+        "TTS over seeds 1..2",
+        "| fixed-time | ",
+        "| MPC, paper | ",
+        "| MPC, tuc | ",
+    ] {
+        assert!(
+            run.stdout.contains(needle),
+            "missing `{needle}`:\n{}",
+            run.stdout
+        );
+    }
+    // A formulation that is neither variant gets its own row.
+    let run = empc!(&[
+        "traffic",
+        "--strategy",
+        "oass",
+        "--cycles",
+        "4",
+        "--cycle-row",
+        "equality",
+        "--input-reference",
+        "zero",
+        "--queue-target",
+        "-10",
+        "--tts-seeds",
+        "2",
+    ])
+    .ok();
+    assert!(run.stdout.contains("Controller: custom"), "{}", run.stdout);
+    assert!(
+        run.stdout
+            .contains("| MPC, cycle row =, R on u, queue target -10 veh, soft weight 10 | "),
+        "{}",
+        run.stdout
+    );
 }
 
 #[test]

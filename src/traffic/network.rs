@@ -601,10 +601,11 @@ impl Network {
         self.spec.queue_target = 0.0;
     }
 
-    /// The formulation in words, e.g. `cycle row =, R on u - u_fixed, queue target 0 veh`.
+    /// The formulation in words, e.g. `cycle row =, R on u - u_fixed, queue
+    /// target 0 veh, soft weight 10`.
     pub fn formulation_text(&self) -> String {
         format!(
-            "cycle row {}, R on {}, queue target {} veh",
+            "cycle row {}, R on {}, queue target {} veh, soft weight {}",
             match self.spec.cycle_row {
                 CycleRow::Inequality => "<=",
                 CycleRow::Equality => "=",
@@ -613,7 +614,8 @@ impl Network {
                 InputReference::Zero => "u",
                 InputReference::FixedTime => "u - u_fixed",
             },
-            self.spec.queue_target
+            self.spec.queue_target,
+            self.spec.soft.linear
         )
     }
 

@@ -4,11 +4,10 @@
 //! (the paper's comparison redone on another controller).
 //!
 //! Every MPC strategy applies the same optimum ([`super::strategies`]), so
-//! one run per seed gives a formulation's traffic figures: a cold start per
-//! cycle (`mpc`), which is exact on every formulation tried (the warm
-//! homotopy drifts past the KKT tolerance on some ill-conditioned ones, see
-//! docs/traffic.md); the real-time variant is run only where its change
-//! counts are wanted.
+//! one run per seed of one strategy gives a formulation's traffic figures
+//! (`oass` is the cheapest; `mpc`, a cold start per cycle, also runs where
+//! the warm homotopy fails the KKT check, see docs/traffic.md); the
+//! real-time variant is run only where its change counts are wanted.
 
 use std::fmt::Write;
 

@@ -63,7 +63,8 @@ pub struct TrafficArgs {
     pub travel: String,
     /// Also compare the TTS of fixed-time control and of the `paper` and
     /// `tuc` formulations (and this run's, when it is neither) over this many
-    /// seeds from --seed (0 for none, up to 1000).
+    /// seeds from --seed (0 for none, up to 1000); the MPC rows run the
+    /// --strategy (oass for `all`).
     #[arg(long, default_value_t = 0, value_parser = bounded::<0, 1000>)]
     pub tts_seeds: usize,
     /// constant (1200 veh/h) or random (200-2400 veh/h per cycle).
@@ -207,6 +208,9 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     if args.hard {
         net.spec.state_constraints = empc::traffic::network::StateMode::Hard;
     }
+    // The named variants of --tts-seeds run on the network before the
+    // formulation flags.
+    let base = net.clone();
     apply_formulation(&mut net, &args)?;
     let plant = empc::traffic::plant::PlantOptions {
         arrivals: args
@@ -289,6 +293,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     md.push_str(&format!(
         "Controller: {} ({}). Plant: {} arrivals, {} travel.\n\n",
         net.controller()
+            .filter(|_| net.spec.soft == base.spec.soft)
             .map_or("custom".to_string(), |v| v.to_string()),
         net.formulation_text(),
         plant.arrivals,
@@ -331,14 +336,24 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
         candidates.extend(
             ControlVariant::ALL
                 .into_iter()
-                .map(|v| Candidate::variant(&net, v)),
+                .map(|v| Candidate::variant(&base, v)),
         );
-        if net.controller().is_none() {
+        let spec = net.mpc_spec();
+        if candidates
+            .iter()
+            .all(|c| c.net.as_ref().is_none_or(|n| n.mpc_spec() != spec))
+        {
             candidates.push(Candidate {
                 name: format!("MPC, {}", net.formulation_text()),
                 net: Some(net.clone()),
             });
         }
+        // Every strategy applies the same optimum: the one asked for, or
+        // MPC-oass (the cheapest) for `all`.
+        let tts_strategy = match strategies.as_slice() {
+            [one] => *one,
+            _ => Strategy::Oass,
+        };
         let bar = Progress::new("TTS over seeds", None);
         let rows = tts_over_seeds(
             &net,
@@ -349,18 +364,19 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
             args.seed,
             args.tts_seeds,
             plant,
-            Strategy::Mpc,
+            tts_strategy,
             std::thread::available_parallelism().map_or(1, |n| n.get()),
             &tol,
         )
         .map_err(traffic_err)?;
         bar.finish();
         md.push_str(&format!(
-            "\nTTS over seeds {}..{} ({} scenario, {} cycles; MPC rows: one run per seed with a cold start per cycle, the optimum every strategy applies):\n\n{}",
+            "\nTTS over seeds {}..{} ({} scenario, {} cycles; MPC rows: one {} run per seed, the optimum every strategy applies):\n\n{}",
             args.seed,
             args.seed.wrapping_add(args.tts_seeds as u64 - 1),
             kind,
             args.cycles,
+            empc::traffic::strategies::strategy_name(tts_strategy.key(), None),
             tts_table(&rows)
         ));
     }
