@@ -735,6 +735,54 @@ mod tests {
         assert!((p2 - x2).amax() < 1e-12);
     }
 
+    /// With references the condensed cost `1/2 U'HU + (f + F theta)'U` differs
+    /// from the simulated `J` by a constant in U: compare J at several U.
+    #[test]
+    fn references_enter_the_condensed_cost() {
+        let mut spec = double_integrator();
+        spec.cost.x_ref = Some(vec![0.7, -0.2]);
+        spec.cost.u_ref = Some(vec![0.4]);
+        let model = spec.validate().unwrap();
+        let qp = condense(&spec).unwrap();
+        let theta = DVector::from_vec(vec![1.0, -0.5]);
+        let cost = |u: &DVector<f64>| {
+            let mut x = theta.clone();
+            let mut j = 0.0;
+            for k in 0..2 {
+                let uk = u.rows(k, 1).into_owned();
+                let du = &uk - &model.u_ref;
+                j += (du.transpose() * &model.r * &du)[0];
+                x = model.step(&x, &uk);
+                let dx = &x - &model.x_ref;
+                let w = if k == 1 { &model.p } else { &model.q };
+                j += (dx.transpose() * w * &dx)[0];
+            }
+            j
+        };
+        let condensed = |u: &DVector<f64>| {
+            (u.transpose() * qp.h() * u)[0] * 0.5
+                + ((qp.f() + qp.f_theta() * &theta).transpose() * u)[0]
+        };
+        let base = DVector::from_vec(vec![0.0, 0.0]);
+        for u in [[0.3, -0.7], [1.0, 1.0], [-0.5, 0.2]] {
+            let u = DVector::from_vec(u.to_vec());
+            let a = cost(&u) - cost(&base);
+            let b = condensed(&u) - condensed(&base);
+            assert!((a - b).abs() < 1e-10, "{a} vs {b}");
+        }
+        spec.cost.u_ref = Some(vec![f64::NAN]);
+        assert!(condense(&spec)
+            .unwrap_err()
+            .to_string()
+            .contains("cost.u_ref"));
+        spec.cost.u_ref = None;
+        spec.cost.x_ref = Some(vec![1.0]);
+        assert!(condense(&spec)
+            .unwrap_err()
+            .to_string()
+            .contains("cost.x_ref"));
+    }
+
     #[test]
     fn row_labels_read_as_inequalities_in_the_spec_names() {
         let spec = crate::examples::traffic2d(2, crate::examples::Traffic2dVariant::Base, true);

@@ -430,7 +430,7 @@ fn quality_section(
         settings.threads,
         tol,
     )?;
-    let _ = writeln!(md, "The paper's comparison on the tuc variant: MPC-oass against the real-time variant ({} intervals, budget {}), change counts per cycle after the first, mean [95 % interval] over seeds {}..{} (exact rho from change counts; both apply the same optimum, the last column):\n\n{}", interval_settings.samples, interval_settings.budget, settings.seed, settings.seed.wrapping_add(seeds as u64 - 1), comparison_table(&rows));
+    let _ = writeln!(md, "The paper's comparison on the tuc variant: MPC-oass against the real-time variant ({} intervals, budget {}), change counts and mean CPU ms per cycle after the first, mean [95 % interval] over seeds {}..{} (exact rho from change counts; the times are single timings of runs made two at a time, for orientation only; both apply the same optimum, the last column):\n\n{}", interval_settings.samples, interval_settings.budget, settings.seed, settings.seed.wrapping_add(seeds as u64 - 1), comparison_table(&rows));
     for ((kind, tts), row) in summary.iter().zip(&rows) {
         let (fixed, paper, tuc) = (&tts[0], &tts[1], &tts[2]);
         let below = tuc

@@ -178,6 +178,10 @@ pub struct ComparisonRow {
     pub total: Interval,
     /// Share (%) of cycles with the exact rho (from change counts) <= 0.5.
     pub rho_le_half: Interval,
+    /// Mean CPU ms per cycle of MPC-oass and of the real-time variant's
+    /// last interval (single timings, runs two at a time on the threads).
+    pub oass_ms: Interval,
+    pub last_ms: Interval,
     /// Largest green-time difference between the two (s): both apply the same optimum.
     pub max_du: f64,
 }
@@ -220,6 +224,7 @@ pub fn oass_comparison(
     for &kind in kinds {
         let (mut oass, mut last, mut total, mut rho, mut max_du) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0.0f64);
+        let (mut oass_ms, mut last_ms) = (Vec::new(), Vec::new());
         for _ in 0..seeds.max(1) {
             let o = results.next().expect("one result per job")?;
             let r = results.next().expect("one result per job")?;
@@ -227,6 +232,8 @@ pub fn oass_comparison(
             oass.push(so.changes_mean);
             last.push(sr.changes_mean);
             total.push(sr.changes_total_mean);
+            oass_ms.push(so.cpu_ms_mean);
+            last_ms.push(sr.cpu_ms_mean);
             rho.push(rho_histogram_changes(&r, &o)[0]);
             max_du = max_du.max(super::report::control_difference(&o, &r));
         }
@@ -237,6 +244,8 @@ pub fn oass_comparison(
             last: count(&last),
             total: count(&total),
             rho_le_half: Interval::of(&rho).clamped(0.0, 100.0),
+            oass_ms: count(&oass_ms),
+            last_ms: count(&last_ms),
             max_du,
         });
     }
@@ -246,17 +255,19 @@ pub fn oass_comparison(
 /// The comparison as a markdown table.
 pub fn comparison_table(rows: &[ComparisonRow]) -> String {
     let mut md = String::from(
-        "| scenario | MPC-oass changes per cycle | real-time, last interval | real-time, all intervals | cycles with exact rho <= 0.5 (%) | max green difference (s) |\n|---|---|---|---|---|---|\n",
+        "| scenario | MPC-oass changes per cycle | real-time, last interval | real-time, all intervals | cycles with exact rho <= 0.5 (%) | CPU ms mean, MPC-oass | CPU ms mean, real-time last interval | max green difference (s) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.1e} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1e} |",
             r.scenario,
             r.oass.format(2),
             r.last.format(2),
             r.total.format(2),
             r.rho_le_half.format(1),
+            r.oass_ms.format(4),
+            r.last_ms.format(4),
             r.max_du
         );
     }
