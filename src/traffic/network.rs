@@ -12,7 +12,9 @@
 //! ```
 //!
 //! i.e. `x+ = A x + B u + e` with A = I. The MPC adds `g_min <= u <= g_max`,
-//! `sum_i u_{j,i} + L_j <= C` per junction, `0 <= x <= capacity` (soft by
+//! `sum_i u_{j,i} + L_j <= C` per junction (`=` with `cycle_row =
+//! "equality"`; [`ControlVariant`] names the formulations), `0 <= x <=
+//! capacity` (soft by
 //! default, so that every QP is feasible in oversaturated cycles),
 //! `Q = diag(1/capacity)`, `R = 0.01 I` (the paper's Section 2.2).
 //!
