@@ -254,8 +254,8 @@ fn cases(dir: &Path) -> Vec<Case> {
             command: vec!["bench", "regions"],
             base: vec![pair("--repeat", "1")],
             positional: vec![bench_dir.display().to_string()],
-            numeric: vec!["--threads", "--repeat"],
-            other: vec![],
+            numeric: vec!["--threads", "--repeat", "--ppopt-timeout"],
+            other: vec!["--ppopt", "--ppopt-algorithm"],
         },
         Case {
             command: vec!["solve"],
