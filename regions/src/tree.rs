@@ -533,6 +533,15 @@ fn descent_layout(
     if nodes.is_empty() {
         return (descent, leaves, candidates, checks);
     }
+    // Every region row in the pool's form, once (a leaf compares each of
+    // its rows with every hyperplane of its path).
+    let units: Vec<Option<UnitRow>> = regions
+        .iter()
+        .flat_map(|r| {
+            let poly = &r.polytope;
+            (0..poly.len()).map(move |i| UnitRow::of(poly.a.row(i).iter().copied(), poly.b[i]))
+        })
+        .collect();
     // Preorder: (node, path of (hyperplane, went le)); the gt child's link
     // is patched when it is placed.
     let mut stack: Vec<(usize, Vec<(usize, bool)>, Option<usize>)> = vec![(0, Vec::new(), None)];
@@ -559,17 +568,14 @@ fn descent_layout(
                 descent.push(f64::from_bits(LEAF_BIT | leaves.len() as u64));
                 let from = candidates.len() as u32;
                 for &id in ids {
-                    let poly = &regions[id].polytope;
                     let first = checks.len() as u32;
-                    for i in 0..poly.len() {
-                        let norm = poly.a.row(i).norm();
-                        let row: Vec<f64> = poly.a.row(i).iter().copied().collect();
-                        let implied = norm > 0.0
-                            && path.iter().any(|&(h, went_le)| {
-                                implies(&hyperplanes[h], went_le, &row, poly.b[i], norm)
-                            });
+                    for row in region_start[id]..region_start[id + 1] {
+                        let implied = units[row as usize].as_ref().is_some_and(|unit| {
+                            path.iter()
+                                .any(|&(h, went_le)| unit.implied_by(&hyperplanes[h], went_le))
+                        });
                         if !implied {
-                            checks.push(region_start[id] + i as u32);
+                            checks.push(row);
                         }
                     }
                     candidates.push((id as u32, first, checks.len() as u32));
@@ -581,24 +587,48 @@ fn descent_layout(
     (descent, leaves, candidates, checks)
 }
 
-/// True when the half-space `h` (its `le` side when `went_le`, else its
-/// `gt` side) implies the row `a'theta <= b` (normal norm `norm`): the same
-/// hyperplane within the pool's round-off, the row's side taken.
-fn implies(h: &Hyperplane, went_le: bool, a: &[f64], b: f64, norm: f64) -> bool {
-    let quantum = 2.0 * POOL_ULPS * f64::EPSILON;
-    let lead = (0..a.len())
-        .max_by(|&j, &k| a[j].abs().total_cmp(&a[k].abs()))
-        .unwrap_or(0);
-    let sign = if a[lead] >= 0.0 { 1.0 } else { -1.0 };
-    let unit_b = sign * b / norm;
-    let same = a
-        .iter()
-        .zip(&h.a)
-        .all(|(x, y)| (sign * x / norm - y).abs() <= quantum)
-        && (unit_b - h.b).abs() <= quantum * unit_b.abs().max(1.0);
-    // The row is a'theta <= b: on the pooled plane's le side when it kept its
-    // sign, on its gt side when it was flipped.
-    same && (went_le == (sign > 0.0))
+/// A region row `a'theta <= b` as the pool writes it: unit normal, signed so
+/// that its largest component is positive, and whether the sign was kept.
+struct UnitRow {
+    a: Vec<f64>,
+    b: f64,
+    kept_sign: bool,
+}
+
+impl UnitRow {
+    /// `None` for a row without a normal (it bounds nothing in theta).
+    fn of(a: impl Iterator<Item = f64>, b: f64) -> Option<Self> {
+        let mut a: Vec<f64> = a.collect();
+        let norm = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            return None;
+        }
+        let lead = (0..a.len())
+            .max_by(|&j, &k| a[j].abs().total_cmp(&a[k].abs()))
+            .unwrap_or(0);
+        let sign = if a[lead] >= 0.0 { 1.0 } else { -1.0 };
+        a.iter_mut().for_each(|x| *x *= sign / norm);
+        Some(Self {
+            a,
+            b: sign * b / norm,
+            kept_sign: sign > 0.0,
+        })
+    }
+
+    /// True when the half-space of `h` (its `le` side when `went_le`, else
+    /// its `gt` side) implies this row: the same hyperplane within the
+    /// pool's round-off, the row's side taken (`le` when the row kept its
+    /// sign, `gt` when it was flipped).
+    fn implied_by(&self, h: &Hyperplane, went_le: bool) -> bool {
+        let quantum = 2.0 * POOL_ULPS * f64::EPSILON;
+        went_le == self.kept_sign
+            && (self.b - h.b).abs() <= quantum * self.b.abs().max(1.0)
+            && self
+                .a
+                .iter()
+                .zip(&h.a)
+                .all(|(x, y)| (x - y).abs() <= quantum)
+    }
 }
 
 /// Keeps the hyperplanes that split nodes, renumbered in order of first use.
