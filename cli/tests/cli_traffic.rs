@@ -204,3 +204,23 @@ fn formulation_study_at_horizon_2() {
     let bad = empc!(&["study", "formulations", "--horizons", "7"]);
     assert_eq!(bad.code, 2);
 }
+
+/// A formulation on which the warm homotopy's updated factors drifted: the
+/// multipliers at the end of cycle 92's homotopy missed stationarity by
+/// 2.4e-5 while the active rows held, so the closed loop's KKT check stopped
+/// the run (exit 1). The end of a homotopy now checks stationarity too and
+/// refactorizes.
+#[test]
+fn warm_homotopy_keeps_stationarity_where_its_factors_drift() {
+    let run = empc!(&[
+        "traffic",
+        "--strategy",
+        "oass",
+        "--queue-target",
+        "-100",
+        "--soft-linear",
+        "0.1",
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}

@@ -5,8 +5,7 @@
 //!
 //! Every MPC strategy applies the same optimum ([`super::strategies`]), so
 //! one run per seed of one strategy gives a formulation's traffic figures
-//! (`oass` is the cheapest; `mpc`, a cold start per cycle, also runs where
-//! the warm homotopy fails the KKT check, see docs/traffic.md); the
+//! (`oass` is the cheapest; `mpc` is a cold start per cycle); the
 //! real-time variant is run only where its change counts are wanted.
 
 use std::fmt::Write;

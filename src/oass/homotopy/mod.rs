@@ -70,6 +70,8 @@ pub struct OnlineSolver {
     alpha: DVector<f64>,
     jg: DVector<f64>,
     y: DVector<f64>,
+    /// The target's stationarity residual `H z* + g1 + G_A' lambda*`.
+    stationarity: DVector<f64>,
     /// Zobrist hash of the active set, and the hashes of the sets visited
     /// since tau last advanced: a repeat is a cycle.
     set_hash: u64,
@@ -121,6 +123,7 @@ impl OnlineSolver {
             alpha: DVector::zeros(n),
             jg: DVector::zeros(n),
             y: DVector::zeros(n),
+            stationarity: DVector::zeros(n),
             set_hash: 0,
             chain_hashes: Vec::with_capacity(2 * (m + 1)),
             cycling: false,
@@ -593,9 +596,10 @@ impl OnlineSolver {
     }
 
     /// Takes the target optimum; refactorizes when the active rows' residual
-    /// shows that the updated factors drifted.
+    /// or the stationarity residual shows that the updated factors drifted
+    /// (the multipliers can drift while the active rows still hold).
     fn accept_target(&mut self, counters: &mut Counters) {
-        if self.active_residual_too_large() {
+        if self.active_residual_too_large() || self.stationarity_too_large() {
             self.refactorize(counters);
             self.target_solution();
         }
@@ -605,6 +609,18 @@ impl OnlineSolver {
             self.lambda[p] = self.lamstar[p];
         }
         self.slack.copy_from(&self.slack_star);
+    }
+
+    /// `|H z* + g1 + G_A' lambda*|` beyond `refactorization` relative to
+    /// the gradient, as the KKT check scales it. Allocation-free.
+    fn stationarity_too_large(&mut self) -> bool {
+        self.stationarity.copy_from(&self.g1);
+        self.stationarity.gemv(1.0, self.qp.h(), &self.zstar, 1.0);
+        for (p, &row) in self.factor.rows().iter().enumerate() {
+            self.stationarity
+                .axpy(self.lamstar[p], &self.gt.column(row), 1.0);
+        }
+        self.stationarity.amax() > self.tol.refactorization * self.g1.amax().max(1.0)
     }
 
     fn active_residual_too_large(&self) -> bool {
