@@ -41,6 +41,7 @@ impl OnlineSolver {
         let mut counters = Counters::default();
         // 1. Equality rows, then the equality-constrained optimum.
         self.factor.reset();
+        self.factor_changed = true;
         self.active.iter_mut().for_each(|a| *a = false);
         self.reset_hash();
         self.updates_since_refactorization = 0;

@@ -70,8 +70,10 @@ pub struct OnlineSolver {
     alpha: DVector<f64>,
     jg: DVector<f64>,
     y: DVector<f64>,
-    /// The target's stationarity residual `H z* + g1 + G_A' lambda*`.
+    /// The target's stationarity residual `H z* + g1 + G_A' lambda*`, and
+    /// whether the factors changed since it was last checked.
     stationarity: DVector<f64>,
+    factor_changed: bool,
     /// Zobrist hash of the active set, and the hashes of the sets visited
     /// since tau last advanced: a repeat is a cycle.
     set_hash: u64,
@@ -124,6 +126,7 @@ impl OnlineSolver {
             jg: DVector::zeros(n),
             y: DVector::zeros(n),
             stationarity: DVector::zeros(n),
+            factor_changed: true,
             set_hash: 0,
             chain_hashes: Vec::with_capacity(2 * (m + 1)),
             cycling: false,
@@ -599,10 +602,15 @@ impl OnlineSolver {
     /// or the stationarity residual shows that the updated factors drifted
     /// (the multipliers can drift while the active rows still hold).
     fn accept_target(&mut self, counters: &mut Counters) {
-        if self.active_residual_too_large() || self.stationarity_too_large() {
+        // Stationarity is checked when the factors changed since the last
+        // check (it costs a product with H; most warm calls change nothing).
+        let drifted = self.active_residual_too_large()
+            || (self.factor_changed && self.stationarity_too_large());
+        if drifted {
             self.refactorize(counters);
             self.target_solution();
         }
+        self.factor_changed = false;
         self.z.copy_from(&self.zstar);
         let k = self.factor.len();
         for p in 0..k {
@@ -633,6 +641,7 @@ impl OnlineSolver {
     /// Appends `row`, whose projection is the last one the factor computed
     /// and is independent of the active rows, with multiplier `lambda`.
     fn add_row(&mut self, row: usize, lambda: f64) {
+        self.factor_changed = true;
         let k = self.factor.len();
         self.factor.add_projected(row);
         self.lambda[k] = lambda;
@@ -642,6 +651,7 @@ impl OnlineSolver {
 
     /// Drops the active row at factor position `pos` and its multiplier.
     fn remove_position(&mut self, pos: usize) {
+        self.factor_changed = true;
         let row = self.factor.rows()[pos];
         let k = self.factor.len();
         self.factor.remove(pos);
