@@ -603,7 +603,8 @@ impl OnlineSolver {
     /// (the multipliers can drift while the active rows still hold).
     fn accept_target(&mut self, counters: &mut Counters) {
         // Stationarity is checked when the factors changed since the last
-        // check (it costs a product with H; most warm calls change nothing).
+        // check (it costs a product with H; a call that changed nothing
+        // keeps the factors the last check accepted).
         let drifted = self.active_residual_too_large()
             || (self.factor_changed && self.stationarity_too_large());
         if drifted {
