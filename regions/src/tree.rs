@@ -121,7 +121,9 @@ pub struct TreeStats {
     /// Most candidates in one leaf.
     pub max_leaf_regions: usize,
     /// Worst case over leaves of (hyperplanes on the path + rows of every
-    /// candidate of the leaf): the most scalar comparisons of one query.
+    /// candidate of the leaf): the most scalar comparisons of one query of
+    /// the C evaluator, which tests every row. [`SearchTree::locate`] tests
+    /// only the rows the path leaves open, so it stays within this bound.
     pub worst_case_comparisons: usize,
     /// LPs solved by the construction (boxes and exact side tests).
     pub lps: usize,
