@@ -48,8 +48,8 @@
 //! LPs and seconds of the construction.
 //!
 //! Queries read a layout built from the nodes ([`SearchTree`]'s `descent`):
-//! one record per level, and leaves that test only the rows their path has
-//! not already decided.
+//! one record per split with both children's links, and per leaf one
+//! contiguous block of the rows its path has not already decided.
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -137,31 +137,33 @@ pub struct SearchTree {
     hyperplanes: Vec<Hyperplane>,
     nodes: Vec<Node>,
     stats: TreeStats,
-    /// The descent, one record of `dim + 2` numbers per node in preorder
-    /// (so the `le` child of a node is the next record): a split holds its
-    /// hyperplane (a, then b) and, as bits, the offset of its `gt` child's
-    /// record; a leaf holds [`LEAF_BIT`] | its index in `leaves`. One record
-    /// is all a level reads.
+    /// The descent: one record of `dim + 3` numbers per split in preorder
+    /// (so a split's `le` child, when it is a split, is the next record):
+    /// its hyperplane (a, then b) and, as bits, the links of its `le` and
+    /// `gt` children. A link is a record's offset in `descent`, or
+    /// [`LEAF_BIT`] | the offset of a leaf's block in `leaf_data`. Leaves
+    /// take no record, so the last level of a query reads the leaf's block
+    /// directly. One record is all a level reads. (Records that index a
+    /// table of hyperplanes instead are 4x smaller but were slower: a
+    /// second dependent load per level.)
     descent: Vec<f64>,
-    /// Per leaf: its candidates' range in `candidates`.
-    leaves: Vec<(u32, u32)>,
-    /// Per leaf candidate: the region, and the range in `checks` of the
-    /// region rows that its leaf's path does not already imply.
-    candidates: Vec<(u32, u32, u32)>,
-    /// Indices of region rows (into `region_rows`), candidate after
-    /// candidate.
-    checks: Vec<u32>,
-    /// Region rows, `dim + 1` numbers each (a, then b), region after region.
+    /// The link of the root (`None` for an empty tree).
+    root: Option<u64>,
+    /// Leaf blocks: the count of candidates, then per candidate its region,
+    /// the count of region rows its leaf's path does not already imply, and
+    /// those rows' indices (into `region_rows`). A block is contiguous: a
+    /// leaf reads one run of memory before its rows.
+    leaf_data: Vec<u32>,
+    /// Region rows, `dim + 2` numbers each (a, b, then the row's
+    /// `Tolerances::row_scale`), region after region.
     region_rows: Vec<f64>,
-    /// Per region row: `Tolerances::row_scale` of the row.
-    region_scales: Vec<f64>,
     /// Per region row: the norm of its normal (0 for a constant row).
     region_norms: Vec<f64>,
     /// Start row of each region; one more entry than regions.
     region_start: Vec<u32>,
 }
 
-/// Marks a leaf record's link in the descent.
+/// Marks a link to a leaf in the descent.
 const LEAF_BIT: u64 = 1 << 63;
 
 /// Which side of a hyperplane a region (within a node's cell) lies on.
@@ -237,7 +239,6 @@ impl SearchTree {
             |r| r.polytope.dim(),
         );
         let mut region_rows = Vec::new();
-        let mut region_scales = Vec::new();
         let mut region_norms = Vec::new();
         let mut region_start = vec![0u32];
         for r in regions {
@@ -246,12 +247,12 @@ impl SearchTree {
                 let norm = poly.a.row(i).norm();
                 region_rows.extend(poly.a.row(i).iter());
                 region_rows.push(poly.b[i]);
-                region_scales.push(Tolerances::row_scale(norm, poly.b[i]));
+                region_rows.push(Tolerances::row_scale(norm, poly.b[i]));
                 region_norms.push(norm);
             }
-            region_start.push(region_scales.len() as u32);
+            region_start.push(region_norms.len() as u32);
         }
-        let (descent, leaves, candidates, checks) =
+        let (descent, root, leaf_data) =
             descent_layout(dim, &hyperplanes, &nodes, regions, &region_start);
         let mut tree = Self {
             dim,
@@ -259,11 +260,9 @@ impl SearchTree {
             nodes,
             stats: TreeStats::default(),
             descent,
-            leaves,
-            candidates,
-            checks,
+            root,
+            leaf_data,
             region_rows,
-            region_scales,
             region_norms,
             region_start,
         };
@@ -334,64 +333,68 @@ impl SearchTree {
     pub fn locate(&self, theta: &[f64], tol: &Tolerances) -> Option<usize> {
         debug_assert_eq!(theta.len(), self.dim);
         let dim = self.dim;
-        let stride = dim + 2;
-        // `at` is the offset of the current record; links hold offsets.
-        let mut at = 0usize;
-        let leaf = loop {
-            let record = self.descent.get(at..at + stride)?;
-            let link = record[dim + 1].to_bits();
-            if link & LEAF_BIT != 0 {
-                break (link & !LEAF_BIT) as usize;
+        let mut link = self.root?;
+        // Two arms that each load their own link, so that the compiler
+        // keeps a branch: a predicted branch lets the CPU fetch the next
+        // levels before this dot product is done, a select would not.
+        while link & LEAF_BIT == 0 {
+            let at = link as usize;
+            let record = &self.descent[at..at + dim + 3];
+            if dot_pairwise(&record[..dim], theta) > record[dim] {
+                link = record[dim + 2].to_bits();
+                continue;
             }
-            at = if dot_pairwise(&record[..dim], theta) > record[dim] {
-                link as usize
-            } else {
-                at + stride
-            };
-        };
+            link = record[dim + 1].to_bits();
+        }
         // Which candidates hold theta: only the rows the path leaves open
         // can be violated. Of two or more, the deepest (over all rows).
-        let (from, to) = self.leaves[leaf];
-        let candidates = &self.candidates[from as usize..to as usize];
-        let mut found = None;
-        for (k, &(_, first, last)) in candidates.iter().enumerate() {
-            if self.holds(first, last, theta, tol) {
-                if let Some(j) = found {
-                    return self.deepest(&candidates[j..], theta, tol);
+        let block = (link & !LEAF_BIT) as usize;
+        let count = self.leaf_data[block] as usize;
+        let mut at = block + 1;
+        let mut found: Option<(u32, usize, usize)> = None;
+        for k in 0..count {
+            let id = self.leaf_data[at];
+            let rows = self.leaf_data[at + 1] as usize;
+            if self.holds(&self.leaf_data[at + 2..at + 2 + rows], theta, tol) {
+                if let Some((_, first, j)) = found {
+                    return self.deepest(first, count - j, theta, tol);
                 }
-                found = Some(k);
+                found = Some((id, at, k));
             }
+            at += 2 + rows;
         }
-        found.map(|k| candidates[k].0 as usize)
+        found.map(|(id, _, _)| id as usize)
     }
 
-    /// True when theta violates none of the rows `checks[first..last]`.
-    fn holds(&self, first: u32, last: u32, theta: &[f64], tol: &Tolerances) -> bool {
-        let stride = self.dim + 1;
-        self.checks[first as usize..last as usize].iter().all(|&i| {
-            let i = i as usize;
-            let row = &self.region_rows[i * stride..(i + 1) * stride];
+    /// True when theta violates none of the region rows `rows`.
+    fn holds(&self, rows: &[u32], theta: &[f64], tol: &Tolerances) -> bool {
+        let stride = self.dim + 2;
+        rows.iter().all(|&i| {
+            let row = &self.region_rows[i as usize * stride..(i as usize + 1) * stride];
             let slack = row[self.dim] - dot(&row[..self.dim], theta);
-            !tol.is_violated(slack, self.region_scales[i])
+            !tol.is_violated(slack, row[self.dim + 1])
         })
     }
 
-    /// The scan's rule among `candidates` (the first of which holds theta):
-    /// the deepest, the first on a tie.
+    /// The scan's rule among the `count` leaf candidates from offset `at`
+    /// in `leaf_data` (the first of which holds theta): the deepest, the
+    /// first on a tie.
     fn deepest(
         &self,
-        candidates: &[(u32, u32, u32)],
+        mut at: usize,
+        count: usize,
         theta: &[f64],
         tol: &Tolerances,
     ) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
-        for &(id, _, _) in candidates {
-            let id = id as usize;
+        for _ in 0..count {
+            let id = self.leaf_data[at] as usize;
             if let Some(depth) = self.depth_in(id, theta, tol) {
                 if best.is_none_or(|(_, d)| depth > d) {
                     best = Some((id, depth));
                 }
             }
+            at += 2 + self.leaf_data[at + 1] as usize;
         }
         best.map(|(id, _)| id)
     }
@@ -400,12 +403,12 @@ impl SearchTree {
     /// `Polytope::interior_distance`), or `None` when a row is violated
     /// beyond `tol.primal_feasibility` (as `Polytope::contains`).
     fn depth_in(&self, id: usize, theta: &[f64], tol: &Tolerances) -> Option<f64> {
-        let stride = self.dim + 1;
+        let stride = self.dim + 2;
         let mut depth = f64::INFINITY;
         for i in self.region_rows_of(id) {
             let row = &self.region_rows[i * stride..(i + 1) * stride];
             let slack = row[self.dim] - dot(&row[..self.dim], theta);
-            if tol.is_violated(slack, self.region_scales[i]) {
+            if tol.is_violated(slack, row[self.dim + 1]) {
                 return None;
             }
             let norm = self.region_norms[i];
@@ -512,28 +515,25 @@ impl SearchTree {
     }
 }
 
-/// The query's layout of a tree (see [`SearchTree`]'s `descent`): the nodes
-/// in preorder with their hyperplanes inline, the leaves, and for every
-/// leaf candidate the region's rows that the leaf's path does not imply. A row is
-/// implied when its hyperplane (unit, signed as the pool signs it) is on
-/// the path, taken on the region's side: theta in the leaf's cell then
-/// satisfies the row up to the pool's round-off, far inside the scan's
-/// tolerance.
-#[allow(clippy::type_complexity)]
+/// The query's layout of a tree (see [`SearchTree`]'s `descent`): the splits
+/// in preorder with their hyperplanes and both links inline, and per leaf a
+/// block of its candidates with the region rows that the leaf's path does
+/// not imply. A row is implied when its hyperplane (unit, signed as the pool
+/// signs it) is on the path, taken on the region's side: theta in the
+/// leaf's cell then satisfies the row up to the pool's round-off, far
+/// inside the scan's tolerance.
 fn descent_layout(
     dim: usize,
     hyperplanes: &[Hyperplane],
     nodes: &[Node],
     regions: &[CriticalRegion],
     region_start: &[u32],
-) -> (Vec<f64>, Vec<(u32, u32)>, Vec<(u32, u32, u32)>, Vec<u32>) {
-    let stride = dim + 2;
-    let mut descent = Vec::with_capacity(nodes.len() * stride);
-    let mut leaves = Vec::new();
-    let mut candidates = Vec::new();
-    let mut checks = Vec::new();
+) -> (Vec<f64>, Option<u64>, Vec<u32>) {
+    let stride = dim + 3;
+    let mut descent = Vec::new();
+    let mut leaf_data = Vec::new();
     if nodes.is_empty() {
-        return (descent, leaves, candidates, checks);
+        return (descent, None, leaf_data);
     }
     // Every region row in the pool's form, once (a leaf compares each of
     // its rows with every hyperplane of its path).
@@ -544,49 +544,55 @@ fn descent_layout(
             (0..poly.len()).map(move |i| UnitRow::of(poly.a.row(i).iter().copied(), poly.b[i]))
         })
         .collect();
-    // Preorder: (node, path of (hyperplane, went le)); the gt child's link
-    // is patched when it is placed.
-    let mut stack: Vec<(usize, Vec<(usize, bool)>, Option<usize>)> = vec![(0, Vec::new(), None)];
-    while let Some((index, path, parent_link)) = stack.pop() {
-        if let Some(link) = parent_link {
-            descent[link] = f64::from_bits(descent.len() as u64);
-        }
-        match &nodes[index] {
+    let mut root = None;
+    // Preorder: (node, path of (hyperplane, went le), the slot in `descent`
+    // of the parent's link to it; `None` for the root).
+    type Pending = (usize, Vec<(usize, bool)>, Option<usize>);
+    let mut stack: Vec<Pending> = vec![(0, Vec::new(), None)];
+    while let Some((index, path, slot)) = stack.pop() {
+        let link = match &nodes[index] {
             Node::Split { hyperplane, le, gt } => {
+                let at = descent.len();
                 let h = &hyperplanes[*hyperplane];
                 descent.extend_from_slice(&h.a);
                 descent.push(h.b);
-                descent.push(0.0);
-                let link = descent.len() - 1;
+                descent.extend([0.0, 0.0]);
                 let mut gt_path = path.clone();
                 gt_path.push((*hyperplane, false));
                 let mut le_path = path;
                 le_path.push((*hyperplane, true));
-                stack.push((*gt, gt_path, Some(link)));
-                stack.push((*le, le_path, None));
+                // The le child is placed next: the record after this one.
+                stack.push((*gt, gt_path, Some(at + stride - 1)));
+                stack.push((*le, le_path, Some(at + stride - 2)));
+                at as u64
             }
             Node::Leaf(ids) => {
-                descent.extend(std::iter::repeat_n(0.0, dim + 1));
-                descent.push(f64::from_bits(LEAF_BIT | leaves.len() as u64));
-                let from = candidates.len() as u32;
+                let block = leaf_data.len();
+                leaf_data.push(ids.len() as u32);
                 for &id in ids {
-                    let first = checks.len() as u32;
+                    leaf_data.push(id as u32);
+                    let count_at = leaf_data.len();
+                    leaf_data.push(0);
                     for row in region_start[id]..region_start[id + 1] {
                         let implied = units[row as usize].as_ref().is_some_and(|unit| {
                             path.iter()
                                 .any(|&(h, went_le)| unit.implied_by(&hyperplanes[h], went_le))
                         });
                         if !implied {
-                            checks.push(row);
+                            leaf_data.push(row);
                         }
                     }
-                    candidates.push((id as u32, first, checks.len() as u32));
+                    leaf_data[count_at] = (leaf_data.len() - count_at - 1) as u32;
                 }
-                leaves.push((from, candidates.len() as u32));
+                LEAF_BIT | block as u64
             }
+        };
+        match slot {
+            Some(slot) => descent[slot] = f64::from_bits(link),
+            None => root = Some(link),
         }
     }
-    (descent, leaves, candidates, checks)
+    (descent, root, leaf_data)
 }
 
 /// A region row `a'theta <= b` as the pool writes it: unit normal, signed so
