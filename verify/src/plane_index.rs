@@ -15,7 +15,13 @@
 //! projection of their unit normal on a fixed direction (buckets of width
 //! 2 [`TILT_MAX`], so a lookup reads three) and sorted by offset `r / |q|`
 //! within a bucket, so a lookup is a few binary searches and a scan of the
-//! rows in the window that the band and the tilt allow.
+//! rows in the window that the band and the tilt allow. Two unit normals
+//! within TILT_MAX have keys within TILT_MAX sqrt(sum_j 1/(j+2)), which
+//! sets the buckets' width (at least 2 TILT_MAX). Rows whose band in offset
+//! is wide are kept apart, by bucket only: a lookup reads all of their
+//! home buckets (on ppopt-gen-x10-t5-m25-s6, a parameter box of 727, 2 %
+//! of 540,000 rows are wide; scanning them all made every lookup cost
+//! 13,000 tilts).
 
 use empc::Tolerances;
 use empc_regions::CriticalRegion;
@@ -42,32 +48,42 @@ struct Entry {
     offset: f64,
     region: u32,
     row: u32,
+    /// Where the row's unit normal starts in `PlaneIndex::normals`.
+    normal: u32,
 }
 
-/// The bucket of a unit normal (module docs).
-fn bucket(n: impl Iterator<Item = f64>) -> i64 {
-    let key: f64 = n
-        .enumerate()
+/// The key of a unit normal (module docs).
+fn key(n: impl Iterator<Item = f64>) -> f64 {
+    n.enumerate()
         .map(|(j, x)| x / ((j + 2) as f64).sqrt())
-        .sum();
-    (key / (2.0 * TILT_MAX)).floor() as i64
+        .sum()
+}
+
+/// The width of the buckets in `dim` dimensions (module docs): normals
+/// within [`TILT_MAX`] fall in neighbouring buckets.
+fn bucket_width(dim: usize) -> f64 {
+    let spread = (0..dim).map(|j| 1.0 / (j + 2) as f64).sum::<f64>().sqrt();
+    TILT_MAX * spread.max(2.0) * (1.0 + 1e-9)
 }
 
 /// The rows of all regions, by hyperplane.
 pub struct PlaneIndex {
+    /// Sorted by bucket, then offset.
     entries: Vec<Entry>,
+    /// Rows of a wide band, sorted by bucket.
     wide: Vec<Entry>,
     width: f64,
+    bucket_width: f64,
+    /// The rows' unit normals, `dim` numbers each.
+    normals: Vec<f64>,
+    dim: usize,
 }
 
-/// `|q^ - n|` for row `k` of `a` (infinite for a zero row).
-fn tilt_of(a: &DMatrix<f64>, k: usize, n: &DVector<f64>) -> f64 {
-    let norm = a.row(k).norm();
-    if norm == 0.0 || !norm.is_finite() {
-        return f64::INFINITY;
-    }
-    (0..a.ncols())
-        .map(|j| (a[(k, j)] / norm - n[j]).powi(2))
+/// `|q^ - n|` for a unit normal `q^`.
+fn tilt_of(unit: &[f64], n: &DVector<f64>) -> f64 {
+    unit.iter()
+        .zip(n.iter())
+        .map(|(q, n)| (q - n).powi(2))
         .sum::<f64>()
         .sqrt()
 }
@@ -110,21 +126,25 @@ impl PlaneIndex {
     /// Every row of every region.
     pub fn new(regions: &[CriticalRegion]) -> Self {
         let band = PLANE_BAND;
-        let (mut entries, mut wide) = (Vec::new(), Vec::new());
+        let dim = regions.first().map_or(0, |r| r.polytope.a.ncols());
+        let bucket_width = bucket_width(dim);
+        let (mut entries, mut wide, mut normals) = (Vec::new(), Vec::new(), Vec::new());
         let mut width = 0.0_f64;
         for region in regions {
             let (a, b) = (&region.polytope.a, &region.polytope.b);
             for k in 0..b.len() {
                 let norm = a.row(k).norm();
-                if norm == 0.0 || !norm.is_finite() || !b[k].is_finite() {
+                if norm == 0.0 || !norm.is_finite() || !b[k].is_finite() || a.ncols() != dim {
                     continue;
                 }
                 let entry = Entry {
-                    bucket: bucket(a.row(k).iter().map(|x| x / norm)),
+                    bucket: (key(a.row(k).iter().map(|x| x / norm)) / bucket_width).floor() as i64,
                     offset: b[k] / norm,
                     region: region.id as u32,
                     row: k as u32,
+                    normal: normals.len() as u32,
                 };
+                normals.extend(a.row(k).iter().map(|x| x / norm));
                 let w = band * Tolerances::row_scale(norm, b[k]) / norm;
                 if w > WIDE {
                     wide.push(entry);
@@ -135,10 +155,14 @@ impl PlaneIndex {
             }
         }
         entries.sort_by(|x, y| x.bucket.cmp(&y.bucket).then(x.offset.total_cmp(&y.offset)));
+        wide.sort_by_key(|e| e.bucket);
         Self {
             entries,
             wide,
             width,
+            bucket_width,
+            normals,
+            dim,
         }
     }
 
@@ -160,33 +184,38 @@ impl PlaneIndex {
         let w = (self.width + TILT_MAX * (2.0 * window.radius + window.center.norm()))
             * (1.0 + 1e-9)
             + f64::EPSILON * c.abs();
-        let home = bucket(n.iter().copied());
-        let entries = &self.entries;
-        let ranges = (home - 1..=home + 1).map(move |k| {
+        let home = (key(n.iter().copied()) / self.bucket_width).floor() as i64;
+        let (entries, wide) = (&self.entries, &self.wide);
+        let ranges = (home - 1..=home + 1).flat_map(move |k| {
             let lo = entries.partition_point(|e| (e.bucket, e.offset) < (k, c - w));
             let hi = entries.partition_point(|e| (e.bucket, e.offset) <= (k, c + w));
-            &entries[lo..hi.max(lo)]
+            let near = &entries[lo..hi.max(lo)];
+            let lo = wide.partition_point(|e| e.bucket < k);
+            let hi = wide.partition_point(|e| e.bucket <= k);
+            near.iter().chain(&wide[lo..hi])
         });
+        let dim = self.dim;
         ranges
-            .flatten()
-            .chain(&self.wide)
+            .filter(move |e| {
+                // The tilt first: it rules out most rows without a ball.
+                let at = e.normal as usize;
+                n.len() == dim && tilt_of(&self.normals[at..at + dim], n) <= TILT_MAX
+            })
             .map(|e| (e.region as usize, e.row as usize))
             .filter(move |&(i, k)| {
                 let poly = &regions[i].polytope;
-                // The tilt first: it rules out most rows without a ball.
-                tilt_of(&poly.a, k, n) <= TILT_MAX
-                    && ball_of(i).is_some_and(|(center, radius)| {
-                        row_on_plane(
-                            &poly.a,
-                            &poly.b,
-                            k,
-                            (n, c),
-                            Near {
-                                center: &center,
-                                radius,
-                            },
-                        )
-                    })
+                ball_of(i).is_some_and(|(center, radius)| {
+                    row_on_plane(
+                        &poly.a,
+                        &poly.b,
+                        k,
+                        (n, c),
+                        Near {
+                            center: &center,
+                            radius,
+                        },
+                    )
+                })
             })
     }
 }
