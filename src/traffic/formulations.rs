@@ -103,6 +103,22 @@ impl fmt::Display for Formulation {
     }
 }
 
+impl Formulation {
+    /// The reading the study argues for: one of the two that give the
+    /// paper's 44 regions, and the one that keeps what Section 2.2 prints
+    /// (e = 0 in the prediction, hard state constraints) where the other
+    /// needs a soft penalty the paper never mentions. The demo's default.
+    pub const PAPER44: Formulation = Formulation {
+        horizon: 4,
+        terminal: TerminalWeight::Zero,
+        r_scale: 0.1,
+        cycle_equality: false,
+        state_steps: StateSteps::OneToN,
+        e: 0.0,
+        soft: false,
+    };
+}
+
 /// Horizons of the grid.
 pub const GRID_HORIZONS: [usize; 4] = [2, 3, 4, 5];
 /// Scales of R = 0.01 I in the grid.
@@ -210,6 +226,13 @@ mod tests {
             let slacks = if f.soft { 4 * f.horizon } else { 0 };
             assert_eq!(qp.n(), n_u + slacks, "{f}");
         }
+    }
+
+    #[test]
+    fn paper44_is_a_reading_of_the_grid() {
+        assert!(grid().contains(&Formulation::PAPER44));
+        let qp = condense(&Formulation::PAPER44.spec().unwrap()).unwrap();
+        assert_eq!(qp.n(), 8);
     }
 
     #[test]

@@ -1,5 +1,8 @@
 //! `empc demo [-o DIR]`: the README's main command. On the paper's 2D
-//! traffic example (Section 2.3, soft state constraints, horizon 3) it
+//! traffic example (Section 2.3) in the reading that gives the paper's 44
+//! critical regions (`Formulation::PAPER44`: N = 4, P = 0, R = 0.001 I, e = 0
+//! in the prediction, hard state constraints; `--formulation soft3` for the
+//! soft N = 3 problem the demo used before) it
 //!
 //! 1. builds the critical-region partition,
 //! 2. runs a closed loop of four signal cycles and, per cycle, the three
@@ -21,11 +24,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use empc::examples::{traffic2d, Traffic2dVariant, TRAFFIC2D_ARRIVALS, TRAFFIC2D_DISCHARGE};
-use empc::mpc::condense;
+use empc::mpc::{condense, MpcSpec};
 use empc::oass::{cold_solve, Budget, OnlineSolver};
 use empc::trace::Trace;
+use empc::traffic::formulations::Formulation;
 use empc::{MpqpFile, Tolerances};
 use empc_plot::{
     path_from_trace, render_png, render_svg, PartitionScene, PathStyle, PlotOptions, SceneOptions,
@@ -49,19 +53,90 @@ const MAX_CYCLES: usize = 1_000;
 
 /// The paper's figures for this example (Section 2.3 and 3.2): critical
 /// regions, and active-set changes per cycle of its four-cycle run.
-const PAPER_REGIONS: usize = 44;
+pub(crate) const PAPER_REGIONS: usize = 44;
 const PAPER_MPC_CHANGES: [usize; 4] = [62, 64, 61, 65];
 pub(crate) const PAPER_OASS_CHANGES: [usize; 4] = [7, 3, 4, 1];
 pub(crate) const PAPER_LAST_INTERVAL_CHANGES: [usize; 4] = [1, 1, 1, 0];
+
+/// Which reading of the paper's 2D example the demo solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DemoFormulation {
+    /// N = 4, P = 0, R = 0.001 I, u1 + u2 <= 60, states on x(1..N), e = 0 in
+    /// the prediction, hard state constraints: 44 regions, as the paper's.
+    Paper44,
+    /// The base example (P = Q, R = 0.01 I, e = 38) with soft state
+    /// constraints at N = 3 (54 regions).
+    Soft3,
+}
+
+impl DemoFormulation {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper44 => "paper44",
+            Self::Soft3 => "soft3",
+        }
+    }
+
+    /// The horizon of the formulation when `--horizon` is absent.
+    pub fn default_horizon(self) -> usize {
+        match self {
+            Self::Paper44 => Formulation::PAPER44.horizon,
+            Self::Soft3 => 3,
+        }
+    }
+
+    /// The MPC spec at `horizon`, built by the code the formulation study
+    /// enumerates (paper44) or by the example builder (soft3).
+    pub fn spec(self, horizon: usize) -> Result<MpcSpec, CliError> {
+        match self {
+            Self::Paper44 => Formulation {
+                horizon,
+                ..Formulation::PAPER44
+            }
+            .spec()
+            .map_err(failed),
+            Self::Soft3 => Ok(traffic2d(horizon, Traffic2dVariant::Base, true)),
+        }
+    }
+
+    /// The demand of cycle c is `TRAFFIC2D_ARRIVALS * factors[c % len]`.
+    pub fn demand_factors(self) -> &'static [f64] {
+        match self {
+            Self::Paper44 => &PAPER44_DEMAND_FACTORS,
+            Self::Soft3 => &SOFT3_DEMAND_FACTORS,
+        }
+    }
+
+    /// One line for summaries and captions.
+    pub fn describe(self, horizon: usize) -> String {
+        match self {
+            Self::Paper44 => format!(
+                "`paper44`: horizon {horizon}, P = 0, R = 0.001 I, u1 + u2 <= 60, state rows on x(1..N), \
+                 e = 0 in the prediction (the demand ignored in the model, as Section 2.2 prints; the plant keeps it), \
+                 hard state constraints"
+            ),
+            Self::Soft3 => format!(
+                "`soft3`: horizon {horizon}, P = Q, R = 0.01 I, u1 + u2 <= 60, e = 38 in the prediction, \
+                 soft state constraints"
+            ),
+        }
+    }
+}
 
 #[derive(Args)]
 pub struct DemoArgs {
     /// Output directory.
     #[arg(short, long, default_value = "empc-demo")]
     pub output: PathBuf,
-    /// Prediction horizon of the example (cycles, 1 to 8).
-    #[arg(long, default_value_t = 3, value_parser = bounded::<1, MAX_HORIZON>)]
-    pub horizon: usize,
+    /// Reading of the paper's 2D example: `paper44` (the one that gives the
+    /// paper's 44 regions, see docs/traffic.md) or `soft3` (soft state
+    /// constraints, N = 3).
+    #[arg(long, value_enum, default_value_t = DemoFormulation::Paper44)]
+    pub formulation: DemoFormulation,
+    /// Prediction horizon (cycles, 1 to 8); the formulation's (4 for
+    /// paper44, 3 for soft3) when absent.
+    #[arg(long, value_parser = bounded::<1, MAX_HORIZON>)]
+    pub horizon: Option<usize>,
     /// Sample intervals per cycle of the real-time variant (1 to 1000).
     #[arg(long, default_value_t = 6, value_parser = bounded::<1, MAX_NS>)]
     pub ns: usize,
@@ -74,9 +149,12 @@ pub struct DemoArgs {
 const CYCLE_SECONDS: f64 = 60.0;
 /// First measured queues of the closed loop (vehicles).
 const START_QUEUES: [f64; 2] = [20.0, 15.0];
-/// Demand per cycle relative to the printed 38 vehicles, one factor a cycle,
-/// so that the path turns instead of running straight.
-const DEMAND_FACTORS: [f64; 4] = [1.3, 0.7, 1.2, 0.9];
+/// Demand per cycle relative to the printed 38 vehicles under `soft3`, one
+/// factor a cycle, so that the path turns instead of running straight.
+/// Under `paper44` these factors take the queues out of the parameter set
+/// in cycle 4 (x2 = 111.4 > 110), so it keeps the printed constant 38.
+const SOFT3_DEMAND_FACTORS: [f64; 4] = [1.3, 0.7, 1.2, 0.9];
+const PAPER44_DEMAND_FACTORS: [f64; 1] = [1.0];
 
 /// One cycle of the closed loop as the three controllers saw it.
 pub(crate) struct CycleRecord {
@@ -95,9 +173,17 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     let progress = Progress::new("demo", None);
 
     // 1-2. The problem, its partition and the closed loop.
-    let example = build_example(args.horizon, args.ns, args.cycles, &tol, &mut |stage| {
-        progress.message(stage)
-    })?;
+    let horizon = args
+        .horizon
+        .unwrap_or_else(|| args.formulation.default_horizon());
+    let example = build_example(
+        args.formulation,
+        horizon,
+        args.ns,
+        args.cycles,
+        &tol,
+        &mut |stage| progress.message(stage),
+    )?;
     let (file, qp, partition, records) = (
         &example.file,
         &example.qp,
@@ -155,7 +241,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
 
     // 5. The summary.
     progress.finish();
-    let summary = summary_markdown(&args, partition, records, &report);
+    let summary = summary_markdown(&args, horizon, partition, records, &report);
     let summary_path = args.output.join("SUMMARY.md");
     atomic::write_bytes(&summary_path, &summary)?;
     println!("{summary}");
@@ -185,10 +271,11 @@ pub(crate) struct Example {
     pub records: Vec<CycleRecord>,
 }
 
-/// Steps 1 and 2 of the demo: the paper's 2D example (soft state
-/// constraints, `horizon`), its partition, and `cycles` cycles of the closed
-/// loop with the three controllers, the real-time one at `ns` intervals.
+/// Steps 1 and 2 of the demo: the paper's 2D example (`formulation` at
+/// `horizon`), its partition, and `cycles` cycles of the closed loop with
+/// the three controllers, the real-time one at `ns` intervals.
 pub(crate) fn build_example(
+    formulation: DemoFormulation,
     horizon: usize,
     ns: usize,
     cycles: usize,
@@ -198,17 +285,21 @@ pub(crate) fn build_example(
     let tol = *tol;
     stage("partition");
     // 1. The problem and its partition.
-    let spec = traffic2d(horizon, Traffic2dVariant::Base, true);
+    let spec = formulation.spec(horizon)?;
     let qp = condense(&spec).map_err(failed)?;
     let mut file = MpqpFile::new(
         spec.name.clone(),
-        "the paper's 2D traffic example, soft state constraints",
+        format!(
+            "the paper's 2D traffic example, {}",
+            formulation.describe(horizon)
+        ),
         qp.clone(),
     );
     // Plots label their axes from `meta.names`.
     file.meta = Some(serde_json::json!({
         "horizon": spec.horizon,
-        "soft": true,
+        "formulation": formulation.name(),
+        "soft": spec.states.soft.is_some(),
         "names": spec.names,
         "row_labels": spec.row_labels(),
     }));
@@ -228,10 +319,24 @@ pub(crate) fn build_example(
     realtime.cold_start(&theta).map_err(failed)?;
     for cycle in 0..cycles {
         let u = warm.solution().z.rows(0, 2).into_owned();
-        let demand = TRAFFIC2D_ARRIVALS * DEMAND_FACTORS[cycle % DEMAND_FACTORS.len()];
+        let factors = formulation.demand_factors();
+        let demand = TRAFFIC2D_ARRIVALS * factors[cycle % factors.len()];
         let measured: Vec<DVector<f64>> = (1..=ns)
             .map(|k| queues_within_cycle(&theta, &u, demand, k as f64 / ns as f64))
             .collect();
+        // The plant is oversaturated: its queues grow by at least 47 vehicles
+        // a cycle and soon leave the box the partition covers (and, under
+        // hard constraints, the QP's feasible set).
+        if let Some(out) = measured.iter().find(|x| !qp.in_parameter_set(x, &tol)) {
+            return Err(failed(anyhow::anyhow!(
+                "cycle {}: the measured queues [{:.1}, {:.1}] leave the parameter set of `{}` \
+                 (the example's demand exceeds what one cycle can discharge); use fewer --cycles",
+                cycle + 1,
+                out[0],
+                out[1],
+                formulation.name()
+            )));
+        }
         let next = measured.last().expect("ns >= 1").clone();
 
         let (_, cold_changes, _) = cold_solve(&qp, &next, &tol).map_err(failed)?;
@@ -334,13 +439,31 @@ fn queues_within_cycle(x0: &DVector<f64>, u: &DVector<f64>, demand: f64, s: f64)
     ])
 }
 
+/// The demand of the closed loop in words: constant, or one value a cycle.
+fn demand_text(formulation: DemoFormulation) -> String {
+    let per_cycle: Vec<String> = formulation
+        .demand_factors()
+        .iter()
+        .map(|f| format!("{:.1}", TRAFFIC2D_ARRIVALS * f))
+        .collect();
+    match per_cycle.as_slice() {
+        [one] => format!("{one} (the printed e)"),
+        many => format!("[{}] in turn", many.join(", ")),
+    }
+}
+
 fn summary_markdown(
     args: &DemoArgs,
+    horizon: usize,
     partition: &empc_regions::Partition,
     records: &[CycleRecord],
     report: &Report,
 ) -> String {
-    let paper_setting = args.horizon == 3 && args.cycles == PAPER_MPC_CHANGES.len();
+    // The paper's counts belong to its own problem, which paper44 at its
+    // horizon is the reading of, and to its four-cycle run.
+    let paper_setting = args.formulation == DemoFormulation::Paper44
+        && horizon == DemoFormulation::Paper44.default_horizon()
+        && args.cycles == PAPER_MPC_CHANGES.len();
     let paper = |values: &[usize], c: usize| -> String {
         match values.get(c) {
             Some(v) if paper_setting => v.to_string(),
@@ -351,11 +474,11 @@ fn summary_markdown(
     let _ = writeln!(s, "# empc demo: the paper's 2D traffic example\n");
     let _ = writeln!(
         s,
-        "Problem `{}` (Zou, Lu and Li, Section 2.3: two queues, green times 5 <= u <= 55, u1 + u2 <= 60, \
-         soft state constraints, horizon {}): {} critical regions, found in {:.3} s \
-         (the paper's partition has {PAPER_REGIONS} cells; its constraint handling differs in detail, see docs/traffic.md).\n",
+        "Problem `{}` (Zou, Lu and Li, Section 2.3: two queues, green times 5 <= u <= 55; formulation {}): \
+         {} critical regions, found in {:.3} s (the paper's partition has {PAPER_REGIONS} cells; \
+         the formulation study in docs/traffic.md says why paper44 is the most plausible reading of it).\n",
         partition.problem.name,
-        args.horizon,
+        args.formulation.describe(horizon),
         partition.regions.len(),
         partition.stats.seconds
     );
@@ -400,17 +523,18 @@ fn summary_markdown(
     let _ = writeln!(
         s,
         "\n## Active-set changes per cycle\n\n\
-         The closed loop runs {} signal cycles from the queues {:?}; the real-time variant measures the queues \
-         at {} sample intervals per cycle. Columns:\n\n\
+         The closed loop runs {} signal cycles from the queues {:?}, {} vehicles arriving per link and cycle; \
+         the real-time variant measures the queues at {} sample intervals per cycle. Columns:\n\n\
          - **measured queues**: the state x at the end of the cycle (vehicles on link 1 and link 2), the parameter theta of the cycle's QP;\n\
          - **MPC (cold)**: active-set changes of a cold start from the empty active set (the paper's plain MPC, which it starts from a random point);\n\
          - **MPC-oass**: changes of one homotopy from the previous cycle's optimum to this cycle's state (each region boundary crossed is one change);\n\
          - **real-time, per interval**: changes of the real-time variant (the paper's \"MPC-ours\") in each sample interval, in order;\n\
          - **real-time, last interval**: the changes left at the end of the cycle, when the green times must be applied (the figure the real-time variant exists to make small);\n\
-         - **paper**: the paper's figure for the same column (Section 2.3 for MPC and MPC-oass, Section 3.2 for the last interval), shown only for the default horizon 3 and 4 cycles. \
-         The paper's MPC counts come from a solver started at a random point and its demand differs, so only the order of magnitude and the trend compare.\n",
+         - **paper**: the paper's figure for the same column (Section 2.3 for MPC and MPC-oass, Section 3.2 for the last interval), shown only for the default formulation `paper44` at horizon 4 and 4 cycles. \
+         The paper's MPC counts come from a solver started at a random point, and it prints neither its start nor its demand over the run, so only the order of magnitude and the trend compare.\n",
         args.cycles,
         START_QUEUES,
+        demand_text(args.formulation),
         args.ns
     );
     let _ = writeln!(

@@ -14,7 +14,8 @@ use std::time::Instant;
 
 use crate::atomic;
 use crate::commands::demo::{
-    build_example, demo_scene, PAPER_LAST_INTERVAL_CHANGES, PAPER_OASS_CHANGES,
+    build_example, demo_scene, DemoFormulation, PAPER_LAST_INTERVAL_CHANGES, PAPER_OASS_CHANGES,
+    PAPER_REGIONS,
 };
 use crate::output::{bad_input, bounded, failed, CliError};
 use crate::progress::Progress;
@@ -37,9 +38,9 @@ const MAX_CYCLES: usize = 100_000;
 const MAX_SEEDS: usize = 1_000;
 const MAX_REPEATS: usize = 100;
 
-/// The 2D closed loop of Figs. 3-4: the demo's horizon, sample intervals
-/// and cycles (the paper draws four cycles).
-const FIG34_HORIZON: usize = 3;
+/// The 2D closed loop of Figs. 3-4: the demo's default formulation, sample
+/// intervals and cycles (the paper draws four cycles).
+const FIG34_FORMULATION: DemoFormulation = DemoFormulation::Paper44;
 const FIG34_NS: usize = 6;
 const FIG34_CYCLES: usize = 4;
 
@@ -146,7 +147,15 @@ fn write_paper_figures(
     let tol = Tolerances::default();
 
     // Figs. 3-4: the 2D partition with the closed loop's paths.
-    let example = build_example(FIG34_HORIZON, FIG34_NS, FIG34_CYCLES, &tol, stage)?;
+    let horizon = FIG34_FORMULATION.default_horizon();
+    let example = build_example(
+        FIG34_FORMULATION,
+        horizon,
+        FIG34_NS,
+        FIG34_CYCLES,
+        &tol,
+        stage,
+    )?;
     let regions = example.partition.regions.len();
     for (name, realtime) in [(FIG3, false), (FIG4, true)] {
         let scene = demo_scene(&example.partition, &example.records, realtime).map_err(failed)?;
@@ -167,7 +176,8 @@ fn write_paper_figures(
         .iter()
         .map(|r| r.realtime_changes.iter().sum())
         .collect();
-    let _ = writeln!(md, "**Figure 3.** The 2D example's partition ({regions} critical regions; soft state constraints, horizon {FIG34_HORIZON}, the demo's problem: the paper's 44 cells belong to another reading of the example, see the formulation study in docs/traffic.md) with the closed-loop trajectory of {FIG34_CYCLES} cycles and one MPC-oass homotopy per cycle (changes per cycle {oass:?}; the paper's {:?}).\n\n![Figure 3]({FIG3})\n", PAPER_OASS_CHANGES);
+    let _ = writeln!(md, "{}", fig34_formulation_paragraph(regions, horizon));
+    let _ = writeln!(md, "**Figure 3.** The 2D example's partition ({regions} critical regions, formulation `{}`, the demo's default) with the closed-loop trajectory of {FIG34_CYCLES} cycles and one MPC-oass homotopy per cycle (changes per cycle {oass:?}; the paper's {:?}).\n\n![Figure 3]({FIG3})\n", FIG34_FORMULATION.name(), PAPER_OASS_CHANGES);
     let _ = writeln!(md, "**Figure 4.** The same trajectory followed by the real-time variant: one homotopy per sample interval ({FIG34_NS} per cycle), dashed; last-interval changes per cycle {last:?} (the paper's {:?}), {total:?} over all intervals.\n\n![Figure 4]({FIG4})\n", PAPER_LAST_INTERVAL_CHANGES);
 
     // Fig. 5: the toy network.
@@ -216,6 +226,24 @@ fn write_paper_figures(
         let _ = writeln!(md, "**Figure {number}.** {} scenario (seed {}): active-set changes per cycle, one panel per strategy on its own axis (the real-time variants: last interval), cycles 1-{}; cycle 0, a cold start on the empty network for every strategy, is left out (its changes: {}).\n\n![Figure {number}]({name})\n", sc.kind, sc.main.seed, sc.main.cycles.saturating_sub(1), cold.join(", "));
     }
     Ok(md)
+}
+
+/// Which reading of the 2D example Figs. 3-4 draw and why, with the region
+/// count this run's explorer found.
+fn fig34_formulation_paragraph(regions: usize, horizon: usize) -> String {
+    let agreement = if regions == PAPER_REGIONS {
+        "the same as the paper's".to_string()
+    } else {
+        format!("the paper has {PAPER_REGIONS}")
+    };
+    format!(
+        "Figs. 3-4 use the formulation {}. The paper leaves open how it condensed the example; \
+         of the 768 readings of `empc study formulations` (N, P, R, cycle row, state steps, e, hard or soft) exactly two \
+         give its 44 critical regions, and this one keeps what Section 2.2 prints (e = 0 and hard state constraints), \
+         where the other (N = 2, P = 0, R = 0.1 I, e = 38) needs a soft penalty the paper never mentions \
+         (docs/traffic.md, \"Formulation study\"). This run's enumeration found {regions} critical regions ({agreement}).\n",
+        FIG34_FORMULATION.describe(horizon)
+    )
 }
 
 fn png_err(e: PlotError) -> anyhow::Error {
