@@ -225,7 +225,7 @@ fn cases(dir: &Path) -> Vec<Case> {
             base: vec![pair("-o", &out("demo"))],
             positional: vec![],
             numeric: vec!["--horizon", "--ns", "--cycles"],
-            other: vec!["--output"],
+            other: vec!["--output", "--formulation"],
         },
         Case {
             command: vec!["condense"],

@@ -39,6 +39,9 @@ fn paper_writes_every_section() {
         "- **Constant demand**",
         "- **Hard state constraints at cycle 0**",
         "## 8. Figures (numbered as in the paper)",
+        "Figs. 3-4 use the formulation `paper44`: horizon 4, P = 0",
+        "This run's enumeration found 44 critical regions (the same as the paper's)",
+        "(44 critical regions, formulation `paper44`, the demo's default)",
         "## Run time",
     ] {
         assert!(report.contains(needle), "missing `{needle}`");

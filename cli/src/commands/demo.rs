@@ -148,7 +148,7 @@ pub struct DemoArgs {
 /// Cycle length of the example (seconds).
 const CYCLE_SECONDS: f64 = 60.0;
 /// First measured queues of the closed loop (vehicles).
-const START_QUEUES: [f64; 2] = [20.0, 15.0];
+pub(crate) const START_QUEUES: [f64; 2] = [20.0, 15.0];
 /// Demand per cycle relative to the printed 38 vehicles under `soft3`, one
 /// factor a cycle, so that the path turns instead of running straight.
 /// Under `paper44` these factors take the queues out of the parameter set
@@ -440,7 +440,7 @@ fn queues_within_cycle(x0: &DVector<f64>, u: &DVector<f64>, demand: f64, s: f64)
 }
 
 /// The demand of the closed loop in words: constant, or one value a cycle.
-fn demand_text(formulation: DemoFormulation) -> String {
+pub(crate) fn demand_text(formulation: DemoFormulation) -> String {
     let per_cycle: Vec<String> = formulation
         .demand_factors()
         .iter()

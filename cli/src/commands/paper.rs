@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use crate::atomic;
 use crate::commands::demo::{
-    build_example, demo_scene, DemoFormulation, PAPER_LAST_INTERVAL_CHANGES, PAPER_OASS_CHANGES,
-    PAPER_REGIONS,
+    build_example, demand_text, demo_scene, DemoFormulation, PAPER_LAST_INTERVAL_CHANGES,
+    PAPER_OASS_CHANGES, PAPER_REGIONS, START_QUEUES,
 };
 use crate::output::{bad_input, bounded, failed, CliError};
 use crate::progress::Progress;
@@ -238,11 +238,17 @@ fn fig34_formulation_paragraph(regions: usize, horizon: usize) -> String {
     };
     format!(
         "Figs. 3-4 use the formulation {}. The paper leaves open how it condensed the example; \
-         of the 768 readings of `empc study formulations` (N, P, R, cycle row, state steps, e, hard or soft) exactly two \
-         give its 44 critical regions, and this one keeps what Section 2.2 prints (e = 0 and hard state constraints), \
+         of the {} readings of `empc study formulations` (N, P, R, cycle row, state steps, e, hard or soft) exactly two \
+         give its {PAPER_REGIONS} critical regions, and this one keeps what Section 2.2 prints (e = 0 and hard state constraints), \
          where the other (N = 2, P = 0, R = 0.1 I, e = 38) needs a soft penalty the paper never mentions \
-         (docs/traffic.md, \"Formulation study\"). This run's enumeration found {regions} critical regions ({agreement}).\n",
-        FIG34_FORMULATION.describe(horizon)
+         (docs/traffic.md, \"Formulation study\"). This run's enumeration found {regions} critical regions ({agreement}). \
+         The paper prints neither the start nor the demand of its four-cycle run; the closed loop below starts at the \
+         queues {:?} with {} vehicles arriving per link and cycle, which keeps it inside the parameter set \
+         for {FIG34_CYCLES} cycles.\n",
+        FIG34_FORMULATION.describe(horizon),
+        empc::traffic::formulations::grid().len(),
+        START_QUEUES,
+        demand_text(FIG34_FORMULATION),
     )
 }
 
