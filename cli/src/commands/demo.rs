@@ -447,8 +447,11 @@ pub(crate) fn demand_text(formulation: DemoFormulation) -> String {
         .map(|f| format!("{:.1}", TRAFFIC2D_ARRIVALS * f))
         .collect();
     match per_cycle.as_slice() {
-        [one] => format!("{one} (the printed e)"),
-        many => format!("[{}] in turn", many.join(", ")),
+        [one] => format!("a constant {one} vehicles arriving per link and cycle (Section 2.3's e)"),
+        many => format!(
+            "[{}] vehicles arriving per link, one value a cycle in turn",
+            many.join(", ")
+        ),
     }
 }
 
@@ -523,7 +526,7 @@ fn summary_markdown(
     let _ = writeln!(
         s,
         "\n## Active-set changes per cycle\n\n\
-         The closed loop runs {} signal cycles from the queues {:?}, {} vehicles arriving per link and cycle; \
+         The closed loop runs {} signal cycles from the queues {:?}, {}; \
          the real-time variant measures the queues at {} sample intervals per cycle. Columns:\n\n\
          - **measured queues**: the state x at the end of the cycle (vehicles on link 1 and link 2), the parameter theta of the cycle's QP;\n\
          - **MPC (cold)**: active-set changes of a cold start from the empty active set (the paper's plain MPC, which it starts from a random point);\n\

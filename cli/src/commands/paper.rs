@@ -243,7 +243,7 @@ fn fig34_formulation_paragraph(regions: usize, horizon: usize) -> String {
          where the other (N = 2, P = 0, R = 0.1 I, e = 38) needs a soft penalty the paper never mentions \
          (docs/traffic.md, \"Formulation study\"). This run's enumeration found {regions} critical regions ({agreement}). \
          The paper prints neither the start nor the demand of its four-cycle run; the closed loop below starts at the \
-         queues {:?} with {} vehicles arriving per link and cycle, which keeps it inside the parameter set \
+         queues {:?} with {}, which keeps it inside the parameter set \
          for {FIG34_CYCLES} cycles.\n",
         FIG34_FORMULATION.describe(horizon),
         empc::traffic::formulations::grid().len(),
