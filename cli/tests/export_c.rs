@@ -1,7 +1,8 @@
 //! `empc export c` end to end: the header compiles warning-free as C99
 //! (`cc -std=c99 -Wall -Wextra -Werror -pedantic`), and a small C driver
 //! evaluates it at 10,000 seeded theta on every shared problem and on the
-//! demo's partition (traffic2d, horizon 3, soft constraints). Its region and
+//! demo's partitions (the default paper44, and soft3: traffic2d, horizon 3,
+//! soft constraints). Its region and
 //! z must equal `Partition::evaluate` (the same stored tree) to 1e-12, and
 //! at every point it must answer what the linear scan answers: "outside"
 //! exactly where the scan finds no region, otherwise the scan's region or
@@ -215,7 +216,11 @@ fn header_compiles_and_matches_the_law_on_the_demo_partition() {
         partition.to_str().unwrap(),
     ])
     .ok();
-    check_partition("demo", &dir, &partition, 99);
+    check_partition("demo-soft3", &dir, &partition, 99);
+    // The demo's default writes its partition beside the loop it ran.
+    let demo = dir.join("demo");
+    empc!(&["demo", "--cycles", "1", "-o", demo.to_str().unwrap()]).ok();
+    check_partition("demo-paper44", &dir, &demo.join("partition.json"), 98);
 }
 
 #[test]

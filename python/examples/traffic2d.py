@@ -2,7 +2,7 @@
 
 Builds the mpQP (horizon 3, soft state constraints), enumerates its critical
 regions, runs four signal cycles of the closed loop (arrivals 1.3, 0.7, 1.2
-and 0.9 times the printed 38 vehicles a cycle, as `empc demo`) with the paper's three
+and 0.9 times the printed 38 vehicles a cycle, as `empc demo --formulation soft3`) with the paper's three
 controllers (MPC: a cold start per cycle; MPC-oass: the online active set
 strategy from the previous optimum; real-time (n_s intervals), the paper's
 "MPC-ours": the same homotopy cut into n_s = 6 sample intervals) and writes the partition picture with the OASS
