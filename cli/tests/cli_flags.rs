@@ -192,7 +192,7 @@ fn cases(dir: &Path) -> Vec<Case> {
             ],
             positional: vec![],
             numeric: vec!["--seed", "--seeds", "--repeats", "--sweep", "--cycles"],
-            other: vec!["--output"],
+            other: vec!["--output", "--network", "--arrivals", "--travel"],
         },
         Case {
             command: vec!["plot"],

@@ -1,6 +1,7 @@
 //! `empc paper` on a short run writes a report with every section, the
 //! paper's numbers beside ours, Tables 2-3 as intervals over the seeds, a
-//! sentence per claim, and Figs. 3-8 under the paper's numbers.
+//! sentence per claim, and Figs. 3-8 under the paper's numbers; the network and
+//! plant flags it shares with `empc traffic` are recorded in the report.
 
 use empc_testkit::{empc, scratch_dir};
 
@@ -39,6 +40,7 @@ fn paper_writes_every_section() {
         "- **Constant demand**",
         "- **Hard state constraints at cycle 0**",
         "## 8. Figures (numbered as in the paper)",
+        "Network `toy` (5 junctions, 10 links) for sections 3-7; plant: poisson arrivals, instant travel.",
         "Figs. 3-4 use the formulation `paper44`: horizon 4, P = 0",
         "This run's enumeration found 44 critical regions (the same as the paper's)",
         "(44 critical regions, formulation `paper44`, the demo's default)",
@@ -80,4 +82,44 @@ fn paper_rejects_zero_seeds() {
     let dir = scratch_dir("paper_zero_seeds");
     let run = empc!(&["paper", "--seeds", "0", "-o", dir.to_str().unwrap()]);
     assert_eq!(run.code, 2, "{}", run.stderr);
+}
+
+#[test]
+fn paper_records_the_network_and_plant_it_ran() {
+    let dir = scratch_dir("paper_plant");
+    let out = dir.to_str().unwrap();
+    empc!(&[
+        "paper",
+        "--cycles",
+        "2",
+        "--sweep",
+        "1",
+        "--seeds",
+        "1",
+        "--repeats",
+        "1",
+        "--network",
+        "grid2x2",
+        "--arrivals",
+        "deterministic",
+        "--travel",
+        "free-flow",
+        "-o",
+        out
+    ])
+    .ok();
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    for needle in [
+        "Network `grid2x2` (4 junctions, 8 links) for sections 3-7; plant: deterministic arrivals, free-flow travel.",
+        "## 3.1 Network `grid2x2`, constant scenario",
+        "(`--arrivals deterministic`)",
+        "The network `grid2x2` (`--network`) drawn from its network file",
+    ] {
+        assert!(report.contains(needle), "missing `{needle}`");
+    }
+    // The traffic command's parser answers for both commands.
+    let run = empc!(&["paper", "--arrivals", "sometimes", "-o", out]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("--arrivals"), "{}", run.stderr);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,6 +13,7 @@ use nalgebra::DVector;
 use super::closed_loop::TrafficError;
 use super::network::{Network, StateMode};
 use super::paper::{PAPER_CYCLE_SECONDS, PAPER_HORIZON_SECONDS, PAPER_NS, PAPER_TABLE3};
+use super::plant::{Arrivals, PlantOptions};
 use super::report::NamedSweep;
 use super::scenario::{ScenarioKind, PAPER_CYCLES};
 use super::seeds::ScenarioSeeds;
@@ -36,6 +37,8 @@ pub struct ClaimInputs<'a> {
     pub rule_samples: usize,
     pub cycles: usize,
     pub seed: u64,
+    /// The plant of the network runs (the constant-demand claim names it).
+    pub plant: PlantOptions,
 }
 
 /// The toy network's QP with hard state constraints at the empty network.
@@ -151,7 +154,7 @@ pub fn claims_section(input: &ClaimInputs<'_>, tol: &Tolerances) -> Result<Strin
 
     // The cycle time behind Table 1.
     let implied = PAPER_HORIZON_SECONDS / PAPER_CYCLES as f64;
-    let _ = writeln!(md, "- **The cycle time**: the paper's Table 1 gives T_c = {PAPER_CYCLE_SECONDS} s and a simulated horizon of {PAPER_HORIZON_SECONDS} s \"(100 cycles)\"; {PAPER_HORIZON_SECONDS} s / {PAPER_CYCLES} cycles = {implied} s per cycle, not {PAPER_CYCLE_SECONDS} s ({PAPER_CYCLES} cycles of {PAPER_CYCLE_SECONDS} s last {} s). The toy network here uses T_c = {} s as in the table, so its {} cycles cover {} s; the 2D example (Section 2.3) uses T_c = {} s.", PAPER_CYCLES as f64 * PAPER_CYCLE_SECONDS, input.toy.spec.cycle, input.cycles, input.cycles as f64 * input.toy.spec.cycle, input.net_2d.spec.cycle);
+    let _ = writeln!(md, "- **The cycle time**: the paper's Table 1 gives T_c = {PAPER_CYCLE_SECONDS} s and a simulated horizon of {PAPER_HORIZON_SECONDS} s \"(100 cycles)\"; {PAPER_HORIZON_SECONDS} s / {PAPER_CYCLES} cycles = {implied} s per cycle, not {PAPER_CYCLE_SECONDS} s ({PAPER_CYCLES} cycles of {PAPER_CYCLE_SECONDS} s last {} s). The {} here uses T_c = {} s as in the table, so its {} cycles cover {} s; the 2D example (Section 2.3) uses T_c = {} s.", PAPER_CYCLES as f64 * PAPER_CYCLE_SECONDS, if input.toy.spec.name == "toy" { "toy network".to_string() } else { format!("network `{}`", input.toy.spec.name) }, input.toy.spec.cycle, input.cycles, input.cycles as f64 * input.toy.spec.cycle, input.net_2d.spec.cycle);
 
     // Table 3's columns.
     let sums = PAPER_TABLE3.map(|c| c.iter().sum::<f64>());
@@ -162,7 +165,17 @@ pub fn claims_section(input: &ClaimInputs<'_>, tol: &Tolerances) -> Result<Strin
         let oass = sc.interval(|f| f.oass_changing_share).clamped(0.0, 100.0);
         let ours = sc.interval(|f| f.ours_changing_share).clamped(0.0, 100.0);
         let step = sc.interval(|f| f.queue_step);
-        let _ = writeln!(md, "- **Constant demand**: the paper says that MPC-oass and MPC-ours \"does not need any active set changes in most of the cycle\" (its Fig. 7). Here MPC-oass changes its active set in {} % of the cycles after the first and the real-time variant's last interval in {} % ({n} seeds, Fig. 7). The plant draws arrivals as a Poisson process and each vehicle's turn at random, so even at a constant 1200 veh/h the measured queues move by {} veh between cycle ends (the largest link's change, mean over cycles): every cycle's QP differs from the last, unlike a deterministic simulation at steady state.", oass.format(1), ours.format(1), step.format(2));
+        let (plant_text, plant_end) = match input.plant.arrivals {
+            Arrivals::Poisson => (
+                "The plant draws arrivals as a Poisson process and each vehicle's turn at random, so even at a constant 1200 veh/h",
+                ": every cycle's QP differs from the last, unlike a deterministic simulation at steady state.",
+            ),
+            Arrivals::Deterministic => (
+                "The plant's arrivals are evenly spaced and its turns follow the accumulated shares (`--arrivals deterministic`); at constant demand",
+                ".",
+            ),
+        };
+        let _ = writeln!(md, "- **Constant demand**: the paper says that MPC-oass and MPC-ours \"does not need any active set changes in most of the cycle\" (its Fig. 7). Here MPC-oass changes its active set in {} % of the cycles after the first and the real-time variant's last interval in {} % ({n} seeds, Fig. 7). {} the measured queues move by {} veh between cycle ends (the largest link's change, mean over cycles){}", oass.format(1), ours.format(1), plant_text, step.format(2), plant_end);
     }
 
     // The hard-constrained QP at cycle 0.

@@ -195,6 +195,7 @@ pub fn oass_comparison(
     cycles: usize,
     first: u64,
     seeds: usize,
+    plant: PlantOptions,
     settings: IntervalSettings,
     threads: usize,
     tol: &Tolerances,
@@ -212,7 +213,7 @@ pub fn oass_comparison(
         run_strategy(
             net,
             &qp,
-            &Scenario::new(kind, cycles, seed),
+            &Scenario::new(kind, cycles, seed).with_plant(plant),
             strategy,
             settings,
             tol,

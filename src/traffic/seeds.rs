@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use super::closed_loop::{RunRecord, TrafficError};
 use super::network::Network;
+use super::plant::PlantOptions;
 use super::quality::green_share;
 use super::report::{rho_histogram, StudyJson, Summary};
 use super::scenario::{Scenario, ScenarioKind};
@@ -107,6 +108,7 @@ pub fn run_seeds(
     cycles: usize,
     first: u64,
     seeds: usize,
+    plant: PlantOptions,
     settings: IntervalSettings,
     repeats: usize,
     tol: &Tolerances,
@@ -122,7 +124,7 @@ pub fn run_seeds(
         } else {
             &[Strategy::Mpc, Strategy::Oass, Strategy::Ours]
         };
-        let scenario = Scenario::new(kind, cycles, seed);
+        let scenario = Scenario::new(kind, cycles, seed).with_plant(plant);
         let study = run_all_repeated(
             net,
             &scenario,
@@ -263,6 +265,7 @@ pub fn budget_effect(
     cycles: usize,
     first: u64,
     seeds: usize,
+    plant: PlantOptions,
     samples: usize,
     budgets: &[Option<usize>],
     threads: usize,
@@ -285,7 +288,7 @@ pub fn budget_effect(
         run_strategy(
             net,
             &qp,
-            &Scenario::new(kind, cycles, seed),
+            &Scenario::new(kind, cycles, seed).with_plant(plant),
             Strategy::Ours,
             settings,
             tol,

@@ -17,13 +17,14 @@ use crate::commands::demo::{
     build_example, demand_text, demo_scene, DemoFormulation, PAPER_LAST_INTERVAL_CHANGES,
     PAPER_OASS_CHANGES, PAPER_REGIONS, START_QUEUES,
 };
+use crate::commands::traffic::PlantArgs;
 use crate::output::{bad_input, bounded, failed, CliError};
 use crate::progress::Progress;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
 use empc::traffic::network::TRAFFIC2D_NETWORK;
 use empc::traffic::paper::{
-    paper_report, PaperOutput, PaperSettings, PAPER_NS, SWEEP_DENSE, SWEEP_STEP,
+    network_title, paper_report, PaperOutput, PaperSettings, PAPER_NS, SWEEP_DENSE, SWEEP_STEP,
 };
 use empc::traffic::strategies::strategy_name;
 use empc::traffic::Network;
@@ -74,11 +75,17 @@ pub struct PaperArgs {
     /// Signal cycles of each closed-loop run (the paper's 100; 2 to 100000).
     #[arg(long, default_value_t = 100, value_parser = bounded::<2, MAX_CYCLES>)]
     pub cycles: usize,
+    /// The network and plant of sections 3-7 (the paper's toy network and
+    /// the study's plant by default), as `empc traffic` takes them.
+    #[command(flatten)]
+    pub plant: PlantArgs,
 }
 
 pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
     let start = Instant::now();
-    let toy = Network::toy();
+    // The network of sections 3-7: the paper's toy network unless --network.
+    let toy = args.plant.network()?;
+    let plant = args.plant.plant()?;
     let net_2d = Network::from_toml_str(TRAFFIC2D_NETWORK).map_err(failed)?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let settings = PaperSettings {
@@ -88,6 +95,7 @@ pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
         threads,
         cycles: args.cycles,
         sweep_max: args.sweep,
+        plant,
         build: format!(
             "{} build, {threads} logical CPUs",
             if cfg!(debug_assertions) {
@@ -180,11 +188,11 @@ fn write_paper_figures(
     let _ = writeln!(md, "**Figure 3.** The 2D example's partition ({regions} critical regions, formulation `{}`, the demo's default) with the closed-loop trajectory of {FIG34_CYCLES} cycles and one MPC-oass homotopy per cycle (changes per cycle {oass:?}; the paper's {:?}).\n\n![Figure 3]({FIG3})\n", FIG34_FORMULATION.name(), PAPER_OASS_CHANGES);
     let _ = writeln!(md, "**Figure 4.** The same trajectory followed by the real-time variant: one homotopy per sample interval ({FIG34_NS} per cycle), dashed; last-interval changes per cycle {last:?} (the paper's {:?}), {total:?} over all intervals.\n\n![Figure 4]({FIG4})\n", PAPER_LAST_INTERVAL_CHANGES);
 
-    // Fig. 5: the toy network.
+    // Fig. 5: the network of sections 3-7.
     stage("figure 5");
     let title = format!(
-        "Toy network `{}`: {} junctions, {} one-way links (from its network file)",
-        toy.spec.name,
+        "{}: {} junctions, {} one-way links (from its network file)",
+        network_title(toy),
         toy.spec.junctions.len(),
         toy.spec.links.len()
     );
@@ -193,7 +201,12 @@ fn write_paper_figures(
     atomic::write_via_path(&dir.join(FIG5).with_extension("png"), |tmp| {
         empc_plot::network::network_png(toy, &title, tmp, 1200, 800).map_err(png_err)
     })?;
-    let _ = writeln!(md, "**Figure 5.** The toy network drawn from data/toy-network.toml ({} junctions, {} links, T_c = {} s; the paper's figure is lost, the layout is the toolkit's plausible one).\n\n![Figure 5]({FIG5})\n", toy.spec.junctions.len(), toy.spec.links.len(), toy.spec.cycle);
+    let source = if toy.spec.name == "toy" {
+        "The toy network drawn from data/toy-network.toml".to_string()
+    } else {
+        format!("The network `{}` (`--network`) drawn from its network file in place of the toy network", toy.spec.name)
+    };
+    let _ = writeln!(md, "**Figure 5.** {source} ({} junctions, {} links, T_c = {} s; the paper's figure is lost, the layout is the toolkit's plausible one).\n\n![Figure 5]({FIG5})\n", toy.spec.junctions.len(), toy.spec.links.len(), toy.spec.cycle);
 
     // Fig. 6: the sweep, both sides of the trade-off.
     stage("figure 6");

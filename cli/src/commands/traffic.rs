@@ -11,6 +11,7 @@ use crate::output::{bad_input, bounded, failed, nonnegative_finite, print_json, 
 use crate::progress::Progress;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
+use empc::traffic::plant::PlantOptions;
 use empc::traffic::report::{rho_histogram, rho_table, strategy_tables, sweep_table};
 use empc::traffic::scenario::{Scenario, ScenarioKind, CONSTANT_DEMAND, PAPER_CYCLES};
 use empc::traffic::strategies::{IntervalSettings, Strategy};
@@ -25,13 +26,50 @@ const MAX_HORIZON: usize = 50;
 const MAX_NS: usize = 1_000;
 const MAX_BUDGET: usize = 1_000_000;
 
+/// The network and the plant's options, shared by `empc traffic` and
+/// `empc paper`.
 #[derive(Args)]
-pub struct TrafficArgs {
+pub struct PlantArgs {
     /// A bundled network by name (`toy`, `grid2x2`: the 2 x 2 grid of
     /// data/grid2x2-network.toml) or a network file (network-v1 TOML); the
     /// toy network when absent.
     #[arg(long)]
     pub network: Option<PathBuf>,
+    /// Plant arrivals: `poisson` (random arrivals and turns) or
+    /// `deterministic` (evenly spaced arrivals, turns by accumulated shares).
+    #[arg(long, default_value = "poisson")]
+    pub arrivals: String,
+    /// Plant travel along links: `instant` (point queues) or `free-flow`
+    /// (length / free-flow speed before joining the queue).
+    #[arg(long, default_value = "instant")]
+    pub travel: String,
+}
+
+impl PlantArgs {
+    /// The network of `--network`.
+    pub fn network(&self) -> Result<Network, CliError> {
+        load_network(self.network.as_deref())
+    }
+
+    /// The plant of `--arrivals` and `--travel`.
+    pub fn plant(&self) -> Result<PlantOptions, CliError> {
+        Ok(PlantOptions {
+            arrivals: self
+                .arrivals
+                .parse()
+                .map_err(|e: String| bad_input(anyhow::anyhow!("--arrivals: {e}")))?,
+            travel: self
+                .travel
+                .parse()
+                .map_err(|e: String| bad_input(anyhow::anyhow!("--travel: {e}")))?,
+        })
+    }
+}
+
+#[derive(Args)]
+pub struct TrafficArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
     /// The MPC formulation: `paper` (the paper's eq. 12: cycle row <=, R on
     /// u) or `tuc` (cycle row =, R on the departure from the fixed-time
     /// plan; see docs/traffic.md).
@@ -53,14 +91,6 @@ pub struct TrafficArgs {
     /// network file's when absent).
     #[arg(long, value_parser = positive)]
     pub soft_linear: Option<f64>,
-    /// Plant arrivals: `poisson` (random arrivals and turns) or
-    /// `deterministic` (evenly spaced arrivals, turns by accumulated shares).
-    #[arg(long, default_value = "poisson")]
-    pub arrivals: String,
-    /// Plant travel along links: `instant` (point queues) or `free-flow`
-    /// (length / free-flow speed before joining the queue).
-    #[arg(long, default_value = "instant")]
-    pub travel: String,
     /// Also compare the TTS of fixed-time control and of the `paper` and
     /// `tuc` formulations (and this run's, when it is neither) over this many
     /// seeds from --seed (0 for none, up to 1000); the MPC rows run the
@@ -201,7 +231,7 @@ fn traffic_err(e: TrafficError) -> CliError {
 }
 
 pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
-    let mut net = load_network(args.network.as_deref())?;
+    let mut net = args.plant.network()?;
     if let Some(n) = args.horizon {
         net.spec.horizon = n;
     }
@@ -212,16 +242,7 @@ pub fn run(args: TrafficArgs) -> Result<ExitCode, CliError> {
     // formulation flags.
     let base = net.clone();
     apply_formulation(&mut net, &args)?;
-    let plant = empc::traffic::plant::PlantOptions {
-        arrivals: args
-            .arrivals
-            .parse()
-            .map_err(|e: String| bad_input(anyhow::anyhow!("--arrivals: {e}")))?,
-        travel: args
-            .travel
-            .parse()
-            .map_err(|e: String| bad_input(anyhow::anyhow!("--travel: {e}")))?,
-    };
+    let plant = args.plant.plant()?;
     let kind: ScenarioKind = args
         .scenario
         .parse()
