@@ -14,15 +14,17 @@ use std::time::Instant;
 
 use crate::atomic;
 use crate::commands::demo::{
-    build_example, demo_scene, PAPER_LAST_INTERVAL_CHANGES, PAPER_OASS_CHANGES,
+    build_example, demand_text, demo_scene, DemoFormulation, PAPER_LAST_INTERVAL_CHANGES,
+    PAPER_OASS_CHANGES, PAPER_REGIONS, START_QUEUES,
 };
+use crate::commands::traffic::PlantArgs;
 use crate::output::{bad_input, bounded, failed, CliError};
 use crate::progress::Progress;
 use clap::Args;
 use empc::traffic::closed_loop::TrafficError;
 use empc::traffic::network::TRAFFIC2D_NETWORK;
 use empc::traffic::paper::{
-    paper_report, PaperOutput, PaperSettings, PAPER_NS, SWEEP_DENSE, SWEEP_STEP,
+    network_title, paper_report, PaperOutput, PaperSettings, PAPER_NS, SWEEP_DENSE, SWEEP_STEP,
 };
 use empc::traffic::strategies::strategy_name;
 use empc::traffic::Network;
@@ -37,9 +39,9 @@ const MAX_CYCLES: usize = 100_000;
 const MAX_SEEDS: usize = 1_000;
 const MAX_REPEATS: usize = 100;
 
-/// The 2D closed loop of Figs. 3-4: the demo's horizon, sample intervals
-/// and cycles (the paper draws four cycles).
-const FIG34_HORIZON: usize = 3;
+/// The 2D closed loop of Figs. 3-4: the demo's default formulation, sample
+/// intervals and cycles (the paper draws four cycles).
+const FIG34_FORMULATION: DemoFormulation = DemoFormulation::Paper44;
 const FIG34_NS: usize = 6;
 const FIG34_CYCLES: usize = 4;
 
@@ -73,11 +75,17 @@ pub struct PaperArgs {
     /// Signal cycles of each closed-loop run (the paper's 100; 2 to 100000).
     #[arg(long, default_value_t = 100, value_parser = bounded::<2, MAX_CYCLES>)]
     pub cycles: usize,
+    /// The network and plant of sections 3-7 (the paper's toy network and
+    /// the study's plant by default), as `empc traffic` takes them.
+    #[command(flatten)]
+    pub plant: PlantArgs,
 }
 
 pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
     let start = Instant::now();
-    let toy = Network::toy();
+    // The network of sections 3-7: the paper's toy network unless --network.
+    let toy = args.plant.network()?;
+    let plant = args.plant.plant()?;
     let net_2d = Network::from_toml_str(TRAFFIC2D_NETWORK).map_err(failed)?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let settings = PaperSettings {
@@ -87,6 +95,7 @@ pub fn run(args: PaperArgs) -> Result<ExitCode, CliError> {
         threads,
         cycles: args.cycles,
         sweep_max: args.sweep,
+        plant,
         build: format!(
             "{} build, {threads} logical CPUs",
             if cfg!(debug_assertions) {
@@ -146,7 +155,15 @@ fn write_paper_figures(
     let tol = Tolerances::default();
 
     // Figs. 3-4: the 2D partition with the closed loop's paths.
-    let example = build_example(FIG34_HORIZON, FIG34_NS, FIG34_CYCLES, &tol, stage)?;
+    let horizon = FIG34_FORMULATION.default_horizon();
+    let example = build_example(
+        FIG34_FORMULATION,
+        horizon,
+        FIG34_NS,
+        FIG34_CYCLES,
+        &tol,
+        stage,
+    )?;
     let regions = example.partition.regions.len();
     for (name, realtime) in [(FIG3, false), (FIG4, true)] {
         let scene = demo_scene(&example.partition, &example.records, realtime).map_err(failed)?;
@@ -167,14 +184,15 @@ fn write_paper_figures(
         .iter()
         .map(|r| r.realtime_changes.iter().sum())
         .collect();
-    let _ = writeln!(md, "**Figure 3.** The 2D example's partition ({regions} critical regions; soft state constraints, horizon {FIG34_HORIZON}, the demo's problem: the paper's 44 cells belong to another reading of the example, see the formulation study in docs/traffic.md) with the closed-loop trajectory of {FIG34_CYCLES} cycles and one MPC-oass homotopy per cycle (changes per cycle {oass:?}; the paper's {:?}).\n\n![Figure 3]({FIG3})\n", PAPER_OASS_CHANGES);
+    let _ = writeln!(md, "{}", fig34_formulation_paragraph(regions, horizon));
+    let _ = writeln!(md, "**Figure 3.** The 2D example's partition ({regions} critical regions, formulation `{}`, the demo's default) with the closed-loop trajectory of {FIG34_CYCLES} cycles and one MPC-oass homotopy per cycle (changes per cycle {oass:?}; the paper's {:?}).\n\n![Figure 3]({FIG3})\n", FIG34_FORMULATION.name(), PAPER_OASS_CHANGES);
     let _ = writeln!(md, "**Figure 4.** The same trajectory followed by the real-time variant: one homotopy per sample interval ({FIG34_NS} per cycle), dashed; last-interval changes per cycle {last:?} (the paper's {:?}), {total:?} over all intervals.\n\n![Figure 4]({FIG4})\n", PAPER_LAST_INTERVAL_CHANGES);
 
-    // Fig. 5: the toy network.
+    // Fig. 5: the network of sections 3-7.
     stage("figure 5");
     let title = format!(
-        "Toy network `{}`: {} junctions, {} one-way links (from its network file)",
-        toy.spec.name,
+        "{}: {} junctions, {} one-way links (from its network file)",
+        network_title(toy),
         toy.spec.junctions.len(),
         toy.spec.links.len()
     );
@@ -183,7 +201,12 @@ fn write_paper_figures(
     atomic::write_via_path(&dir.join(FIG5).with_extension("png"), |tmp| {
         empc_plot::network::network_png(toy, &title, tmp, 1200, 800).map_err(png_err)
     })?;
-    let _ = writeln!(md, "**Figure 5.** The toy network drawn from data/toy-network.toml ({} junctions, {} links, T_c = {} s; the paper's figure is lost, the layout is the toolkit's plausible one).\n\n![Figure 5]({FIG5})\n", toy.spec.junctions.len(), toy.spec.links.len(), toy.spec.cycle);
+    let source = if toy.spec.name == "toy" {
+        "The toy network drawn from data/toy-network.toml".to_string()
+    } else {
+        format!("The network `{}` (`--network`) drawn from its network file in place of the toy network", toy.spec.name)
+    };
+    let _ = writeln!(md, "**Figure 5.** {source} ({} junctions, {} links, T_c = {} s; the paper's figure is lost, the layout is the toolkit's plausible one).\n\n![Figure 5]({FIG5})\n", toy.spec.junctions.len(), toy.spec.links.len(), toy.spec.cycle);
 
     // Fig. 6: the sweep, both sides of the trade-off.
     stage("figure 6");
@@ -216,6 +239,30 @@ fn write_paper_figures(
         let _ = writeln!(md, "**Figure {number}.** {} scenario (seed {}): active-set changes per cycle, one panel per strategy on its own axis (the real-time variants: last interval), cycles 1-{}; cycle 0, a cold start on the empty network for every strategy, is left out (its changes: {}).\n\n![Figure {number}]({name})\n", sc.kind, sc.main.seed, sc.main.cycles.saturating_sub(1), cold.join(", "));
     }
     Ok(md)
+}
+
+/// Which reading of the 2D example Figs. 3-4 draw and why, with the region
+/// count this run's explorer found.
+fn fig34_formulation_paragraph(regions: usize, horizon: usize) -> String {
+    let agreement = if regions == PAPER_REGIONS {
+        "the same as the paper's".to_string()
+    } else {
+        format!("the paper has {PAPER_REGIONS}")
+    };
+    format!(
+        "Figs. 3-4 use the formulation {}. The paper leaves open how it condensed the example; \
+         of the {} readings of `empc study formulations` (N, P, R, cycle row, state steps, e, hard or soft) exactly two \
+         give its {PAPER_REGIONS} critical regions, and this one keeps what Section 2.2 prints (e = 0 and hard state constraints), \
+         where the other (N = 2, P = 0, R = 0.1 I, e = 38) needs a soft penalty the paper never mentions \
+         (docs/traffic.md, \"Formulation study\"). This run's enumeration found {regions} critical regions ({agreement}). \
+         The paper prints neither the start nor the demand of its four-cycle run; the closed loop below starts at the \
+         queues {:?} with {}, which keeps it inside the parameter set \
+         for {FIG34_CYCLES} cycles.\n",
+        FIG34_FORMULATION.describe(horizon),
+        empc::traffic::formulations::grid().len(),
+        START_QUEUES,
+        demand_text(FIG34_FORMULATION),
+    )
 }
 
 fn png_err(e: PlotError) -> anyhow::Error {
