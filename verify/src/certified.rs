@@ -901,9 +901,11 @@ fn check_facets(
                     starting.dedup();
                     let on_plane: Vec<&CriticalRegion> =
                         starting.iter().map(|&x| &regions[x]).collect();
-                    covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol);
+                    let leftover =
+                        facet_leftover(&poly.a, &poly.b, row, &polytopes(&on_plane), tol);
+                    covered = leftover.is_none();
                     found.touching.extend(&starting);
-                    if !covered {
+                    if let Some(leftover) = leftover {
                         // All regions around: a false "not covered" would
                         // cost a verdict; these pieces reach across F.
                         // Only those that hold a piece of F can cover it:
@@ -918,7 +920,14 @@ fn check_facets(
                                 .collect();
                         let list: Vec<&CriticalRegion> =
                             meeting.iter().map(|&x| &regions[x]).collect();
-                        covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol);
+                        covered = leftover_covered(
+                            &leftover,
+                            &poly.a,
+                            &poly.b,
+                            row,
+                            &polytopes(&list),
+                            tol,
+                        );
                         found.loose = true;
                         found.flagged.extend(meeting);
                     }
@@ -985,31 +994,84 @@ fn facet_covered(
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
 ) -> bool {
+    facet_leftover(a, b, row, pieces, tol).is_none()
+}
+
+/// What [`facet_covered`] leaves: `None` when the facet is covered, else
+/// the facet's plane and the parts of it (in H's coordinates; each holds a
+/// ball of radius `min_radius`) that `pieces` leave uncovered. A facet of a
+/// 1-parameter region is a point: its plane is `None`.
+type Leftover = (Option<Plane>, Vec<(DMatrix<f64>, DVector<f64>)>);
+
+fn facet_leftover(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+) -> Option<Leftover> {
     let p = a.ncols();
     let norm = a.row(row).norm();
     if p < 2 || norm == 0.0 {
         // A facet of a 1-parameter region is a point: covered when a piece
         // holds it (within the band).
-        return pieces.iter().any(|&(qa, qb)| {
+        let held = pieces.iter().any(|&(qa, qb)| {
             (0..qa.nrows()).all(|k| {
                 let theta = a.row(row).transpose() * (b[row] / (norm * norm));
                 let scale = Tolerances::row_scale(qa.row(k).norm(), qb[k]);
                 qb[k] - (qa.row(k) * &theta)[0] >= -tol.kkt * scale
             })
         });
+        return (!held).then(|| (None, Vec::new()));
     }
     let plane = Plane::new(a, b, row);
-    let Some(face) = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol) else {
-        // The face is empty on H: nothing to cover.
-        return true;
-    };
-    let restricted: Vec<(DMatrix<f64>, DVector<f64>)> = pieces
+    // The face is empty on H: nothing to cover.
+    let face = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol)?;
+    let mut left = Vec::new();
+    uncovered_parts(
+        &face.0,
+        &face.1,
+        &restrict_pieces(&plane, pieces, tol),
+        tol,
+        false,
+        &mut left,
+    );
+    (!left.is_empty()).then_some((Some(plane), left))
+}
+
+/// `pieces` restricted to `plane` by the points just beyond it.
+fn restrict_pieces(
+    plane: &Plane,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+) -> Vec<(DMatrix<f64>, DVector<f64>)> {
+    pieces
         .iter()
         .filter_map(|&(qa, qb)| plane.restrict(qa, qb, None, Rule::Across, tol.kkt, tol))
-        .collect();
-    let refs: Vec<(&DMatrix<f64>, &DVector<f64>)> =
-        restricted.iter().map(|(x, y)| (x, y)).collect();
-    difference_is_thin(&face.0, &face.1, &refs, tol)
+        .collect()
+}
+
+/// True when the parts `left` of a facet (from [`facet_leftover`]) are
+/// covered by `pieces`: the leftover of a first set of pieces is all a
+/// second set has to cover, so regions around a facet are tried on its
+/// uncovered parts only, not on the whole facet again.
+fn leftover_covered(
+    (plane, left): &Leftover,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    row: usize,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+) -> bool {
+    let Some(plane) = plane else {
+        return facet_covered(a, b, row, pieces, tol);
+    };
+    let restricted = restrict_pieces(plane, pieces, tol);
+    left.iter().all(|(la, lb)| {
+        let mut still = Vec::new();
+        uncovered_parts(la, lb, &restricted, tol, true, &mut still);
+        still.is_empty()
+    })
 }
 
 /// The positions in `pieces` of those that hold a (p-1)-dimensional piece
@@ -1047,14 +1109,18 @@ fn pieces_meeting_facet(
         .collect()
 }
 
-/// True when `{a y <= b}` (in H's coordinates) minus the union of
-/// `pieces` holds no ball of radius `min_radius`.
-fn difference_is_thin(
+/// The parts of `{a y <= b}` (in H's coordinates) that the union of
+/// `pieces` leaves uncovered, each holding a ball of radius `min_radius`,
+/// pushed to `out` (after the first if `first_only`): none when the
+/// difference is thin.
+fn uncovered_parts(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
-    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    pieces: &[(DMatrix<f64>, DVector<f64>)],
     tol: &Tolerances,
-) -> bool {
+    first_only: bool,
+    out: &mut Vec<(DMatrix<f64>, DVector<f64>)>,
+) {
     let full =
         |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, LP_CAP) {
             LpOutcome::Optimal(s) => tol.is_full_dimensional(s.x[a.ncols()]),
@@ -1064,17 +1130,31 @@ fn difference_is_thin(
     // Pieces that miss the cell are skipped in a loop, not by recursion:
     // around a facet of a 49,236-region partition there are thousands, and
     // one frame each overflowed a worker's stack.
-    let mut pieces = pieces;
-    let (qa, qb, rest) = loop {
-        let Some(((qa, qb), rest)) = pieces.split_first() else {
-            return !full(a, b);
+    let mut pieces: Vec<&(DMatrix<f64>, DVector<f64>)> = pieces.iter().collect();
+    let mut start = 0;
+    let (qa, qb) = loop {
+        let Some(&(qa, qb)) = pieces.get(start) else {
+            if full(a, b) {
+                out.push((a.clone(), b.clone()));
+            }
+            return;
         };
+        start += 1;
         let (ia, ib) = stack(&[(a, b), (qa, qb)]);
         if full(&ia, &ib) {
-            break (qa, qb, rest);
+            break (qa, qb);
         }
-        pieces = rest;
     };
+    // A piece that misses the cell misses every part of it below: test the
+    // rest once here, not again in each part's recursion (around a facet of
+    // a 49,236-region partition a difference of 5 pieces took 200-1,400
+    // LPs, one of 115 pieces 69,000).
+    pieces.drain(..start);
+    pieces.retain(|(ra, rb)| {
+        let (ia, ib) = stack(&[(a, b), (ra, rb)]);
+        full(&ia, &ib)
+    });
+    let rest: Vec<(DMatrix<f64>, DVector<f64>)> = pieces.into_iter().cloned().collect();
     // F \ Q = union over k of F ∩ {q_k y >= b_k} ∩ {q_l y <= b_l, l < k}.
     for k in 0..qa.nrows() {
         let mut ra = DMatrix::zeros(k + 1, a.ncols());
@@ -1086,11 +1166,13 @@ fn difference_is_thin(
         ra.row_mut(k).copy_from(&(-qa.row(k)));
         rb[k] = -qb[k];
         let (pa, pb) = stack(&[(a, b), (&ra, &rb)]);
-        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, rest, tol) {
-            return false;
+        if full(&pa, &pb) {
+            uncovered_parts(&pa, &pb, &rest, tol, first_only, out);
+            if first_only && !out.is_empty() {
+                return;
+            }
         }
     }
-    true
 }
 
 /// The overlap claim of one candidate pair: no ball of radius
