@@ -27,6 +27,19 @@ use crate::lp::{self, LpOutcome};
 /// (mpqp-v1 generators bound |theta_i| by 1e7).
 pub const RADIUS_CAP: f64 = 1e8;
 
+/// How far the 2-d facet segments reach: [`RADIUS_CAP`] times the largest
+/// distance of a usable row's hyperplane from the origin (at least 1). An
+/// absolute 1e8 clipped away facets of a parameter set of size 1.4e8
+/// (parameters x1e-6), and the regions lost their rows of Theta.
+fn clipping_cap(offset: &DVector<f64>, usable: &[bool]) -> f64 {
+    let size = offset
+        .iter()
+        .zip(usable)
+        .filter(|&(o, &u)| u && o.is_finite())
+        .fold(1.0_f64, |m, (o, _)| m.max(o.abs()));
+    RADIUS_CAP * size
+}
+
 /// Where a polytope row comes from, in the user's indices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum RowOrigin {
@@ -213,6 +226,15 @@ impl Polytope {
         }
         let mut lps = 0;
         let facets = self.facets(tol, &mut lps);
+        // The clipping's cap (`clipping_cap`): an end that far out is no vertex.
+        let size = (0..self.len())
+            .filter_map(|i| {
+                let n = self.a.row(i).norm();
+                (n > tol.linear_independence).then(|| self.b[i].abs() / n)
+            })
+            .filter(|x| x.is_finite())
+            .fold(1.0_f64, f64::max);
+        let far = 0.5 * RADIUS_CAP * size;
         let mut points: Vec<[f64; 2]> = Vec::new();
         for f in &facets {
             let norm = self.a.row(f.row).norm();
@@ -226,7 +248,7 @@ impl Polytope {
                 let known = points
                     .iter()
                     .any(|q| (q[0] - v[0]).abs().max((q[1] - v[1]).abs()) <= tol.active * scale);
-                if !known && v.iter().all(|x| x.abs() < RADIUS_CAP) {
+                if !known && v.iter().all(|x| x.abs() < far) {
                     points.push(v);
                 }
             }
@@ -272,7 +294,8 @@ fn facet_by_clipping(
     } else {
         DVector::zeros(p)
     };
-    let (mut lo, mut hi) = (-RADIUS_CAP, RADIUS_CAP);
+    let cap = clipping_cap(offset, usable);
+    let (mut lo, mut hi) = (-cap, cap);
     for k in 0..normal.nrows() {
         if k == i || !usable[k] {
             continue;

@@ -187,8 +187,11 @@ fn scaled(qp: &Mpqp, row_factor: f64, parameter_factor: f64) -> Mpqp {
     Mpqp::new(data, &Tolerances::default()).unwrap()
 }
 
+/// The explorer's own partitions of the scaled copies. With parameters
+/// x1e-6 (a parameter set of size 1.4e8) the explorer once clipped its 2-d
+/// facets at an absolute 1e8 and dropped rows of Theta from two regions;
+/// the judge caught that (certified.polytope, chebyshev, facets).
 #[test]
-#[ignore = "known false alarms: with parameters x1e6 (a parameter set of size 1e-4 beside variables of size 1e2) certified.boundary fails on 3 facets, both LP backends agreeing; rows x1e6 and x1e-6 now certify clean"]
 fn scaled_problems_certify_clean() {
     let qp = load("traffic2d-N2.json").problem;
     for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
