@@ -14,9 +14,17 @@
 //!   random direction d, u uniform in [0, 1); near-boundary samples take
 //!   `u = 1 - delta`, a relative distance `delta` from a facet of Theta_f.
 //!
+//! Every LP here (center, box, ray, feasibility of a theta) is solved on an
+//! equilibrated copy ([`Equilibrated`]): rows and columns scaled to unit
+//! size, the right-hand side in units of its own size, and the answer
+//! mapped back. Parameters and variables of the lifted set can differ by
+//! many orders of magnitude (parameters x1e-6 beside variables x1e-3), and
+//! the simplex's tolerances are absolute: on the raw lifted set of such a
+//! copy of dblint-N5 the box collapsed to a point outside every region.
+//!
 //! Every generator takes an explicit seeded RNG, so runs repeat exactly.
 
-use empc::lp::{minimize, LpOutcome};
+use empc::lp::{chebyshev_ball_scaled, minimize, LpOutcome};
 use empc::{Mpqp, Tolerances};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
@@ -33,6 +41,75 @@ pub enum SampleKind {
     NearBoundary,
 }
 
+/// `A x <= b` equilibrated: `x = cols .* x'` with `A' = R A diag(cols)` of
+/// rows of unit norm and `b' = R b` of largest entry 1 (Ruiz's scaling in
+/// the max norm, by powers of two so that scaling adds no rounding).
+struct Equilibrated {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    cols: DVector<f64>,
+}
+
+/// Ruiz passes: each halves the log-spread of row and column sizes.
+const RUIZ_PASSES: usize = 10;
+
+fn power_of_two(x: f64) -> f64 {
+    if x > 0.0 && x.is_finite() {
+        2f64.powi(x.log2().round() as i32)
+    } else {
+        1.0
+    }
+}
+
+impl Equilibrated {
+    fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Self {
+        let (m, n) = a.shape();
+        let mut e = a.clone();
+        let mut rows = DVector::from_element(m, 1.0);
+        let mut cols = DVector::from_element(n, 1.0);
+        for _ in 0..RUIZ_PASSES {
+            for i in 0..m {
+                let f = power_of_two(1.0 / e.row(i).amax().sqrt());
+                e.row_mut(i).scale_mut(f);
+                rows[i] *= f;
+            }
+            for j in 0..n {
+                let f = power_of_two(1.0 / e.column(j).amax().sqrt());
+                e.column_mut(j).scale_mut(f);
+                cols[j] *= f;
+            }
+        }
+        for i in 0..m {
+            let norm = e.row(i).norm();
+            if norm > 0.0 && norm.is_finite() {
+                e.row_mut(i).unscale_mut(norm);
+                rows[i] /= norm;
+            }
+        }
+        let mut eb = b.component_mul(&rows);
+        let size = eb.iter().filter(|x| x.is_finite()).fold(0.0_f64, |m, x| m.max(x.abs()));
+        if size > 0.0 {
+            eb.unscale_mut(size);
+            cols.scale_mut(size);
+        }
+        Self { a: e, b: eb, cols }
+    }
+
+    /// `min c'x` over the set, through the equilibrated LP.
+    fn minimize(&self, c: &DVector<f64>, tol: f64) -> LpOutcome {
+        match minimize(&c.component_mul(&self.cols), &self.a, &self.b, tol) {
+            LpOutcome::Optimal { x, .. } => {
+                let x = x.component_mul(&self.cols);
+                LpOutcome::Optimal {
+                    value: c.dot(&x),
+                    x,
+                }
+            }
+            other => other,
+        }
+    }
+}
+
 /// The feasible parameter set of one mpQP, prepared for sampling.
 #[derive(Debug, Clone)]
 pub struct FeasibleSet<'a> {
@@ -40,6 +117,11 @@ pub struct FeasibleSet<'a> {
     tol: Tolerances,
     lifted_a: DMatrix<f64>,
     lifted_b: DVector<f64>,
+    /// Column factors of the equilibrated lifted set, parameters only:
+    /// random directions are drawn in those units.
+    theta_units: DVector<f64>,
+    /// `radius_cap` in parameter units.
+    cap: f64,
     center: DVector<f64>,
     lower: DVector<f64>,
     upper: DVector<f64>,
@@ -48,65 +130,76 @@ pub struct FeasibleSet<'a> {
 /// Bounding-box tries before a uniform draw falls back to a ray sample.
 const UNIFORM_TRIES: usize = 200;
 
-/// Radius cap of the sampled set: an unbounded feasible parameter set is
-/// sampled inside a ball of this radius (parameter units) around its center.
+/// Radius cap of the sampled set, in units of the parameter set's size:
+/// an unbounded feasible parameter set is sampled inside this radius
+/// around its center.
 pub const SAMPLING_RADIUS_CAP: f64 = 1e3;
 
+/// The size of Theta: the largest distance of a row's hyperplane from the
+/// origin (1 without such a row).
+fn parameter_set_size(qp: &Mpqp) -> f64 {
+    let (a, b) = (qp.theta_a(), qp.theta_b());
+    let size = (0..a.nrows())
+        .filter_map(|i| {
+            let n = a.row(i).norm();
+            (n > 0.0).then(|| b[i].abs() / n)
+        })
+        .filter(|x| x.is_finite())
+        .fold(0.0_f64, f64::max);
+    if size > 0.0 {
+        size
+    } else {
+        1.0
+    }
+}
+
 impl<'a> FeasibleSet<'a> {
-    /// `None` when Theta_f is empty. `radius_cap` bounds the set where it is
-    /// unbounded (boxes and rays are clipped to `|theta - c|_inf <= cap`).
+    /// `None` when Theta_f is empty. `radius_cap` (in units of Theta's
+    /// size, [`SAMPLING_RADIUS_CAP`]) bounds the set where it is unbounded:
+    /// the box and rays stop that far from the center.
     pub fn new(qp: &'a Mpqp, radius_cap: f64, tol: &Tolerances) -> Option<Self> {
-        let summary = qp.feasible_parameter_summary(radius_cap, tol)?;
-        let center = DVector::from_vec(summary.center);
-        let (a, b) = qp.lifted_feasible_set();
+        let (lifted_a, lifted_b) = qp.lifted_feasible_set();
         let p = qp.p();
         let n = qp.n();
-        // Clip to a box around the center so that every LP is bounded.
-        let mut rows: Vec<Vec<f64>> = (0..a.nrows())
-            .map(|i| a.row(i).iter().copied().collect())
-            .collect();
-        let mut rhs: Vec<f64> = b.iter().copied().collect();
-        for j in 0..p {
-            let mut up = vec![0.0; p + n];
-            up[j] = 1.0;
-            rows.push(up);
-            rhs.push(center[j] + radius_cap);
-            let mut down = vec![0.0; p + n];
-            down[j] = -1.0;
-            rows.push(down);
-            rhs.push(radius_cap - center[j]);
-        }
-        let lifted_a = DMatrix::from_fn(rows.len(), p + n, |i, j| rows[i][j]);
-        let lifted_b = DVector::from_vec(rhs);
+        let cap = radius_cap * parameter_set_size(qp);
+        let eq = Equilibrated::new(&lifted_a, &lifted_b);
+        // The Chebyshev ball in the equilibrated coordinates, where every
+        // direction of (theta, z) has its natural unit; the cap is in the
+        // units of the set's own size (b' is of size 1).
+        let (ball, _) = chebyshev_ball_scaled(&eq.a, &eq.b, radius_cap, tol.lp_feasibility)?;
+        let center = DVector::from_fn(p, |j, _| ball[j] * eq.cols[j]);
         let mut lower = center.clone();
         let mut upper = center.clone();
         for j in 0..p {
             for sign in [1.0, -1.0] {
                 let mut c = DVector::zeros(p + n);
                 c[j] = sign;
-                if let LpOutcome::Optimal { x, .. } =
-                    minimize(&c, &lifted_a, &lifted_b, tol.lp_feasibility)
-                {
-                    if sign > 0.0 {
-                        lower[j] = x[j];
-                    } else {
-                        upper[j] = x[j];
-                    }
+                let bound = match eq.minimize(&c, tol.lp_feasibility) {
+                    LpOutcome::Optimal { x, .. } => x[j],
+                    LpOutcome::Unbounded => center[j] - sign * cap,
+                    LpOutcome::Infeasible => center[j],
+                };
+                if sign > 0.0 {
+                    lower[j] = bound.max(center[j] - cap);
+                } else {
+                    upper[j] = bound.min(center[j] + cap);
                 }
             }
         }
         Some(Self {
             qp,
             tol: *tol,
+            theta_units: eq.cols.rows(0, p).into_owned(),
             lifted_a,
             lifted_b,
+            cap,
             center,
             lower,
             upper,
         })
     }
 
-    /// The Chebyshev center of the lifted set, projected on theta.
+    /// The Chebyshev center of the equilibrated lifted set, projected on theta.
     pub fn center(&self) -> &DVector<f64> {
         &self.center
     }
@@ -116,13 +209,40 @@ impl<'a> FeasibleSet<'a> {
         (&self.lower, &self.upper)
     }
 
-    /// True when theta is in Theta and QP(theta) is feasible.
+    /// True when theta is in Theta and QP(theta) is feasible: the rows of
+    /// the lifted set without z hold to rounding of their terms, and the
+    /// others by an equilibrated LP in z.
     pub fn contains(&self, theta: &DVector<f64>) -> bool {
-        self.qp.in_parameter_set(theta, &self.tol) && self.qp.is_qp_feasible(theta, &self.tol)
+        let p = self.qp.p();
+        let n = self.qp.n();
+        let a_theta = self.lifted_a.columns(0, p);
+        let a_z = self.lifted_a.columns(p, n);
+        let rhs = &self.lifted_b - a_theta * theta;
+        let mut keep = Vec::new();
+        for i in 0..rhs.len() {
+            if a_z.row(i).amax() > 0.0 {
+                keep.push(i);
+                continue;
+            }
+            let scale = self.lifted_b[i].abs() + a_theta.row(i).abs().dot(&theta.abs().transpose());
+            if rhs[i] < -self.tol.primal_feasibility * scale {
+                return false;
+            }
+        }
+        if keep.is_empty() {
+            return true;
+        }
+        let a = DMatrix::from_fn(keep.len(), n, |i, j| a_z[(keep[i], j)]);
+        let b = DVector::from_fn(keep.len(), |i, _| rhs[keep[i]]);
+        let eq = Equilibrated::new(&a, &b);
+        !matches!(
+            eq.minimize(&DVector::zeros(n), self.tol.lp_feasibility),
+            LpOutcome::Infeasible
+        )
     }
 
-    /// The largest t >= 0 with `origin + t direction` in Theta_f (clipped
-    /// box included); `None` when origin itself is not in it.
+    /// The largest t >= 0 with `origin + t direction` in Theta_f, at most
+    /// the radius cap; `None` when origin itself is not in it.
     pub fn ray_extent(&self, origin: &DVector<f64>, direction: &DVector<f64>) -> Option<f64> {
         let p = self.qp.p();
         let n = self.qp.n();
@@ -141,15 +261,20 @@ impl<'a> FeasibleSet<'a> {
         a[(self.lifted_a.nrows(), 0)] = -1.0;
         let mut c = DVector::zeros(1 + n);
         c[0] = -1.0;
-        match minimize(&c, &a, &b, self.tol.lp_feasibility) {
-            LpOutcome::Optimal { x, .. } => Some(x[0].max(0.0)),
-            LpOutcome::Infeasible | LpOutcome::Unbounded => None,
+        let cap = self.cap / direction.norm().max(f64::MIN_POSITIVE);
+        match Equilibrated::new(&a, &b).minimize(&c, self.tol.lp_feasibility) {
+            LpOutcome::Optimal { x, .. } => Some(x[0].clamp(0.0, cap)),
+            LpOutcome::Unbounded => Some(cap),
+            LpOutcome::Infeasible => None,
         }
     }
 
     fn random_direction<R: Rng>(&self, rng: &mut R) -> DVector<f64> {
         loop {
-            let d = DVector::from_fn(self.qp.p(), |_, _| standard_normal(rng));
+            // In the parameters' own units (the equilibrated columns).
+            let d = DVector::from_fn(self.qp.p(), |j, _| {
+                standard_normal(rng) * self.theta_units[j]
+            });
             let norm = d.norm();
             if norm > 0.0 {
                 return d / norm;

@@ -53,8 +53,10 @@ fn scaled_partitions(name: &str) -> Vec<(String, Partition)> {
         .collect()
 }
 
+/// The sampler's LPs run on an equilibrated copy of the lifted set: on the
+/// raw one, the dblint-N5 copy's box collapsed to a point that no region
+/// holds and coverage never ran.
 #[test]
-#[ignore = "the feasible set of the dblint-N5 copy (rows x1e-6, variables x1e-3, parameters x1e-6) is now found, but partition.coverage never runs on it: the sampler's box and ray LPs work in the unscaled lifted space"]
 fn correct_partitions_of_scaled_problems_pass_every_sampled_check() {
     for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
         for (label, p) in scaled_partitions(name) {
