@@ -84,7 +84,8 @@ pub struct SampleOptions {
     /// How far a facet point is pushed across its facet, relative to the
     /// facet's inscribed radius.
     pub facet_probe: f64,
-    /// Radius cap for unbounded feasible parameter sets.
+    /// Radius cap for unbounded feasible parameter sets and facets, in
+    /// units of the parameter set's size (`sampling::SAMPLING_RADIUS_CAP`).
     pub radius_cap: f64,
     pub seed: u64,
 }
@@ -235,6 +236,11 @@ pub fn check_partition_sampled_with(
         return Ok(());
     };
     let min_radius = radius_threshold(&set, tol);
+    // The facet LPs take the cap in parameter units.
+    let options = &SampleOptions {
+        radius_cap: set.radius_cap(),
+        ..*options
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut samples: Vec<(String, DVector<f64>)> = Vec::new();
     for k in 0..options.samples {

@@ -63,7 +63,8 @@ pub struct RunOptions<'a> {
     pub allow_interrupted: bool,
     /// Worker threads of the enumeration (0: one per core).
     pub explore_threads: usize,
-    /// Radius cap for sampling unbounded feasible parameter sets.
+    /// Radius cap for sampling unbounded feasible parameter sets, in units
+    /// of the parameter set's size.
     pub radius_cap: f64,
     /// Seed of every random choice.
     pub seed: u64,

@@ -204,6 +204,11 @@ impl<'a> FeasibleSet<'a> {
         &self.center
     }
 
+    /// The radius cap in parameter units.
+    pub fn radius_cap(&self) -> f64 {
+        self.cap
+    }
+
     /// The bounding box of Theta_f (clipped by the radius cap).
     pub fn bounds(&self) -> (&DVector<f64>, &DVector<f64>) {
         (&self.lower, &self.upper)
