@@ -76,6 +76,7 @@ use crate::plane_index::{Near, PlaneIndex};
 use crate::point::{check_point, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
+use crate::units::ParameterUnit;
 
 /// Check names of this module.
 pub mod check {
@@ -91,8 +92,9 @@ pub mod check {
     pub const EXACT: &str = "certified.exact";
 }
 
-/// Radius cap of every LP (parameter-space units), so that unbounded sets
-/// have an answer.
+/// Radius cap of every LP, so that unbounded sets have an answer: for a
+/// parameter set of size up to 1, else times its size
+/// ([`ParameterUnit::cap`]).
 const LP_CAP: f64 = 1e8;
 
 /// Relative to `max(1, |theta|)`: the widest overlap accepted as a seam of
@@ -367,7 +369,7 @@ fn bounded(
 }
 
 /// True when `{inner_a x <= inner_b} ⊆ {outer_a x <= outer_b}` up to
-/// `tol.kkt` scaled by each outer row, row by row (`Ok(all rows exact)`);
+/// `tol.kkt` scaled by each outer row (in `unit`), row by row (`Ok(all rows exact)`);
 /// returns the first violated outer row and its excess otherwise.
 /// `hint(i)`: a row of inner that should prove outer row i (see [`bounded`]).
 fn contained(
@@ -375,13 +377,14 @@ fn contained(
     bx: Option<&BoundingBox>,
     outer: (&DMatrix<f64>, &DVector<f64>),
     tol: &Tolerances,
+    unit: ParameterUnit,
     backend: Backend,
     hint: &dyn Fn(usize) -> Option<usize>,
 ) -> Result<bool, (usize, f64)> {
     let mut all_exact = true;
     for i in 0..outer.0.nrows() {
         let c = outer.0.row(i).transpose();
-        let scale = Tolerances::row_scale(c.norm(), outer.1[i]);
+        let scale = unit.row_scale(c.norm(), outer.1[i]);
         let beta = outer.1[i] + tol.kkt * scale;
         all_exact &= bounded(inner, bx, &c, beta, backend, hint(i)).map_err(|e| (i, e))?;
     }
@@ -645,6 +648,8 @@ fn check_geometry(
     report: &mut Report,
     certs: &mut Certificates,
 ) {
+    let unit = ParameterUnit::of(qp);
+    let cap = unit.cap(LP_CAP);
     let location = format!("region {} (active set {})", region.id, region.active_set);
     let poly = &region.polytope;
     let stored = (&poly.a, &poly.b);
@@ -670,7 +675,7 @@ fn check_geometry(
             };
             let da = (poly.a.row(r) - a.row(k)).amax();
             let db = (poly.b[r] - b[k]).abs();
-            let ok = da <= tol.agreement && db <= tol.agreement * Tolerances::row_scale(1.0, b[k]);
+            let ok = da <= tol.agreement && db <= tol.agreement * unit.row_scale(1.0, b[k]);
             (!ok).then(|| format!("row {r}: {o:?} differs by {da:.2e} in a, {db:.2e} in b"))
         })
         .collect();
@@ -695,7 +700,7 @@ fn check_geometry(
             .and_then(|o| origins.iter().position(|x| x == o))
     };
     let to_stored = |k: usize| poly.origins.iter().position(|x| *x == origins[k]);
-    let outcome = contained(stored, bx, (&a, &b), tol, backend, &to_stored)
+    let outcome = contained(stored, bx, (&a, &b), tol, unit, backend, &to_stored)
         .map_err(|(i, e)| {
             format!(
                 "stored region exceeds derived row {i} ({:?}) by {e:.3e}",
@@ -703,7 +708,7 @@ fn check_geometry(
             )
         })
         .and_then(|x| {
-            contained((&a, &b), theta_box, stored, tol, backend, &by_origin)
+            contained((&a, &b), theta_box, stored, tol, unit, backend, &by_origin)
                 .map(|y| x && y)
                 .map_err(|(i, e)| {
                     format!(
@@ -731,15 +736,15 @@ fn check_geometry(
     let band = (0..poly.len())
         .filter_map(|i| {
             let norm = poly.a.row(i).norm();
-            (norm > 0.0).then(|| tol.kkt * Tolerances::row_scale(norm, poly.b[i]) / norm)
+            (norm > 0.0).then(|| tol.kkt * unit.row_scale(norm, poly.b[i]) / norm)
         })
         .fold(f64::INFINITY, f64::min);
-    let slack = tol.agreement * radius.abs() + band.min(1.0).max(tol.min_radius);
+    let slack = tol.agreement * radius.abs() + band.min(1.0).max(unit.min_radius(tol));
     let inner = (radius - slack).max(0.0);
     let agrees = |s: &lp::LpSolution| (s.x[qp.p()] - radius).abs() <= slack;
-    let found = match lp::chebyshev(backend, &poly.a, &poly.b, LP_CAP) {
+    let found = match lp::chebyshev(backend, &poly.a, &poly.b, cap) {
         LpOutcome::Optimal(s) if agrees(&s) => Some(s),
-        first => match lp::chebyshev(lp::second_opinion(backend), &poly.a, &poly.b, LP_CAP) {
+        first => match lp::chebyshev(lp::second_opinion(backend), &poly.a, &poly.b, cap) {
             LpOutcome::Optimal(s) if agrees(&s) => Some(s),
             second => match (first, second) {
                 (LpOutcome::Optimal(s), _) | (_, LpOutcome::Optimal(s)) => Some(s),
@@ -751,19 +756,19 @@ fn check_geometry(
     let inside = center.len() == qp.p()
         && (0..poly.len()).all(|i| {
             let row = poly.a.row(i);
-            poly.b[i] - (row * center)[0] + tol.kkt * Tolerances::row_scale(row.norm(), poly.b[i])
+            poly.b[i] - (row * center)[0] + tol.kkt * unit.row_scale(row.norm(), poly.b[i])
                 >= inner * row.norm()
         });
     let holds = inside
         && radius.is_finite()
         && (best - radius).abs() <= slack
-        && tol.is_full_dimensional(radius);
+        && unit.is_full_dimensional(tol, radius);
     report.check(check::CHEBYSHEV, holds, || {
         FailureDetail::new(
             &location,
             "the stored Chebyshev ball is not inside the region, not of its Chebyshev radius, or too thin",
             format!("center {:?}, radius {radius:.6e}; the LP's radius {best:.6e}", center.as_slice()),
-            format!("a ball inside of radius within {slack:.1e} of the LP's, > {:.1e}", tol.min_radius),
+            format!("a ball inside of radius within {slack:.1e} of the LP's, > {:.1e}", unit.min_radius(tol)),
         )
     });
     if holds {
@@ -772,14 +777,14 @@ fn check_geometry(
             exact::radius_bound(
                 &poly.a,
                 &poly.b,
-                LP_CAP,
+                cap,
                 &s.duals,
                 bx.and_then(|b| b.exact.as_ref()),
             )
         });
         let exact = exact_ball
             && exact_bound.is_some_and(|u| exact::at_most(&u, radius + slack))
-            && inner > tol.min_radius;
+            && inner > unit.min_radius(tol);
         certs.claim(check::CHEBYSHEV, exact);
     }
 }
@@ -814,6 +819,7 @@ fn check_facets(
     let regions = &partition.regions;
     let poly = &region.polytope;
     let p = poly.a.ncols();
+    let unit = ParameterUnit::of(&partition.problem.problem);
     let mut found = Findings::default();
     for row in 0..poly.len() {
         let location = format!(
@@ -825,7 +831,7 @@ fn check_facets(
                 found.loose = true;
             }
             Some(j) => {
-                let plane = Plane::new(&poly.a, &poly.b, row);
+                let plane = Plane::new(&poly.a, &poly.b, row, unit);
                 let mut eq = DMatrix::zeros(1, p);
                 eq.row_mut(0).copy_from(&(-poly.a.row(row)));
                 let eqb = DVector::from_element(1, -poly.b[row]);
@@ -833,7 +839,7 @@ fn check_facets(
                 let neighbor = &regions[j].polytope;
                 let own = boxes[region.id].as_ref();
                 let (center, radius) = own.map_or_else(
-                    || (region.chebyshev_center.clone(), LP_CAP),
+                    || (region.chebyshev_center.clone(), unit.cap(LP_CAP)),
                     BoundingBox::ball,
                 );
                 let near = Near {
@@ -845,6 +851,7 @@ fn check_facets(
                     own,
                     (&neighbor.a, &neighbor.b),
                     tol,
+                    unit,
                     backend,
                     &|_| None,
                 ) {
@@ -901,7 +908,8 @@ fn check_facets(
                     starting.dedup();
                     let on_plane: Vec<&CriticalRegion> =
                         starting.iter().map(|&x| &regions[x]).collect();
-                    covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol);
+                    covered =
+                        facet_covered(&poly.a, &poly.b, row, &polytopes(&on_plane), tol, unit);
                     found.touching.extend(&starting);
                     if !covered {
                         // All regions around: a false "not covered" would
@@ -912,13 +920,14 @@ fn check_facets(
                         let list: Vec<&CriticalRegion> =
                             around.iter().map(|&x| &regions[x]).collect();
                         let meeting: Vec<usize> =
-                            pieces_meeting_facet(&poly.a, &poly.b, row, &polytopes(&list), tol)
+                            pieces_meeting_facet(&poly.a, &poly.b, row, &polytopes(&list), tol, unit)
                                 .into_iter()
                                 .map(|k| around[k])
                                 .collect();
                         let list: Vec<&CriticalRegion> =
                             meeting.iter().map(|&x| &regions[x]).collect();
-                        covered = facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol);
+                        covered =
+                            facet_covered(&poly.a, &poly.b, row, &polytopes(&list), tol, unit);
                         found.loose = true;
                         found.flagged.extend(meeting);
                     }
@@ -940,7 +949,7 @@ fn check_facets(
                 for k in 0..p {
                     c[k] = poly.a[(row, k)];
                 }
-                let scale = Tolerances::row_scale(poly.a.row(row).norm(), poly.b[row]);
+                let scale = unit.row_scale(poly.a.row(row).norm(), poly.b[row]);
                 let beta = poly.b[row] + tol.kkt * scale;
                 let outcome = bounded(lifted, None, &c, beta, backend, None);
                 if let Ok(exact) = outcome {
@@ -984,6 +993,7 @@ fn facet_covered(
     row: usize,
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
+    unit: ParameterUnit,
 ) -> bool {
     let p = a.ncols();
     let norm = a.row(row).norm();
@@ -993,12 +1003,12 @@ fn facet_covered(
         return pieces.iter().any(|&(qa, qb)| {
             (0..qa.nrows()).all(|k| {
                 let theta = a.row(row).transpose() * (b[row] / (norm * norm));
-                let scale = Tolerances::row_scale(qa.row(k).norm(), qb[k]);
+                let scale = unit.row_scale(qa.row(k).norm(), qb[k]);
                 qb[k] - (qa.row(k) * &theta)[0] >= -tol.kkt * scale
             })
         });
     }
-    let plane = Plane::new(a, b, row);
+    let plane = Plane::new(a, b, row, unit);
     let Some(face) = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol) else {
         // The face is empty on H: nothing to cover.
         return true;
@@ -1009,7 +1019,7 @@ fn facet_covered(
         .collect();
     let refs: Vec<(&DMatrix<f64>, &DVector<f64>)> =
         restricted.iter().map(|(x, y)| (x, y)).collect();
-    difference_is_thin(&face.0, &face.1, &refs, tol)
+    difference_is_thin(&face.0, &face.1, &refs, tol, unit)
 }
 
 /// The positions in `pieces` of those that hold a (p-1)-dimensional piece
@@ -1021,11 +1031,12 @@ fn pieces_meeting_facet(
     row: usize,
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
+    unit: ParameterUnit,
 ) -> Vec<usize> {
     if a.ncols() < 2 || a.row(row).norm() == 0.0 {
         return (0..pieces.len()).collect();
     }
-    let plane = Plane::new(a, b, row);
+    let plane = Plane::new(a, b, row, unit);
     let Some(face) = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol) else {
         return Vec::new();
     };
@@ -1036,8 +1047,8 @@ fn pieces_meeting_facet(
                 .restrict(qa, qb, None, Rule::Across, tol.kkt, tol)
                 .is_some_and(|(ra, rb)| {
                     let (ia, ib) = stack(&[(&face.0, &face.1), (&ra, &rb)]);
-                    match lp::chebyshev(Backend::Kernel, &ia, &ib, LP_CAP) {
-                        LpOutcome::Optimal(s) => tol.is_full_dimensional(s.x[ia.ncols()]),
+                    match lp::chebyshev(Backend::Kernel, &ia, &ib, unit.cap(LP_CAP)) {
+                        LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[ia.ncols()]),
                         // A failed solve cannot rule the piece out.
                         LpOutcome::Infeasible => false,
                         _ => true,
@@ -1048,16 +1059,18 @@ fn pieces_meeting_facet(
 }
 
 /// True when `{a y <= b}` (in H's coordinates) minus the union of
-/// `pieces` holds no ball of radius `min_radius`.
+/// `pieces` holds no ball of radius `min_radius` (in `unit`).
 fn difference_is_thin(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
     tol: &Tolerances,
+    unit: ParameterUnit,
 ) -> bool {
+    let cap = unit.cap(LP_CAP);
     let full =
-        |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, LP_CAP) {
-            LpOutcome::Optimal(s) => tol.is_full_dimensional(s.x[a.ncols()]),
+        |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap) {
+            LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
             // Infeasible: empty; a failed solve cannot prove a hole.
             _ => false,
         };
@@ -1086,7 +1099,7 @@ fn difference_is_thin(
         ra.row_mut(k).copy_from(&(-qa.row(k)));
         rb[k] = -qb[k];
         let (pa, pb) = stack(&[(a, b), (&ra, &rb)]);
-        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, rest, tol) {
+        if full(&pa, &pb) && !difference_is_thin(&pa, &pb, rest, tol, unit) {
             return false;
         }
     }
@@ -1094,7 +1107,7 @@ fn difference_is_thin(
 }
 
 /// The overlap claim of one candidate pair: no ball of radius
-/// `tol.min_radius` in the intersection.
+/// `tol.min_radius` (times `max(unit, |theta|)`) in the intersection.
 fn check_overlap(
     partition: &Partition,
     (i, j): (usize, usize),
@@ -1105,13 +1118,15 @@ fn check_overlap(
     certs: &mut Certificates,
 ) {
     let regions = &partition.regions;
+    let unit = ParameterUnit::of(&partition.problem.problem);
+    let cap = unit.cap(LP_CAP);
     let (a, b) = stack(&[
         (&regions[i].polytope.a, &regions[i].polytope.b),
         (&regions[j].polytope.a, &regions[j].polytope.b),
     ]);
     let bx = boxes[i].as_ref();
     if let Some(proof) =
-        bx.and_then(|bx| separating_rows(&a, &b, regions[i].polytope.len(), bx, tol))
+        bx.and_then(|bx| separating_rows(&a, &b, regions[i].polytope.len(), bx, tol, unit))
     {
         report.pass(check::OVERLAP);
         certs.claim(check::OVERLAP, proof);
@@ -1136,11 +1151,11 @@ fn check_overlap(
     // on ppopt-gen-x8-t4-m20-s5 share a slab of width 9e-9, 7e-11 of
     // |theta|, where both laws are optimal to 1e-12).
     let p = a.ncols();
-    let limit = |s: &lp::LpSolution| tol.min_radius * 1.0_f64.max(s.x.rows(0, p).amax());
+    let limit = |s: &lp::LpSolution| tol.min_radius * unit.value().max(s.x.rows(0, p).amax());
     let thin = |s: &lp::LpSolution| s.x[p] <= limit(s);
-    let solution = match lp::chebyshev(backend, &a, &b, LP_CAP) {
+    let solution = match lp::chebyshev(backend, &a, &b, cap) {
         LpOutcome::Optimal(s) if thin(&s) => Some(s),
-        first => match lp::chebyshev(lp::second_opinion(backend), &a, &b, LP_CAP) {
+        first => match lp::chebyshev(lp::second_opinion(backend), &a, &b, cap) {
             LpOutcome::Optimal(s) if thin(&s) => Some(s),
             second => match (first, second) {
                 (LpOutcome::Optimal(s), _) | (_, LpOutcome::Optimal(s)) => Some(s),
@@ -1151,8 +1166,8 @@ fn check_overlap(
     // Infeasible Chebyshev LPs cannot happen (the radius is free); a
     // failed solve is no verdict.
     let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[p]);
-    let bound = solution.as_ref().map_or(tol.min_radius, limit);
-    // A slab up to SEAM_WIDTH times max(1, |theta|) where both laws are
+    let bound = solution.as_ref().map_or(unit.min_radius(tol), limit);
+    // A slab up to SEAM_WIDTH times max(unit, |theta|) where both laws are
     // optimal (KKT to `kkt`, the verifier's own residuals) is a seam where
     // several regions meet (rows of two laws agree to round-off, not
     // exactly), not a partition error: held within tolerance only. A row
@@ -1168,7 +1183,7 @@ fn check_overlap(
     };
     let seam = solution.as_ref().is_some_and(|s| {
         let center = s.x.rows(0, p).into_owned();
-        radius <= SEAM_WIDTH * 1.0_f64.max(center.amax())
+        radius <= SEAM_WIDTH * unit.value().max(center.amax())
             && optimal_at(i, &center)
             && optimal_at(j, &center)
     });
@@ -1178,14 +1193,14 @@ fn check_overlap(
             format!("regions {i} and {j}"),
             "the interiors of two regions intersect",
             format!("Chebyshev radius of the intersection {radius:.3e}"),
-            format!("<= {bound:.1e} (min_radius times max(1, |theta|))"),
+            format!("<= {bound:.1e} (min_radius times max(unit, |theta|))"),
         )
     });
     if holds {
         let bx = bx.and_then(|b| b.exact.as_ref());
         let exact = solution
             .as_ref()
-            .and_then(|s| exact::radius_bound(&a, &b, LP_CAP, &s.duals, bx))
+            .and_then(|s| exact::radius_bound(&a, &b, cap, &s.duals, bx))
             .is_some_and(|u| exact::at_most(&u, bound));
         let exact = exact && radius <= bound;
         certs.claim(check::OVERLAP, exact);
@@ -1221,6 +1236,7 @@ fn separating_rows(
     first: usize,
     bx: &BoundingBox,
     tol: &Tolerances,
+    unit: ParameterUnit,
 ) -> Option<bool> {
     let m = a.nrows();
     let norms: Vec<f64> = (0..m).map(|r| a.row(r).norm()).collect();
@@ -1238,14 +1254,14 @@ fn separating_rows(
         }
     }
     let (r, s) = pair?;
-    if best > tol.min_radius {
+    if best > unit.min_radius(tol) {
         return None;
     }
     let mut y = DVector::zeros(m + 1);
     y[r] = 1.0;
     y[s] = 1.0;
-    let proof = exact::radius_bound(a, b, LP_CAP, &y, bx.exact.as_ref());
-    Some(proof.is_some_and(|u| exact::at_most(&u, tol.min_radius)))
+    let proof = exact::radius_bound(a, b, unit.cap(LP_CAP), &y, bx.exact.as_ref());
+    Some(proof.is_some_and(|u| exact::at_most(&u, unit.min_radius(tol))))
 }
 
 /// Counts finished claims and tells `options.progress`.
@@ -1272,6 +1288,7 @@ fn same_plane_pairs(
     index: &PlaneIndex,
     boxes: &[Option<BoundingBox>],
     tol: &Tolerances,
+    unit: ParameterUnit,
 ) -> Vec<(usize, usize)> {
     regions
         .par_iter()
@@ -1296,7 +1313,7 @@ fn same_plane_pairs(
                     if j == region.id {
                         return None;
                     }
-                    own.common_ball(boxes[j].as_ref()?, -tol.min_radius)
+                    own.common_ball(boxes[j].as_ref()?, -unit.min_radius(tol))
                 };
                 for (j, _) in index.on_plane(regions, (&n, poly.b[k] / norm), near, ball_of) {
                     found.push((region.id.min(j), region.id.max(j)));
@@ -1311,7 +1328,11 @@ fn same_plane_pairs(
 /// proven by `certified.chebyshev`) lies in no other region: some row of
 /// each is violated by more than the band, re-proven exactly where the
 /// `Some` says so. `None` when the few largest all fail.
-fn single_cover_point(regions: &[CriticalRegion], tol: &Tolerances) -> Option<bool> {
+fn single_cover_point(
+    regions: &[CriticalRegion],
+    tol: &Tolerances,
+    unit: ParameterUnit,
+) -> Option<bool> {
     let mut order: Vec<usize> = (0..regions.len())
         .filter(|&i| regions[i].chebyshev_radius.is_finite())
         .collect();
@@ -1322,7 +1343,8 @@ fn single_cover_point(regions: &[CriticalRegion], tol: &Tolerances) -> Option<bo
     });
     order.into_iter().take(5).find_map(|i| {
         let x = &regions[i].chebyshev_center;
-        if regions[i].chebyshev_radius <= tol.min_radius || x.len() != regions[i].polytope.a.ncols()
+        if regions[i].chebyshev_radius <= unit.min_radius(tol)
+            || x.len() != regions[i].polytope.a.ncols()
         {
             return None;
         }
@@ -1333,7 +1355,7 @@ fn single_cover_point(regions: &[CriticalRegion], tol: &Tolerances) -> Option<bo
             }
             let (a, b) = (&other.polytope.a, &other.polytope.b);
             let row = (0..b.len()).find(|&k| {
-                let scale = Tolerances::row_scale(a.row(k).norm(), b[k]);
+                let scale = unit.row_scale(a.row(k).norm(), b[k]);
                 (a.row(k) * x)[0] - b[k] > tol.kkt * scale
             })?;
             exact &= exact::beyond_row(a, b, row, x);
@@ -1366,6 +1388,7 @@ pub fn check_partition_certified(
         return Ok(certs);
     }
     let backend = options.backend;
+    let unit = ParameterUnit::of(qp);
     let hf = HessianFactor::new(qp);
     let regions = &partition.regions;
     let progress = Progress {
@@ -1378,8 +1401,8 @@ pub fn check_partition_certified(
     // drops out of the overlap sweep (an unbounded parameter set).
     let p = qp.p();
     let cap_box = BoundingBox {
-        lo: DVector::from_element(p, -LP_CAP),
-        hi: DVector::from_element(p, LP_CAP),
+        lo: DVector::from_element(p, -unit.cap(LP_CAP)),
+        hi: DVector::from_element(p, unit.cap(LP_CAP)),
         exact: None,
     };
     let outer = theta_box.as_ref().unwrap_or(&cap_box);
@@ -1456,7 +1479,7 @@ pub fn check_partition_certified(
     // start on a common hyperplane, and for loose regions every region
     // whose bounding box meets theirs (a sweep over the first coordinate);
     // every such pair when no point is proven to lie in exactly one region.
-    match single_cover_point(regions, tol) {
+    match single_cover_point(regions, tol, unit) {
         Some(exact) => {
             report.pass(check::OVERLAP);
             certs.claim(check::OVERLAP, exact);
@@ -1474,13 +1497,13 @@ pub fn check_partition_certified(
             let bi = boxes_ref[i].as_ref().expect("filtered");
             let mut found = Vec::new();
             for &j in &order_ref[k + 1..] {
-                if lo(j) > bi.hi[0] - tol.min_radius {
+                if lo(j) > bi.hi[0] - unit.min_radius(tol) {
                     break;
                 }
                 if (loose_ref[i] || loose_ref[j])
                     && boxes_ref[j]
                         .as_ref()
-                        .is_some_and(|bj| bi.meets(bj, -tol.min_radius))
+                        .is_some_and(|bj| bi.meets(bj, -unit.min_radius(tol)))
                 {
                     found.push((i.min(j), i.max(j)));
                 }
@@ -1489,7 +1512,7 @@ pub fn check_partition_certified(
         })
         .collect();
     pairs.extend(swept);
-    pairs.extend(same_plane_pairs(regions, &index, &boxes, tol));
+    pairs.extend(same_plane_pairs(regions, &index, &boxes, tol, unit));
     pairs.par_sort_unstable();
     pairs.dedup();
     let per_pair = (regions.len().max(1) as f64) / (pairs.len().max(1) as f64);

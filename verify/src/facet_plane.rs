@@ -15,6 +15,7 @@ use empc::Tolerances;
 use nalgebra::{DMatrix, DVector};
 
 use crate::lp::{self, Backend, LpOutcome};
+use crate::units::ParameterUnit;
 
 /// The facet's hyperplane `{u x = h}` and an orthonormal basis of u's
 /// complement (the columns of a Householder reflection but the first).
@@ -22,6 +23,8 @@ pub struct Plane {
     u: DVector<f64>,
     h: f64,
     basis: DMatrix<f64>,
+    /// The unit of the rows' scale (bands of [`Plane::restrict`]).
+    unit: ParameterUnit,
 }
 
 /// How a row parallel to u (constant on H) is judged.
@@ -39,7 +42,7 @@ pub enum Rule {
 }
 
 impl Plane {
-    pub fn new(a: &DMatrix<f64>, b: &DVector<f64>, row: usize) -> Self {
+    pub fn new(a: &DMatrix<f64>, b: &DVector<f64>, row: usize, unit: ParameterUnit) -> Self {
         let p = a.ncols();
         let norm = a.row(row).norm();
         let u = a.row(row).transpose() / norm;
@@ -52,13 +55,15 @@ impl Plane {
             h: b[row] / norm,
             u,
             basis,
+            unit,
         }
     }
 
     /// The rows of `{qa x <= qb}` on H in its coordinates y
     /// (`x = h u + basis y`), each of unit norm, `skip` left out; rows
     /// parallel to u are judged by `rule` and dropped. A piece's rows are
-    /// widened by `band` relative to the row's scale (the verifier's `kkt`,
+    /// widened by `band` relative to the row's scale (in the plane's
+    /// [`ParameterUnit`]; the verifier's `kkt`,
     /// as the sampled containment checks): seams of a few ulps between
     /// regions along lower-dimensional junctions are not holes. `None`
     /// when the set misses H (or, by `Rule::Across`, the points beyond it).
@@ -77,7 +82,7 @@ impl Plane {
                 continue;
             }
             let q = qa.row(k).transpose();
-            let scale = Tolerances::row_scale(q.norm(), qb[k]);
+            let scale = self.unit.row_scale(q.norm(), qb[k]);
             let band = band * scale;
             let along = q.dot(&self.u);
             let slack = qb[k] - along * self.h;
@@ -147,8 +152,9 @@ pub fn shared_piece(
     band: f64,
     tol: &Tolerances,
     min_radius: f64,
+    unit: ParameterUnit,
 ) -> Option<DVector<f64>> {
-    let plane = Plane::new(a, b, row);
+    let plane = Plane::new(a, b, row, unit);
     let (fa, fb) = plane.restrict(a, b, Some(row), Rule::Face, band, tol)?;
     let (oa, ob) = plane.restrict(qa, qb, None, Rule::Across, band, tol)?;
     let dim = fa.ncols();

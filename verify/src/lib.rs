@@ -26,6 +26,7 @@
 //! | [`report`] | counts per check, failures with details, worst measures |
 //! | [`sequence`] | a sequence file's `z_ref` against solutions and against Clarabel |
 //! | [`run`] | every check of `empc verify` in one call (the CLI and the Python package) |
+//! | [`units`] | the parameter unit of parameter-space tolerances (the set's size where below 1) |
 
 pub mod certified;
 pub mod error;
@@ -44,6 +45,7 @@ pub mod run;
 pub mod sampling;
 pub mod sequence;
 pub mod strategies;
+pub mod units;
 
 pub use error::VerifyError;
 pub use homotopy::{check_trace, check_trace_origin, validate_trace, TraceOrigin};

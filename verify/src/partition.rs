@@ -55,6 +55,7 @@ use crate::point::{check_point, fmt_vector, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
 use crate::sampling::FeasibleSet;
+use crate::units::ParameterUnit;
 
 /// Check names of this module.
 pub mod check {
@@ -477,6 +478,7 @@ fn check_region_facets(
 ) -> Result<(), VerifyError> {
     let region = &partition.regions[k];
     let poly = &region.polytope;
+    let unit = ParameterUnit::of(&partition.problem.problem);
     for row in 0..poly.len() {
         let location = format!("region {k}, facet row {row} ({:?})", poly.origins[row]);
         let Some((point, radius)) = facet_point(&poly.a, &poly.b, row, options.radius_cap, tol)
@@ -538,7 +540,7 @@ fn check_region_facets(
                 let held = if inside { None } else { holder() };
                 let linked = inside
                     || (held.is_some()
-                        && shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius)
+                        && shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius, unit)
                             .is_some());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
@@ -556,6 +558,7 @@ fn check_region_facets(
                     tol.primal_feasibility,
                     tol,
                     min_radius,
+                    unit,
                 );
                 let Some(piece_point) = piece else { continue };
                 let other = &partition.regions[across];
@@ -604,6 +607,7 @@ fn check_region_facets(
 /// A relative-interior point of the piece of facet `row` of `region` that
 /// `other` also holds (the facet LP of [`facet_point`] on the stacked
 /// rows of both polytopes), when that piece is (p-1)-dimensional.
+#[allow(clippy::too_many_arguments)]
 fn shared_piece(
     region: &CriticalRegion,
     other: &CriticalRegion,
@@ -612,6 +616,7 @@ fn shared_piece(
     band: f64,
     tol: &Tolerances,
     min_radius: f64,
+    unit: ParameterUnit,
 ) -> Option<DVector<f64>> {
     let (pa, pb) = (&region.polytope.a, &region.polytope.b);
     let (qa, qb) = (&other.polytope.a, &other.polytope.b);
@@ -625,6 +630,7 @@ fn shared_piece(
             band,
             tol,
             min_radius,
+            unit,
         );
     }
     // One parameter: the facet is a point, the stacked LP is exact enough.

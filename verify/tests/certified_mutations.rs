@@ -204,3 +204,38 @@ fn scaled_problems_certify_clean() {
         );
     }
 }
+
+/// The largest distance of a row of Theta from the origin.
+fn parameter_set_size(qp: &Mpqp) -> f64 {
+    let (a, b) = (qp.theta_a(), qp.theta_b());
+    (0..a.nrows())
+        .map(|i| b[i].abs() / a.row(i).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The judge is not blinded by the scale: on every scaled copy one rhs
+/// tightened by 1e-5 of the parameter set's size (a thin hole) and one
+/// loosened by as much (a thin overlap) are caught. With parameters x1e6
+/// (a set of size 1.4e-4) an absolute floor of 1 in the band hid both.
+#[test]
+fn thin_hole_and_overlap_are_caught_on_scaled_problems() {
+    let qp = load("traffic2d-N2.json").problem;
+    for (rows, params) in [(1.0, 1.0), (1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
+        let q = scaled(&qp, rows, params);
+        let clean = explore(&q, &ExploreOptions::default()).unwrap();
+        let (k, row, _) = linked(&clean);
+        let poly = &clean.regions[k].polytope;
+        let delta = 1e-5 * parameter_set_size(&q) * poly.a.row(row).norm();
+        let label = format!("rows x{rows:e}, parameters x{params:e}, delta {delta:e}");
+        let mut p = clean.clone();
+        p.regions[k].polytope.b[row] -= delta;
+        let (r, _) = certified(&p, false);
+        assert!(r.count(cert::FACETS).failed > 0, "hole, {label}:\n{r}");
+        assert!(r.count(cert::POLYTOPE).failed > 0, "hole, {label}:\n{r}");
+        let mut p = clean.clone();
+        p.regions[k].polytope.b[row] += delta;
+        let (r, _) = certified(&p, false);
+        assert!(r.count(cert::OVERLAP).failed > 0, "overlap, {label}:\n{r}");
+        assert!(r.count(cert::POLYTOPE).failed > 0, "overlap, {label}:\n{r}");
+    }
+}

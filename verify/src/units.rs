@@ -1,0 +1,96 @@
+//! The parameter unit of the judge's parameter-space tolerances.
+//!
+//! `Tolerances::row_scale` (`max(1, |a|, |b|)`) and `Tolerances::min_radius`
+//! have an absolute floor: a parameter of size 1. Where the parameter set
+//! is smaller (parameters x1e6: traffic2d-N2's Theta becomes a box of size
+//! 1.4e-4) that floor is taken in units of the set's size, so that the band
+//! `kkt * row_scale` stays 1e-6 of the set: the absolute band of 1e-6 was
+//! 0.7 % of such a set and hid holes and overlaps 1e4 times wider than it
+//! does at unit scale. On a set of size 1 or larger nothing changes.
+
+use empc::{Mpqp, Tolerances};
+
+/// `min(1, size of Theta)`, the size below which a parameter-space number
+/// counts as zero, and Theta's size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParameterUnit {
+    unit: f64,
+    size: f64,
+}
+
+impl ParameterUnit {
+    /// The unit of a parameter set of size 1.
+    pub const ONE: ParameterUnit = ParameterUnit {
+        unit: 1.0,
+        size: 1.0,
+    };
+
+    /// Of the problem's Theta: its size is the largest distance of a row's
+    /// hyperplane from the origin (1 without such a row).
+    pub fn of(qp: &Mpqp) -> Self {
+        let (a, b) = (qp.theta_a(), qp.theta_b());
+        let size = (0..a.nrows())
+            .filter_map(|i| {
+                let n = a.row(i).norm();
+                (n > 0.0).then(|| b[i].abs() / n)
+            })
+            .filter(|x| x.is_finite())
+            .fold(0.0_f64, f64::max);
+        if size > 0.0 {
+            ParameterUnit {
+                unit: size.min(1.0),
+                size,
+            }
+        } else {
+            Self::ONE
+        }
+    }
+
+    pub fn value(self) -> f64 {
+        self.unit
+    }
+
+    /// A radius cap given for a set of size 1, at Theta's size where that
+    /// is larger (a cap of 1e8 inside a set of size 1.4e8 cut regions off).
+    pub fn cap(self, cap: f64) -> f64 {
+        cap * self.size.max(1.0)
+    }
+
+    /// The scale of a row `a theta <= b`: `Tolerances::row_scale` with
+    /// theta of the unit's size (`max(u, |a| u, |b|)`).
+    pub fn row_scale(self, norm: f64, rhs: f64) -> f64 {
+        (self.unit * 1.0_f64.max(norm)).max(rhs.abs())
+    }
+
+    /// `min_radius` in the unit.
+    pub fn min_radius(self, tol: &Tolerances) -> f64 {
+        tol.min_radius * self.unit
+    }
+
+    /// True when a set of this inscribed radius is full-dimensional.
+    pub fn is_full_dimensional(self, tol: &Tolerances, radius: f64) -> bool {
+        radius > self.min_radius(tol)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_scale_is_the_core_row_scale() {
+        for (n, b) in [(0.5, 0.2), (1.0, 3.0), (4.0, -2.0), (1e-3, 1e-7)] {
+            assert_eq!(
+                ParameterUnit::ONE.row_scale(n, b),
+                Tolerances::row_scale(n, b)
+            );
+        }
+        let u = ParameterUnit {
+            unit: 1e-4,
+            size: 1e-4,
+        };
+        assert_eq!(u.row_scale(1.0, 1e-5), 1e-4);
+        assert_eq!(u.row_scale(1.0, 3e-4), 3e-4);
+        assert_eq!(u.row_scale(1e6, 1.0), 100.0);
+    }
+}
