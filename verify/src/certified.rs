@@ -810,7 +810,7 @@ fn check_facets(
     region: &CriticalRegion,
     boxes: &[Option<BoundingBox>],
     index: &PlaneIndex,
-    lifted: (&DMatrix<f64>, &DVector<f64>),
+    lifted: (&DMatrix<f64>, &DVector<f64>, &DVector<f64>),
     tol: &Tolerances,
     backend: Backend,
     report: &mut Report,
@@ -945,13 +945,14 @@ fn check_facets(
                 });
             }
             None => {
+                // The lifted set's columns are in their units: a theta = (a C) theta'.
                 let mut c = DVector::zeros(lifted.0.ncols());
                 for k in 0..p {
-                    c[k] = poly.a[(row, k)];
+                    c[k] = poly.a[(row, k)] * lifted.2[k];
                 }
                 let scale = unit.row_scale(poly.a.row(row).norm(), poly.b[row]);
                 let beta = poly.b[row] + tol.kkt * scale;
-                let outcome = bounded(lifted, None, &c, beta, backend, None);
+                let outcome = bounded((lifted.0, lifted.1), None, &c, beta, backend, None);
                 if let Ok(exact) = outcome {
                     certs.claim(check::BOUNDARY, exact);
                 }
@@ -1414,7 +1415,12 @@ pub fn check_partition_certified(
             bx
         })
         .collect();
+    // The boundary LPs mix parameters and variables of any two scales
+    // (a Theta of size 1.4e-4 beside z of size 1e2): every column in its
+    // own unit, by exact powers of two (`sampling::column_units`).
     let (lifted_a, lifted_b) = qp.lifted_feasible_set();
+    let lifted_units = crate::sampling::column_units(&lifted_a);
+    let lifted_a = &lifted_a * DMatrix::from_diagonal(&lifted_units);
     let index = PlaneIndex::new(regions);
     // 1.-2. Per region.
     let per_region: Vec<Result<(Report, Certificates, Findings), VerifyError>> = regions
@@ -1444,7 +1450,7 @@ pub fn check_partition_certified(
                     region,
                     &boxes,
                     &index,
-                    (&lifted_a, &lifted_b),
+                    (&lifted_a, &lifted_b, &lifted_units),
                     tol,
                     backend,
                     &mut r,

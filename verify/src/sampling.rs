@@ -61,24 +61,39 @@ fn power_of_two(x: f64) -> f64 {
     }
 }
 
+/// Ruiz's scaling of `a` in the max norm by powers of two: `(R a C, R, C)`
+/// with rows and columns of largest entry near 1.
+fn ruiz(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    let (m, n) = a.shape();
+    let mut e = a.clone();
+    let mut rows = DVector::from_element(m, 1.0);
+    let mut cols = DVector::from_element(n, 1.0);
+    for _ in 0..RUIZ_PASSES {
+        for i in 0..m {
+            let f = power_of_two(1.0 / e.row(i).amax().sqrt());
+            e.row_mut(i).scale_mut(f);
+            rows[i] *= f;
+        }
+        for j in 0..n {
+            let f = power_of_two(1.0 / e.column(j).amax().sqrt());
+            e.column_mut(j).scale_mut(f);
+            cols[j] *= f;
+        }
+    }
+    (e, rows, cols)
+}
+
+/// The column factors (powers of two) of Ruiz's scaling of `a`: each
+/// variable of `a x <= b` in units where its column is of size 1. Scaling
+/// by them is exact, so an LP over `a diag(c)` proves the same claims.
+pub(crate) fn column_units(a: &DMatrix<f64>) -> DVector<f64> {
+    ruiz(a).2
+}
+
 impl Equilibrated {
     fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Self {
-        let (m, n) = a.shape();
-        let mut e = a.clone();
-        let mut rows = DVector::from_element(m, 1.0);
-        let mut cols = DVector::from_element(n, 1.0);
-        for _ in 0..RUIZ_PASSES {
-            for i in 0..m {
-                let f = power_of_two(1.0 / e.row(i).amax().sqrt());
-                e.row_mut(i).scale_mut(f);
-                rows[i] *= f;
-            }
-            for j in 0..n {
-                let f = power_of_two(1.0 / e.column(j).amax().sqrt());
-                e.column_mut(j).scale_mut(f);
-                cols[j] *= f;
-            }
-        }
+        let m = a.nrows();
+        let (mut e, mut rows, mut cols) = ruiz(a);
         for i in 0..m {
             let norm = e.row(i).norm();
             if norm > 0.0 && norm.is_finite() {
