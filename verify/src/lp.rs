@@ -122,9 +122,9 @@ pub enum LpOutcome {
 ///
 /// Every backend solves the LP with rows of unit norm and x in units of
 /// the set's size (the largest distance of a row's hyperplane from the
-/// origin, at least 1), so that the solvers' absolute tolerances mean the
-/// same on rows scaled by 1e6 or parameters of size 1e8 as on the unit
-/// problem; x, the value and the duals are mapped back (`y_i = y'_i /
+/// origin; 1 when every hyperplane passes through it), so that the
+/// solvers' absolute tolerances mean the same on rows scaled by 1e6 or
+/// parameters of size 1e8 or 1e-4 as on the unit problem; x, the value and the duals are mapped back (`y_i = y'_i /
 /// |a_i|`, so `A'y = -c` holds for the rows as given).
 pub fn minimize(
     backend: Backend,
@@ -135,15 +135,23 @@ pub fn minimize(
     minimize_in_units(backend, c, a, b, set_size(a, b))
 }
 
-/// The largest distance of a row's hyperplane from the origin, at least 1.
+/// The largest distance of a row's hyperplane from the origin (1 when
+/// that is 0). No floor of 1: on a parameter set of size 5e-6
+/// (rand4x2-s4-N2, parameters x1e6) the kernel's absolute 1e-10 was 2e-5
+/// of the set, and slivers of that width became holes in facets.
 fn set_size(a: &DMatrix<f64>, b: &DVector<f64>) -> f64 {
-    (0..a.nrows())
+    let size = (0..a.nrows())
         .filter_map(|i| {
             let n = a.row(i).norm();
             (n > 0.0).then(|| b[i].abs() / n)
         })
         .filter(|x| x.is_finite())
-        .fold(1.0_f64, f64::max)
+        .fold(0.0_f64, f64::max);
+    if size > 0.0 {
+        size
+    } else {
+        1.0
+    }
 }
 
 /// [`minimize`] with x in units of `size`.

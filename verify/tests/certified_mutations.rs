@@ -191,17 +191,23 @@ fn scaled(qp: &Mpqp, row_factor: f64, parameter_factor: f64) -> Mpqp {
 /// x1e-6 (a parameter set of size 1.4e8) the explorer once clipped its 2-d
 /// facets at an absolute 1e8 and dropped rows of Theta from two regions;
 /// the judge caught that (certified.polytope, chebyshev, facets).
+/// On rand4x2-s4-N2 with parameters x1e6 (a set of size 5e-6) the judge's
+/// LPs ran in absolute units and two facets showed holes of float noise;
+/// with parameters x1e-6 the boundary LP over (theta, z) mixed units and
+/// found feasible parameters beyond two boundary facets.
 #[test]
 fn scaled_problems_certify_clean() {
-    let qp = load("traffic2d-N2.json").problem;
-    for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
-        let q = scaled(&qp, rows, params);
-        let p = explore(&q, &ExploreOptions::default()).unwrap();
-        let (report, _) = certified(&p, false);
-        assert!(
-            report.ok(),
-            "rows x{rows:e}, parameters x{params:e}:\n{report}"
-        );
+    for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
+        let qp = load(name).problem;
+        for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
+            let q = scaled(&qp, rows, params);
+            let p = explore(&q, &ExploreOptions::default()).unwrap();
+            let (report, _) = certified(&p, false);
+            assert!(
+                report.ok(),
+                "{name}, rows x{rows:e}, parameters x{params:e}:\n{report}"
+            );
+        }
     }
 }
 
