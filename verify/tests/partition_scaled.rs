@@ -97,3 +97,31 @@ fn a_wrong_law_in_a_scaled_problem_is_still_caught() {
         );
     }
 }
+
+/// A hole in a scaled copy is still seen: the largest region's first
+/// linked facet moved inward by half its radius (relative to the copy's
+/// own scale) fails coverage or the neighbour check at that facet.
+#[test]
+fn a_hole_in_a_scaled_problem_is_still_caught() {
+    for name in ["traffic2d-N2.json", "dblint-N5.json"] {
+        for (label, mut p) in scaled_partitions(name) {
+            let biggest = p
+                .regions
+                .iter()
+                .max_by(|a, b| a.chebyshev_radius.total_cmp(&b.chebyshev_radius))
+                .unwrap()
+                .id;
+            let r = &mut p.regions[biggest];
+            let row = r.neighbors.iter().position(Option::is_some).unwrap();
+            let norm = r.polytope.a.row(row).norm();
+            r.polytope.b[row] -= 0.5 * r.chebyshev_radius * norm;
+            let report = sampled(&p);
+            assert!(
+                report.failures_of(check::NEIGHBORS).any(|f| f
+                    .location
+                    .starts_with(&format!("region {biggest}, facet row {row}"))),
+                "{label}:\n{report}"
+            );
+        }
+    }
+}
