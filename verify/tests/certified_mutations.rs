@@ -1,9 +1,11 @@
 //! The certified checks against mutated partitions: one
 //! rhs tightened or loosened by 1e-4 (a thin hole, a thin overlap), a region
 //! shifted past the parameter set's boundary, a wrong row origin, a wrong
-//! Chebyshev center or radius, a duplicated region. And the clean twins: the explorer's
-//! partitions, also of a problem whose rows and parameters are scaled by
-//! 1e6 and 1e-6, certify clean, with exact certificates counted.
+//! Chebyshev center or radius, a duplicated region; on copies with rows or
+//! parameters scaled by 1e6 and 1e-6, a hole and an overlap of 1e-5 of the
+//! parameter set's size. And the clean twins: the explorer's partitions,
+//! also of those scaled copies, certify clean, with exact certificates
+//! counted.
 
 mod common;
 

@@ -2,7 +2,7 @@
 //! explorer's partition of a shared problem, mapped exactly onto a copy
 //! whose rows are multiplied by 1e+-6 and whose parameters by 1e6 or 1e-6
 //! (`ScaledCopy::partition`), passes every sampled check, and each check
-//! ran. The same copies with a corrupted law still fail.
+//! ran. The same copies with a corrupted law or a hole still fail.
 
 mod common;
 
