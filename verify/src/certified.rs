@@ -919,11 +919,17 @@ fn check_facets(
                         let around: Vec<usize> = (0..regions.len()).filter(|&x| meets(x)).collect();
                         let list: Vec<&CriticalRegion> =
                             around.iter().map(|&x| &regions[x]).collect();
-                        let meeting: Vec<usize> =
-                            pieces_meeting_facet(&poly.a, &poly.b, row, &polytopes(&list), tol, unit)
-                                .into_iter()
-                                .map(|k| around[k])
-                                .collect();
+                        let meeting: Vec<usize> = pieces_meeting_facet(
+                            &poly.a,
+                            &poly.b,
+                            row,
+                            &polytopes(&list),
+                            tol,
+                            unit,
+                        )
+                        .into_iter()
+                        .map(|k| around[k])
+                        .collect();
                         let list: Vec<&CriticalRegion> =
                             meeting.iter().map(|&x| &regions[x]).collect();
                         covered =
@@ -1069,12 +1075,12 @@ fn difference_is_thin(
     unit: ParameterUnit,
 ) -> bool {
     let cap = unit.cap(LP_CAP);
-    let full =
-        |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap) {
-            LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
-            // Infeasible: empty; a failed solve cannot prove a hole.
-            _ => false,
-        };
+    let full = |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap)
+    {
+        LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
+        // Infeasible: empty; a failed solve cannot prove a hole.
+        _ => false,
+    };
     // Pieces that miss the cell are skipped in a loop, not by recursion:
     // around a facet of a 49,236-region partition there are thousands, and
     // one frame each overflowed a worker's stack.

@@ -540,8 +540,10 @@ fn check_region_facets(
                 let held = if inside { None } else { holder() };
                 let linked = inside
                     || (held.is_some()
-                        && shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius, unit)
-                            .is_some());
+                        && shared_piece(
+                            region, neighbor, row, options, tol.kkt, tol, min_radius, unit,
+                        )
+                        .is_some());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
                 });

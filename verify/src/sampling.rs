@@ -102,7 +102,10 @@ impl Equilibrated {
             }
         }
         let mut eb = b.component_mul(&rows);
-        let size = eb.iter().filter(|x| x.is_finite()).fold(0.0_f64, |m, x| m.max(x.abs()));
+        let size = eb
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0_f64, |m, x| m.max(x.abs()));
         if size > 0.0 {
             eb.unscale_mut(size);
             cols.scale_mut(size);
