@@ -153,24 +153,6 @@ const UNIFORM_TRIES: usize = 200;
 /// around its center.
 pub const SAMPLING_RADIUS_CAP: f64 = 1e3;
 
-/// The size of Theta: the largest distance of a row's hyperplane from the
-/// origin (1 without such a row).
-fn parameter_set_size(qp: &Mpqp) -> f64 {
-    let (a, b) = (qp.theta_a(), qp.theta_b());
-    let size = (0..a.nrows())
-        .filter_map(|i| {
-            let n = a.row(i).norm();
-            (n > 0.0).then(|| b[i].abs() / n)
-        })
-        .filter(|x| x.is_finite())
-        .fold(0.0_f64, f64::max);
-    if size > 0.0 {
-        size
-    } else {
-        1.0
-    }
-}
-
 impl<'a> FeasibleSet<'a> {
     /// `None` when Theta_f is empty. `radius_cap` (in units of Theta's
     /// size, [`SAMPLING_RADIUS_CAP`]) bounds the set where it is unbounded:
@@ -179,7 +161,7 @@ impl<'a> FeasibleSet<'a> {
         let (lifted_a, lifted_b) = qp.lifted_feasible_set();
         let p = qp.p();
         let n = qp.n();
-        let cap = radius_cap * parameter_set_size(qp);
+        let cap = radius_cap * crate::units::ParameterUnit::of(qp).size();
         let eq = Equilibrated::new(&lifted_a, &lifted_b);
         // The Chebyshev ball in the equilibrated coordinates, where every
         // direction of (theta, z) has its natural unit; the cap is in the

@@ -50,6 +50,11 @@ impl ParameterUnit {
         self.unit
     }
 
+    /// Theta's size (1 without a row off the origin).
+    pub fn size(self) -> f64 {
+        self.size
+    }
+
     /// A radius cap given for a set of size 1, at Theta's size where that
     /// is larger (a cap of 1e8 inside a set of size 1.4e8 cut regions off).
     pub fn cap(self, cap: f64) -> f64 {
