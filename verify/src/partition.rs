@@ -55,6 +55,7 @@ use crate::point::{check_point, fmt_vector, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
 use crate::sampling::FeasibleSet;
+use crate::units::ParameterUnit;
 
 /// Check names of this module.
 pub mod check {
@@ -84,7 +85,8 @@ pub struct SampleOptions {
     /// How far a facet point is pushed across its facet, relative to the
     /// facet's inscribed radius.
     pub facet_probe: f64,
-    /// Radius cap for unbounded feasible parameter sets.
+    /// Radius cap for unbounded feasible parameter sets and facets, in
+    /// units of the parameter set's size (`sampling::SAMPLING_RADIUS_CAP`).
     pub radius_cap: f64,
     pub seed: u64,
 }
@@ -235,6 +237,11 @@ pub fn check_partition_sampled_with(
         return Ok(());
     };
     let min_radius = radius_threshold(&set, tol);
+    // The facet LPs take the cap in parameter units.
+    let options = &SampleOptions {
+        radius_cap: set.radius_cap(),
+        ..*options
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut samples: Vec<(String, DVector<f64>)> = Vec::new();
     for k in 0..options.samples {
@@ -471,6 +478,7 @@ fn check_region_facets(
 ) -> Result<(), VerifyError> {
     let region = &partition.regions[k];
     let poly = &region.polytope;
+    let unit = ParameterUnit::of(&partition.problem.problem);
     for row in 0..poly.len() {
         let location = format!("region {k}, facet row {row} ({:?})", poly.origins[row]);
         let Some((point, radius)) = facet_point(&poly.a, &poly.b, row, options.radius_cap, tol)
@@ -532,8 +540,10 @@ fn check_region_facets(
                 let held = if inside { None } else { holder() };
                 let linked = inside
                     || (held.is_some()
-                        && shared_piece(region, neighbor, row, options, tol.kkt, tol, min_radius)
-                            .is_some());
+                        && shared_piece(
+                            region, neighbor, row, options, tol.kkt, tol, min_radius, unit,
+                        )
+                        .is_some());
                 report.check(check::NEIGHBORS, linked, || {
                     FailureDetail::new(&location, format!("the point across the facet is not in the recorded neighbour {j}, which shares no piece of the facet"), format!("interior distance {:.3e} in region {j}", interior_distance(&neighbor.polytope, &probe)), "> 0")
                 });
@@ -550,6 +560,7 @@ fn check_region_facets(
                     tol.primal_feasibility,
                     tol,
                     min_radius,
+                    unit,
                 );
                 let Some(piece_point) = piece else { continue };
                 let other = &partition.regions[across];
@@ -598,6 +609,7 @@ fn check_region_facets(
 /// A relative-interior point of the piece of facet `row` of `region` that
 /// `other` also holds (the facet LP of [`facet_point`] on the stacked
 /// rows of both polytopes), when that piece is (p-1)-dimensional.
+#[allow(clippy::too_many_arguments)]
 fn shared_piece(
     region: &CriticalRegion,
     other: &CriticalRegion,
@@ -606,6 +618,7 @@ fn shared_piece(
     band: f64,
     tol: &Tolerances,
     min_radius: f64,
+    unit: ParameterUnit,
 ) -> Option<DVector<f64>> {
     let (pa, pb) = (&region.polytope.a, &region.polytope.b);
     let (qa, qb) = (&other.polytope.a, &other.polytope.b);
@@ -619,6 +632,7 @@ fn shared_piece(
             band,
             tol,
             min_radius,
+            unit,
         );
     }
     // One parameter: the facet is a point, the stacked LP is exact enough.

@@ -1,9 +1,11 @@
 //! The certified checks against mutated partitions: one
 //! rhs tightened or loosened by 1e-4 (a thin hole, a thin overlap), a region
 //! shifted past the parameter set's boundary, a wrong row origin, a wrong
-//! Chebyshev center or radius, a duplicated region. And the clean twins: the explorer's
-//! partitions, also of a problem whose rows and parameters are scaled by
-//! 1e6 and 1e-6, certify clean, with exact certificates counted.
+//! Chebyshev center or radius, a duplicated region; on copies with rows or
+//! parameters scaled by 1e6 and 1e-6, a hole and an overlap of 1e-5 of the
+//! parameter set's size. And the clean twins: the explorer's partitions,
+//! also of those scaled copies, certify clean, with exact certificates
+//! counted.
 
 mod common;
 
@@ -187,17 +189,61 @@ fn scaled(qp: &Mpqp, row_factor: f64, parameter_factor: f64) -> Mpqp {
     Mpqp::new(data, &Tolerances::default()).unwrap()
 }
 
+/// The explorer's own partitions of the scaled copies. With parameters
+/// x1e-6 (a parameter set of size 1.4e8) the explorer once clipped its 2-d
+/// facets at an absolute 1e8 and dropped rows of Theta from two regions;
+/// the judge caught that (certified.polytope, chebyshev, facets).
+/// On rand4x2-s4-N2 with parameters x1e6 (a set of size 5e-6) the judge's
+/// LPs ran in absolute units and two facets showed holes of float noise;
+/// with parameters x1e-6 the boundary LP over (theta, z) mixed units and
+/// found feasible parameters beyond two boundary facets.
 #[test]
-#[ignore = "known false alarms: with parameters x1e6 (a parameter set of size 1e-4 beside variables of size 1e2) certified.boundary fails on 3 facets, both LP backends agreeing; rows x1e6 and x1e-6 now certify clean"]
 fn scaled_problems_certify_clean() {
+    for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
+        let qp = load(name).problem;
+        for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
+            let q = scaled(&qp, rows, params);
+            let p = explore(&q, &ExploreOptions::default()).unwrap();
+            let (report, _) = certified(&p, false);
+            assert!(
+                report.ok(),
+                "{name}, rows x{rows:e}, parameters x{params:e}:\n{report}"
+            );
+        }
+    }
+}
+
+/// The largest distance of a row of Theta from the origin.
+fn parameter_set_size(qp: &Mpqp) -> f64 {
+    let (a, b) = (qp.theta_a(), qp.theta_b());
+    (0..a.nrows())
+        .map(|i| b[i].abs() / a.row(i).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The judge is not blinded by the scale: on every scaled copy one rhs
+/// tightened by 1e-5 of the parameter set's size (a thin hole) and one
+/// loosened by as much (a thin overlap) are caught. With parameters x1e6
+/// (a set of size 1.4e-4) an absolute floor of 1 in the band hid both.
+#[test]
+fn thin_hole_and_overlap_are_caught_on_scaled_problems() {
     let qp = load("traffic2d-N2.json").problem;
-    for (rows, params) in [(1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
+    for (rows, params) in [(1.0, 1.0), (1e6, 1.0), (1e-6, 1.0), (1.0, 1e6), (1.0, 1e-6)] {
         let q = scaled(&qp, rows, params);
-        let p = explore(&q, &ExploreOptions::default()).unwrap();
-        let (report, _) = certified(&p, false);
-        assert!(
-            report.ok(),
-            "rows x{rows:e}, parameters x{params:e}:\n{report}"
-        );
+        let clean = explore(&q, &ExploreOptions::default()).unwrap();
+        let (k, row, _) = linked(&clean);
+        let poly = &clean.regions[k].polytope;
+        let delta = 1e-5 * parameter_set_size(&q) * poly.a.row(row).norm();
+        let label = format!("rows x{rows:e}, parameters x{params:e}, delta {delta:e}");
+        let mut p = clean.clone();
+        p.regions[k].polytope.b[row] -= delta;
+        let (r, _) = certified(&p, false);
+        assert!(r.count(cert::FACETS).failed > 0, "hole, {label}:\n{r}");
+        assert!(r.count(cert::POLYTOPE).failed > 0, "hole, {label}:\n{r}");
+        let mut p = clean.clone();
+        p.regions[k].polytope.b[row] += delta;
+        let (r, _) = certified(&p, false);
+        assert!(r.count(cert::OVERLAP).failed > 0, "overlap, {label}:\n{r}");
+        assert!(r.count(cert::POLYTOPE).failed > 0, "overlap, {label}:\n{r}");
     }
 }

@@ -2,7 +2,7 @@
 //! explorer's partition of a shared problem, mapped exactly onto a copy
 //! whose rows are multiplied by 1e+-6 and whose parameters by 1e6 or 1e-6
 //! (`ScaledCopy::partition`), passes every sampled check, and each check
-//! ran. The same copies with a corrupted law still fail.
+//! ran. The same copies with a corrupted law or a hole still fail.
 
 mod common;
 
@@ -53,8 +53,10 @@ fn scaled_partitions(name: &str) -> Vec<(String, Partition)> {
         .collect()
 }
 
+/// The sampler's LPs run on an equilibrated copy of the lifted set: on the
+/// raw one, the dblint-N5 copy's box collapsed to a point that no region
+/// holds and coverage never ran.
 #[test]
-#[ignore = "the feasible set of the dblint-N5 copy (rows x1e-6, variables x1e-3, parameters x1e-6) is now found, but partition.coverage never runs on it: the sampler's box and ray LPs work in the unscaled lifted space"]
 fn correct_partitions_of_scaled_problems_pass_every_sampled_check() {
     for name in ["traffic2d-N2.json", "dblint-N5.json", "rand4x2-s4-N2.json"] {
         for (label, p) in scaled_partitions(name) {
@@ -93,5 +95,33 @@ fn a_wrong_law_in_a_scaled_problem_is_still_caught() {
             report.count(check::CONTINUITY).failed > 0 || report.count(check::KKT).failed > 0,
             "{label}:\n{report}"
         );
+    }
+}
+
+/// A hole in a scaled copy is still seen: the largest region's first
+/// linked facet moved inward by half its radius (relative to the copy's
+/// own scale) fails coverage or the neighbour check at that facet.
+#[test]
+fn a_hole_in_a_scaled_problem_is_still_caught() {
+    for name in ["traffic2d-N2.json", "dblint-N5.json"] {
+        for (label, mut p) in scaled_partitions(name) {
+            let biggest = p
+                .regions
+                .iter()
+                .max_by(|a, b| a.chebyshev_radius.total_cmp(&b.chebyshev_radius))
+                .unwrap()
+                .id;
+            let r = &mut p.regions[biggest];
+            let row = r.neighbors.iter().position(Option::is_some).unwrap();
+            let norm = r.polytope.a.row(row).norm();
+            r.polytope.b[row] -= 0.5 * r.chebyshev_radius * norm;
+            let report = sampled(&p);
+            assert!(
+                report.failures_of(check::NEIGHBORS).any(|f| f
+                    .location
+                    .starts_with(&format!("region {biggest}, facet row {row}"))),
+                "{label}:\n{report}"
+            );
+        }
     }
 }
