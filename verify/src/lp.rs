@@ -139,7 +139,7 @@ pub fn minimize(
 /// that is 0). No floor of 1: on a parameter set of size 5e-6
 /// (rand4x2-s4-N2, parameters x1e6) the kernel's absolute 1e-10 was 2e-5
 /// of the set, and slivers of that width became holes in facets.
-fn set_size(a: &DMatrix<f64>, b: &DVector<f64>) -> f64 {
+pub(crate) fn set_size(a: &DMatrix<f64>, b: &DVector<f64>) -> f64 {
     let size = (0..a.nrows())
         .filter_map(|i| {
             let n = a.row(i).norm();

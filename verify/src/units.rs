@@ -28,21 +28,10 @@ impl ParameterUnit {
     /// Of the problem's Theta: its size is the largest distance of a row's
     /// hyperplane from the origin (1 without such a row).
     pub fn of(qp: &Mpqp) -> Self {
-        let (a, b) = (qp.theta_a(), qp.theta_b());
-        let size = (0..a.nrows())
-            .filter_map(|i| {
-                let n = a.row(i).norm();
-                (n > 0.0).then(|| b[i].abs() / n)
-            })
-            .filter(|x| x.is_finite())
-            .fold(0.0_f64, f64::max);
-        if size > 0.0 {
-            ParameterUnit {
-                unit: size.min(1.0),
-                size,
-            }
-        } else {
-            Self::ONE
+        let size = crate::lp::set_size(qp.theta_a(), qp.theta_b());
+        ParameterUnit {
+            unit: size.min(1.0),
+            size,
         }
     }
 
