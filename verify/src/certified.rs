@@ -1045,10 +1045,11 @@ fn facet_leftover(
     // The face is empty on H: nothing to cover.
     let face = plane.restrict(a, b, Some(row), Rule::Face, tol.kkt, tol)?;
     let mut left = Vec::new();
+    let restricted = restrict_pieces(&plane, pieces, tol);
     uncovered_parts(
         &face.0,
         &face.1,
-        &restrict_pieces(&plane, pieces, tol),
+        &restricted.iter().collect::<Vec<_>>(),
         tol,
         unit,
         false,
@@ -1086,6 +1087,7 @@ fn leftover_covered(
         return facet_covered(a, b, row, pieces, tol, unit);
     };
     let restricted = restrict_pieces(plane, pieces, tol);
+    let restricted: Vec<_> = restricted.iter().collect();
     left.iter().all(|(la, lb)| {
         let mut still = Vec::new();
         uncovered_parts(la, lb, &restricted, tol, unit, true, &mut still);
@@ -1137,7 +1139,7 @@ fn pieces_meeting_facet(
 fn uncovered_parts(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
-    pieces: &[(DMatrix<f64>, DVector<f64>)],
+    pieces: &[&(DMatrix<f64>, DVector<f64>)],
     tol: &Tolerances,
     unit: ParameterUnit,
     first_only: bool,
@@ -1153,7 +1155,6 @@ fn uncovered_parts(
     // Pieces that miss the cell are skipped in a loop, not by recursion:
     // around a facet of a 49,236-region partition there are thousands, and
     // one frame each overflowed a worker's stack.
-    let mut pieces: Vec<&(DMatrix<f64>, DVector<f64>)> = pieces.iter().collect();
     let mut start = 0;
     let (qa, qb) = loop {
         let Some(&(qa, qb)) = pieces.get(start) else {
@@ -1172,12 +1173,14 @@ fn uncovered_parts(
     // rest once here, not again in each part's recursion (around a facet of
     // a 49,236-region partition a difference of 5 pieces took 200-1,400
     // LPs, one of 115 pieces 69,000).
-    pieces.drain(..start);
-    pieces.retain(|(ra, rb)| {
-        let (ia, ib) = stack(&[(a, b), (ra, rb)]);
-        full(&ia, &ib)
-    });
-    let rest: Vec<(DMatrix<f64>, DVector<f64>)> = pieces.into_iter().cloned().collect();
+    let rest: Vec<&(DMatrix<f64>, DVector<f64>)> = pieces[start..]
+        .iter()
+        .copied()
+        .filter(|(ra, rb)| {
+            let (ia, ib) = stack(&[(a, b), (ra, rb)]);
+            full(&ia, &ib)
+        })
+        .collect();
     // F \ Q = union over k of F ∩ {q_k y >= b_k} ∩ {q_l y <= b_l, l < k}.
     for k in 0..qa.nrows() {
         let mut ra = DMatrix::zeros(k + 1, a.ncols());
