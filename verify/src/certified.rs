@@ -290,8 +290,7 @@ fn bounded(
         if bx.exact.is_some() && inner.1[o] + bx.support(&residual) <= beta {
             let mut unit = DVector::zeros(inner.0.nrows());
             unit[o] = 1.0;
-            let proof = exact::linear_bound(inner.0, inner.1, q, &unit, bx.exact.as_ref());
-            if proof.is_some_and(|v| exact::at_most(&v, beta)) {
+            if exact::linear_at_most(inner.0, inner.1, q, &unit, bx.exact.as_ref(), beta) {
                 return Ok(true);
             }
         }
@@ -308,14 +307,14 @@ fn bounded(
         }
     }
     let judge = |outcome: LpOutcome| match outcome {
-        LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_bound(
+        LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_at_most(
             inner.0,
             inner.1,
             q,
             &s.duals,
             bx.and_then(|b| b.exact.as_ref()),
-        )
-        .is_some_and(|v| exact::at_most(&v, beta))),
+            beta,
+        )),
         LpOutcome::Optimal(s) => Err(s.value - beta),
         // An empty inner set is contained in anything; no certificate.
         LpOutcome::Infeasible => Ok(false),
@@ -773,18 +772,17 @@ fn check_geometry(
     });
     if holds {
         let exact_ball = exact::ball_inside(&poly.a, &poly.b, center, inner);
-        let exact_bound = found.as_ref().and_then(|s| {
-            exact::radius_bound(
+        let exact_bound = found.as_ref().is_some_and(|s| {
+            exact::radius_at_most(
                 &poly.a,
                 &poly.b,
                 cap,
                 &s.duals,
                 bx.and_then(|b| b.exact.as_ref()),
+                radius + slack,
             )
         });
-        let exact = exact_ball
-            && exact_bound.is_some_and(|u| exact::at_most(&u, radius + slack))
-            && inner > unit.min_radius(tol);
+        let exact = exact_ball && exact_bound && inner > unit.min_radius(tol);
         certs.claim(check::CHEBYSHEV, exact);
     }
 }
@@ -1276,13 +1274,16 @@ fn check_overlap(
             && lambda.len() == r.active_set.len()
             && crate::kkt::kkt_residuals(qp, theta, &z, &r.active_set, &lambda).max() <= tol.kkt
     };
-    let seam = solution.as_ref().is_some_and(|s| {
-        let center = s.x.rows(0, p).into_owned();
-        radius <= SEAM_WIDTH * unit.value().max(center.amax())
-            && optimal_at(i, &center)
-            && optimal_at(j, &center)
-    });
-    let holds = radius <= bound || seam;
+    // Lazy: most pairs are thin without it, and each side costs a KKT check.
+    let seam = || {
+        solution.as_ref().is_some_and(|s| {
+            let center = s.x.rows(0, p).into_owned();
+            radius <= SEAM_WIDTH * unit.value().max(center.amax())
+                && optimal_at(i, &center)
+                && optimal_at(j, &center)
+        })
+    };
+    let holds = radius <= bound || seam();
     report.check(check::OVERLAP, holds, || {
         FailureDetail::new(
             format!("regions {i} and {j}"),
@@ -1295,8 +1296,7 @@ fn check_overlap(
         let bx = bx.and_then(|b| b.exact.as_ref());
         let exact = solution
             .as_ref()
-            .and_then(|s| exact::radius_bound(&a, &b, cap, &s.duals, bx))
-            .is_some_and(|u| exact::at_most(&u, bound));
+            .is_some_and(|s| exact::radius_at_most(&a, &b, cap, &s.duals, bx, bound));
         let exact = exact && radius <= bound;
         certs.claim(check::OVERLAP, exact);
     }
@@ -1355,8 +1355,14 @@ fn separating_rows(
     let mut y = DVector::zeros(m + 1);
     y[r] = 1.0;
     y[s] = 1.0;
-    let proof = exact::radius_bound(a, b, unit.cap(LP_CAP), &y, bx.exact.as_ref());
-    Some(proof.is_some_and(|u| exact::at_most(&u, unit.min_radius(tol))))
+    Some(exact::radius_at_most(
+        a,
+        b,
+        unit.cap(LP_CAP),
+        &y,
+        bx.exact.as_ref(),
+        unit.min_radius(tol),
+    ))
 }
 
 /// Counts finished claims and tells `options.progress`.

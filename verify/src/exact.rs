@@ -24,6 +24,12 @@
 //! 3. A ball inside `{A x <= b}` (a region is full-dimensional): for each row
 //!    `b_i - a_i c >= 0` and `(b_i - a_i c)^2 >= r^2 |a_i|^2`, no square root.
 //! 4. A point outside `{A x <= b}`: one row with `a_i x > b_i`.
+//!
+//! Items 1 and 2 are first evaluated in outward-rounded intervals
+//! ([`crate::interval`]) on the float multipliers: the same inequalities,
+//! with every rounding error inside the bound, so a claim they prove is
+//! proven. Only when the interval bound misses the claim (a loose residual,
+//! an overflow, no box) do the rationals above run.
 
 use std::cmp::Ordering;
 use std::ops::{Add, Mul, Neg, Sub};
@@ -32,6 +38,8 @@ use nalgebra::{DMatrix, DVector};
 use num_bigint::BigInt;
 use num_integer::Integer;
 use num_traits::{Signed, ToPrimitive, Zero};
+
+use crate::interval::Interval;
 
 /// An exact binary rational `m 2^e`.
 #[derive(Debug, Clone)]
@@ -502,6 +510,108 @@ pub fn radius_bound(
     Bound::ratio(value, dot(y.iter(), lower_norms.iter()))
 }
 
+/// `max { q'x : A x <= b } <= beta`, proven by the interval path
+/// ([`fast_linear_bound`]) or else by [`linear_bound`].
+pub fn linear_at_most(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    q: &DVector<f64>,
+    duals: &DVector<f64>,
+    bounding_box: Option<&ExactBox>,
+    beta: f64,
+) -> bool {
+    bounding_box
+        .and_then(|bx| fast_linear_bound(a, b, q, duals, bx))
+        .is_some_and(|u| u <= beta)
+        || linear_bound(a, b, q, duals, bounding_box).is_some_and(|u| at_most(&u, beta))
+}
+
+/// No ball of radius above `limit` lies in `{A x <= b}`, proven by the
+/// interval path ([`fast_radius_bound`]) or else by [`radius_bound`].
+pub fn radius_at_most(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    cap: f64,
+    duals: &DVector<f64>,
+    bounding_box: Option<&ExactBox>,
+    limit: f64,
+) -> bool {
+    bounding_box
+        .and_then(|bx| fast_radius_bound(a, b, cap, duals, bx))
+        .is_some_and(|u| u <= limit)
+        || radius_bound(a, b, cap, duals, bounding_box).is_some_and(|u| at_most(&u, limit))
+}
+
+/// Item 1 in intervals: an upper bound on `max { q'x : A x <= b }` from the
+/// float multipliers (those below 0 taken as 0) with their residual
+/// `q - A'y` bounded over the box; the rounding of every operation is in
+/// the bound. `None` when an end overflows.
+pub fn fast_linear_bound(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    q: &DVector<f64>,
+    duals: &DVector<f64>,
+    bx: &ExactBox,
+) -> Option<f64> {
+    let (m, d) = a.shape();
+    let mut e: Vec<Interval> = q.iter().map(|&v| Interval::point(v)).collect();
+    let mut value = Interval::ZERO;
+    for (i, &yi) in duals.iter().enumerate().take(m) {
+        if yi > 0.0 {
+            for (j, ej) in e.iter_mut().enumerate() {
+                *ej = ej.sub(Interval::product(yi, a[(i, j)]));
+            }
+            value = value.add(Interval::product(yi, b[i]));
+        }
+    }
+    let value = (0..d).fold(value, |v, j| {
+        v.add(Interval::point(e[j].max_times(bx.lo[j], bx.hi[j])))
+    });
+    value.is_finite().then_some(value.hi)
+}
+
+/// Item 2 in intervals: an upper bound on the radius of every ball inside
+/// `{A x <= b}` from the float multipliers of its Chebyshev LP (rows of A,
+/// then the cap row), those below 0 taken as 0, with the residual `A'y`
+/// bounded over the box and `|a_i|` bounded from below; the rounding of
+/// every operation is in the bound. `None` when an end overflows or the
+/// weight is not proven positive.
+pub fn fast_radius_bound(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    cap: f64,
+    duals: &DVector<f64>,
+    bx: &ExactBox,
+) -> Option<f64> {
+    let (m, d) = a.shape();
+    // e = -sum_i y_i a_i, value = b'y + max_box e'x, weight = sum_i y_i |a_i|.
+    let mut e = vec![Interval::ZERO; d];
+    let mut value = Interval::ZERO;
+    let mut weight = Interval::ZERO;
+    for (i, &yi) in duals.iter().enumerate() {
+        if !(yi > 0.0) {
+            continue;
+        }
+        if i < m {
+            let mut square = Interval::ZERO;
+            for (j, ej) in e.iter_mut().enumerate() {
+                let aij = a[(i, j)];
+                *ej = ej.sub(Interval::product(yi, aij));
+                square = square.add(Interval::product(aij, aij));
+            }
+            value = value.add(Interval::product(yi, b[i]));
+            weight = weight.add(Interval::point(yi).mul(square.sqrt()));
+        } else {
+            value = value.add(Interval::product(yi, cap));
+            weight = weight.add(Interval::point(yi));
+        }
+    }
+    let value = (0..d).fold(value, |v, j| {
+        v.add(Interval::point(e[j].max_times(bx.lo[j], bx.hi[j])))
+    });
+    value.div_up(weight)
+}
+
 /// Item 3 of the module docs: the ball (center, radius) lies in `{A x <= b}`.
 pub fn ball_inside(a: &DMatrix<f64>, b: &DVector<f64>, center: &DVector<f64>, radius: f64) -> bool {
     let (m, d) = a.shape();
@@ -601,6 +711,104 @@ mod tests {
             for r in 0..3 {
                 let lhs = dot(columns.iter().map(|c| &c[r]), nums.iter().map(integer).collect::<Vec<_>>().iter());
                 prop_assert_eq!(lhs, &integer(&den) * &t[r]);
+            }
+        }
+    }
+
+    /// Rows of exactly known norm: integer directions of integer length
+    /// times an integer times a power of two (every product exact).
+    fn exact_norm_rows() -> impl Strategy<Value = Vec<(Vec<f64>, f64)>> {
+        let directions: [([f64; 3], f64); 5] = [
+            ([3., 4., 0.], 5.),
+            ([0., -3., 4.], 5.),
+            ([1., 2., -2.], 3.),
+            ([-2., 3., 6.], 7.),
+            ([0., 0., -1.], 1.),
+        ];
+        proptest::collection::vec((0..5usize, 1..1000i32, -300..300i32), 2..7).prop_map(
+            move |rows| {
+                rows.into_iter()
+                    .map(|(k, mult, exp)| {
+                        let (dir, n) = directions[k];
+                        let s = f64::from(mult) * 2f64.powi(exp);
+                        (dir.iter().map(|v| v * s).collect(), n * s)
+                    })
+                    .collect()
+            },
+        )
+    }
+
+    fn rat(x: f64) -> BigRational {
+        BigRational::from_float(x).unwrap()
+    }
+
+    /// `max e'x` over the box, exactly.
+    fn box_support(e: &[BigRational], bx: &ExactBox) -> BigRational {
+        e.iter()
+            .enumerate()
+            .map(|(j, ej)| (ej * rat(bx.hi[j])).max(ej * rat(bx.lo[j])))
+            .fold(BigRational::from_integer(BigInt::from(0)), |s, v| s + v)
+    }
+
+    proptest! {
+        // The interval bounds hold against the same formula in rationals
+        // (item 2 with exact row norms, item 1), and are tight.
+        #[test]
+        fn interval_bounds_enclose_the_rational_ones(
+            rows in exact_norm_rows(),
+            rhs in proptest::collection::vec(float(), 7),
+            y in proptest::collection::vec(prop_oneof![float(), 0.0..1.0f64], 8),
+            q in proptest::collection::vec(float(), 3),
+            corners in proptest::collection::vec(-1e3..1e3f64, 6),
+        ) {
+            let m = rows.len();
+            let a = DMatrix::from_fn(m, 3, |i, j| rows[i].0[j]);
+            let b = DVector::from_fn(m, |i, _| rhs[i]);
+            let cap = 1e3;
+            let duals = DVector::from_fn(m + 1, |i, _| y[i]);
+            let bx = ExactBox {
+                lo: (0..3).map(|j| corners[j].min(corners[j + 3])).collect(),
+                hi: (0..3).map(|j| corners[j].max(corners[j + 3])).collect(),
+            };
+            let zero = BigRational::from_integer(BigInt::from(0));
+            let yp: Vec<BigRational> = (0..=m).map(|i| rat(duals[i].max(0.0))).collect();
+            let mut e = vec![zero.clone(); 3];
+            let (mut value, mut weight, mut size) = (zero.clone(), zero.clone(), zero.clone());
+            let corner = rat(corners.iter().fold(0.0, |c, v| c.max(v.abs())));
+            for i in 0..m {
+                for (j, ej) in e.iter_mut().enumerate() {
+                    *ej -= &yp[i] * rat(a[(i, j)]);
+                    size += (&yp[i] * rat(a[(i, j)])).abs() * &corner;
+                }
+                value += &yp[i] * rat(b[i]);
+                size += (&yp[i] * rat(b[i])).abs();
+                weight += &yp[i] * rat(rows[i].1);
+            }
+            value += &yp[m] * rat(cap);
+            size += &yp[m] * rat(cap);
+            weight += &yp[m];
+            let value = value + box_support(&e, &bx);
+            if let Some(up) = fast_radius_bound(&a, &b, cap, &duals, &bx) {
+                prop_assert!(weight > zero);
+                prop_assert!(rat(up) * &weight >= value, "not an upper bound");
+                let exact = value.clone() / &weight;
+                // Round-off is relative to the terms' size, not their sum.
+                let slack = &size / &weight * rat(1e-12) + rat(1e-290);
+                prop_assert!(rat(up) <= exact + slack, "loose: {up}");
+            }
+            // Item 1 with the same multipliers.
+            let mut e1: Vec<BigRational> = q.iter().map(|&v| rat(v)).collect();
+            let mut v1 = zero.clone();
+            for i in 0..m {
+                for (j, ej) in e1.iter_mut().enumerate() {
+                    *ej -= &yp[i] * rat(a[(i, j)]);
+                }
+                v1 += &yp[i] * rat(b[i]);
+            }
+            let v1 = v1 + box_support(&e1, &bx);
+            let qv = DVector::from_vec(q.clone());
+            if let Some(up) = fast_linear_bound(&a, &b, &qv, &duals, &bx) {
+                prop_assert!(rat(up) >= v1);
             }
         }
     }

@@ -284,33 +284,55 @@ pub fn objective(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
 /// entries: a bound `-z_j <= 0` would otherwise measure its slack `z_j`
 /// against itself, a ratio of 1 however close to the bound z_j is.
 pub fn row_terms(qp: &Mpqp, i: usize, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
-    let d = |j: usize| {
-        let hjj = qp.h()[(j, j)];
-        if hjj > 0.0 {
-            1.0 / hjj.sqrt()
-        } else {
-            1.0
-        }
-    };
-    let z_hat = (0..qp.n())
-        .map(|j| z[j].abs() / d(j))
-        .fold(0.0_f64, f64::max);
-    let g = qp.g().row(i);
-    let s = qp.s_theta().row(i);
-    (0..qp.n()).map(|j| g[j].abs() * d(j)).sum::<f64>() * z_hat
-        + qp.w()[i].abs()
-        + s.iter()
-            .zip(theta.iter())
-            .map(|(a, b)| (a * b).abs())
-            .sum::<f64>()
+    RowTerms::new(qp, z).of(qp, i, theta)
+}
+
+/// [`row_terms`] of every row, sharing the equilibration and `z_hat`.
+pub fn all_row_terms(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> Vec<f64> {
+    let terms = RowTerms::new(qp, z);
+    (0..qp.m()).map(|i| terms.of(qp, i, theta)).collect()
+}
+
+/// What the rows' terms share: the equilibration `d` and `|z_hat|_inf`.
+struct RowTerms {
+    d: Vec<f64>,
+    z_hat: f64,
+}
+
+impl RowTerms {
+    fn new(qp: &Mpqp, z: &DVector<f64>) -> Self {
+        let d: Vec<f64> = (0..qp.n())
+            .map(|j| {
+                let hjj = qp.h()[(j, j)];
+                if hjj > 0.0 {
+                    1.0 / hjj.sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let z_hat = (0..qp.n())
+            .map(|j| z[j].abs() / d[j])
+            .fold(0.0_f64, f64::max);
+        RowTerms { d, z_hat }
+    }
+
+    fn of(&self, qp: &Mpqp, i: usize, theta: &DVector<f64>) -> f64 {
+        let g = qp.g().row(i);
+        let s = qp.s_theta().row(i);
+        (0..qp.n()).map(|j| g[j].abs() * self.d[j]).sum::<f64>() * self.z_hat
+            + qp.w()[i].abs()
+            + s.iter()
+                .zip(theta.iter())
+                .map(|(a, b)| (a * b).abs())
+                .sum::<f64>()
+    }
 }
 
 /// The largest row-term magnitude of the problem at (z, theta): the
 /// reference for [`SCALE_FLOOR`] of scaled slacks.
 pub fn largest_row_terms(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
-    (0..qp.m())
-        .map(|i| row_terms(qp, i, z, theta))
-        .fold(0.0, f64::max)
+    all_row_terms(qp, z, theta).into_iter().fold(0.0, f64::max)
 }
 
 /// `violation / max(scale, floor)`, zero when both vanish.
@@ -360,9 +382,9 @@ pub fn kkt_residuals(
     // Primal feasibility, per row.
     let b = rhs(qp, theta);
     let gz = qp.g() * z;
-    let row_floor = SCALE_FLOOR * largest_row_terms(qp, z, theta);
-    let scaled_slack =
-        |i: usize| -> f64 { ratio((b[i] - gz[i]).abs(), row_terms(qp, i, z, theta), row_floor) };
+    let terms = all_row_terms(qp, z, theta);
+    let row_floor = SCALE_FLOOR * terms.iter().copied().fold(0.0, f64::max);
+    let scaled_slack = |i: usize| -> f64 { ratio((b[i] - gz[i]).abs(), terms[i], row_floor) };
     let mut primal = 0.0_f64;
     for i in 0..qp.m() {
         let slack = b[i] - gz[i];
@@ -371,10 +393,7 @@ pub fn kkt_residuals(
             RowKind::AlwaysTrue => 0.0,
             _ => (-slack).max(0.0),
         };
-        primal = nan_max(
-            primal,
-            ratio(violation, row_terms(qp, i, z, theta), row_floor),
-        );
+        primal = nan_max(primal, ratio(violation, terms[i], row_floor));
     }
     // Dual sign and complementarity, per active inequality row.
     let share = |row: usize, multiplier: f64| multiplier_share(qp, row, multiplier, &scale);

@@ -13,7 +13,8 @@
 //! | [`reference`] | QP(theta) through Clarabel: z, lambda, active set, typed outcome |
 //! | [`certified`] | LP-certified partition checks: re-derivation, facet coverage, boundary, overlap |
 //! | [`lp`] | the judge's LPs (Clarabel or HiGHS through good_lp, or the core kernel), with multipliers |
-//! | [`exact`] | rational re-checks of the LP certificates (bounds, radii, balls) |
+//! | [`exact`] | rigorous re-checks of the LP certificates (bounds, radii, balls): intervals first, rationals as fallback |
+//! | [`interval`] | outward-rounded interval arithmetic on f64 (the certificates' fast proof path) |
 //! | [`facet_plane`] | a facet's hyperplane in the units of the region's rows, and rows on it |
 //! | [`plane_index`] | every row of every region indexed by hyperplane: which regions start on a facet's plane |
 //! | [`homotopy`] | checks of every step of a homotopy trace (empc-trace-v1) |
@@ -33,6 +34,7 @@ pub mod error;
 pub mod exact;
 pub mod facet_plane;
 pub mod homotopy;
+pub mod interval;
 pub mod kkt;
 pub mod lp;
 pub mod partition;
