@@ -44,7 +44,9 @@
 //!    ([`crate::plane_index`]), the pairs across each facet, and every pair
 //!    of meeting bounding boxes (a sweep) of a region whose facet matching
 //!    failed, and of the regions holding a piece of such a facet; without
-//!    that point, every pair of meeting boxes (docs/certificates.md).
+//!    that point, every pair of meeting boxes (docs/certificates.md). The
+//!    walk argument holds beyond the coverage band only: the sweep also
+//!    finds overlaps thinner than that at junctions of many regions.
 //!
 //! Together: the regions' union is closed under crossing any facet and
 //! meets Theta_f's boundary only on supporting hyperplanes, so (Theta_f
@@ -1283,23 +1285,71 @@ fn check_overlap(
                 && optimal_at(j, &center)
         })
     };
-    let holds = radius <= bound || seam();
+    let mut holds = radius <= bound || seam();
+    // An overlap is reported only with a ball that fits: the LP's center,
+    // checked row by row. Where it does not fit, the LP's radius is not
+    // borne out (a simplex that lost the digits of a thin intersection;
+    // HiGHS finds radius 0 there on ppopt-gen-x10-t5-m25-s6), and the LP is
+    // solved again with the radius capped near the bound.
+    let fits = solution.as_ref().map_or(f64::NEG_INFINITY, |s| {
+        fitting_radius(&a, &b, &s.x.rows(0, p).into_owned())
+    });
+    let mut solution = solution;
+    let mut proof_cap = cap;
+    if !holds && !(fits > bound) {
+        let small = 16.0 * bound;
+        for be in [backend, lp::second_opinion(backend)] {
+            if let LpOutcome::Optimal(s) = lp::chebyshev(be, &a, &b, small) {
+                if s.x[p] <= bound {
+                    solution = Some(s);
+                    proof_cap = small;
+                    holds = true;
+                    break;
+                }
+            }
+        }
+    }
     report.check(check::OVERLAP, holds, || {
+        let found = if fits > bound {
+            format!("Chebyshev radius of the intersection {radius:.3e}; a ball of radius {fits:.3e} fits")
+        } else {
+            format!("undecided: the LPs give radius {radius:.3e} but their ball does not fit (radius {fits:.3e} at its center), and the capped LPs prove nothing")
+        };
         FailureDetail::new(
             format!("regions {i} and {j}"),
             "the interiors of two regions intersect",
-            format!("Chebyshev radius of the intersection {radius:.3e}"),
+            found,
             format!("<= {bound:.1e} (min_radius times max(unit, |theta|))"),
         )
     });
     if holds {
         let bx = bx.and_then(|b| b.exact.as_ref());
-        let exact = solution
-            .as_ref()
-            .is_some_and(|s| exact::radius_at_most(&a, &b, cap, &s.duals, bx, bound));
-        let exact = exact && radius <= bound;
+        let thin = solution.as_ref().is_some_and(|s| s.x[p] <= bound);
+        let exact = thin
+            && solution
+                .as_ref()
+                .is_some_and(|s| exact::radius_at_most(&a, &b, proof_cap, &s.duals, bx, bound));
         certs.claim(check::OVERLAP, exact);
     }
+}
+
+/// The radius of the largest ball about `center` inside `{a x <= b}`
+/// (negative when the center lies outside).
+fn fitting_radius(a: &DMatrix<f64>, b: &DVector<f64>, center: &DVector<f64>) -> f64 {
+    (0..a.nrows())
+        .map(|r| {
+            let row = a.row(r);
+            let slack = b[r] - (row * center)[0];
+            let norm = row.norm();
+            if norm > 0.0 {
+                slack / norm
+            } else if slack >= 0.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// `Some(true)` when a row `a_r x <= b_r` has the whole exact box on its
@@ -1623,27 +1673,35 @@ pub fn check_partition_certified(
     pairs.dedup();
     let per_pair = (regions.len().max(1) as f64) / (pairs.len().max(1) as f64);
     let credited = AtomicUsize::new(0);
-    let overlaps: Vec<(Report, Certificates)> = pairs
+    // Folded per thread (rayon keeps the order of the merges): one report
+    // per pair would hold gigabytes on millions of pairs.
+    let (r, c) = pairs
         .par_iter()
         .enumerate()
-        .map(|(k, &pair)| {
-            let mut r = Report::new();
-            let mut c = Certificates::default();
-            check_overlap(partition, pair, &boxes, tol, backend, &mut r, &mut c);
-            // Progress counts a region's worth of pairs as one step.
-            let due = ((k + 1) as f64 * per_pair) as usize;
-            while credited.load(Ordering::Relaxed) < due.min(regions.len()) {
-                if credited.fetch_add(1, Ordering::Relaxed) < regions.len() {
-                    progress.step();
+        .fold(
+            || (Report::new(), Certificates::default()),
+            |(mut r, mut c), (k, &pair)| {
+                check_overlap(partition, pair, &boxes, tol, backend, &mut r, &mut c);
+                // Progress counts a region's worth of pairs as one step.
+                let due = ((k + 1) as f64 * per_pair) as usize;
+                while credited.load(Ordering::Relaxed) < due.min(regions.len()) {
+                    if credited.fetch_add(1, Ordering::Relaxed) < regions.len() {
+                        progress.step();
+                    }
                 }
-            }
-            (r, c)
-        })
-        .collect();
-    for (r, c) in overlaps {
-        report.merge(r);
-        certs.merge(c);
-    }
+                (r, c)
+            },
+        )
+        .reduce(
+            || (Report::new(), Certificates::default()),
+            |(mut r, mut c), (r2, c2)| {
+                r.merge(r2);
+                c.merge(c2);
+                (r, c)
+            },
+        );
+    report.merge(r);
+    certs.merge(c);
     if options.exact {
         for (check, t) in &certs.0 {
             report.check(check::EXACT, t.tolerance == 0, || {

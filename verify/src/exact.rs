@@ -792,9 +792,12 @@ mod tests {
                 prop_assert!(weight > zero);
                 prop_assert!(rat(up) * &weight >= value, "not an upper bound");
                 let exact = value.clone() / &weight;
-                // Round-off is relative to the terms' size, not their sum.
-                let slack = &size / &weight * rat(1e-12) + rat(1e-290);
-                prop_assert!(rat(up) <= exact + slack, "loose: {up}");
+                // Round-off is relative to the terms' size, not their sum;
+                // subnormal terms carry no relative precision.
+                if weight > rat(1e-290) {
+                    let slack = &size / &weight * rat(1e-12) + rat(1e-290);
+                    prop_assert!(rat(up) <= exact + slack, "loose: {up}");
+                }
             }
             // Item 1 with the same multipliers.
             let mut e1: Vec<BigRational> = q.iter().map(|&v| rat(v)).collect();
