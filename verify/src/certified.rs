@@ -1248,14 +1248,21 @@ fn check_overlap(
     let p = a.ncols();
     let limit = |s: &lp::LpSolution| tol.min_radius * unit.value().max(s.x.rows(0, p).amax());
     let thin = |s: &lp::LpSolution| s.x[p] <= limit(s);
+    // Both solvers' balls are kept: a reported overlap needs one that fits.
+    let mut witnesses: Vec<lp::LpSolution> = Vec::new();
     let solution = match lp::chebyshev(backend, &a, &b, cap) {
         LpOutcome::Optimal(s) if thin(&s) => Some(s),
         first => match lp::chebyshev(lp::second_opinion(backend), &a, &b, cap) {
             LpOutcome::Optimal(s) if thin(&s) => Some(s),
-            second => match (first, second) {
-                (LpOutcome::Optimal(s), _) | (_, LpOutcome::Optimal(s)) => Some(s),
-                _ => None,
-            },
+            second => {
+                let mut both = [first, second].into_iter().filter_map(|o| match o {
+                    LpOutcome::Optimal(s) => Some(s),
+                    _ => None,
+                });
+                let kept = both.next();
+                witnesses.extend(both);
+                kept
+            }
         },
     };
     // Infeasible Chebyshev LPs cannot happen (the radius is free); a
@@ -1291,9 +1298,11 @@ fn check_overlap(
     // borne out (a simplex that lost the digits of a thin intersection;
     // HiGHS finds radius 0 there on ppopt-gen-x10-t5-m25-s6), and the LP is
     // solved again with the radius capped near the bound.
-    let fits = solution.as_ref().map_or(f64::NEG_INFINITY, |s| {
-        fitting_radius(&a, &b, &s.x.rows(0, p).into_owned())
-    });
+    let fits = solution
+        .iter()
+        .chain(&witnesses)
+        .map(|s| fitting_radius(&a, &b, &s.x.rows(0, p).into_owned()))
+        .fold(f64::NEG_INFINITY, f64::max);
     let mut solution = solution;
     let mut proof_cap = cap;
     if !holds && !(fits > bound) {

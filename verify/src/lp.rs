@@ -386,6 +386,37 @@ mod tests {
     }
 
     #[test]
+    fn chebyshev_centers_fit_in_thin_slabs() {
+        // A slab of half-width 2e-8 about theta_1 = 0.7, in a box of size 2.
+        let a = DMatrix::from_row_slice(4, 2, &[1., 0.3, -1., -0.3, 0., 1., 0., -1.]);
+        let b = DVector::from_vec(vec![0.7 + 2e-8, -0.7 + 2e-8, 2., 2.]);
+        for backend in [Backend::Kernel, Backend::Clarabel] {
+            let LpOutcome::Optimal(s) = chebyshev(backend, &a, &b, 1e6) else {
+                panic!("{backend:?}")
+            };
+            let r = s.x[2];
+            let slack: Vec<f64> = (0..4)
+                .map(|i| (b[i] - (a.row(i) * s.x.rows(0, 2))[0]) / a.row(i).norm())
+                .collect();
+            // The simplex's vertex fits to round-off, the interior point's
+            // ball to its accuracy.
+            let fit = if backend == Backend::Kernel {
+                1e-15
+            } else {
+                1e-10
+            };
+            assert!(
+                slack.iter().all(|&v| v >= r - fit),
+                "{backend:?}: {r:e} {slack:?}"
+            );
+            assert!(
+                (r - 2e-8 / 1.09f64.sqrt()).abs() < 1e-10,
+                "{backend:?}: {r:e}"
+            );
+        }
+    }
+
+    #[test]
     fn infeasible_and_chebyshev() {
         let (a, mut b) = square();
         let LpOutcome::Optimal(s) = chebyshev(Backend::default(), &a, &b, 1e6) else {
