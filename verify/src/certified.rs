@@ -1305,7 +1305,8 @@ fn check_overlap(
         .fold(f64::NEG_INFINITY, f64::max);
     let mut solution = solution;
     let mut proof_cap = cap;
-    if !holds && !(fits > bound) {
+    let witnessed = fits > bound;
+    if !holds && !witnessed {
         let small = 16.0 * bound;
         for be in [backend, lp::second_opinion(backend)] {
             if let LpOutcome::Optimal(s) = lp::chebyshev(be, &a, &b, small) {
@@ -1319,7 +1320,7 @@ fn check_overlap(
         }
     }
     report.check(check::OVERLAP, holds, || {
-        let found = if fits > bound {
+        let found = if witnessed {
             format!("Chebyshev radius of the intersection {radius:.3e}; a ball of radius {fits:.3e} fits")
         } else {
             format!("undecided: the LPs give radius {radius:.3e} but their ball does not fit (radius {fits:.3e} at its center), and the capped LPs prove nothing")

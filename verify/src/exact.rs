@@ -559,13 +559,13 @@ pub fn fast_linear_bound(
     for (i, &yi) in duals.iter().enumerate().take(m) {
         if yi > 0.0 {
             for (j, ej) in e.iter_mut().enumerate() {
-                *ej = ej.sub(Interval::product(yi, a[(i, j)]));
+                *ej = *ej - Interval::product(yi, a[(i, j)]);
             }
-            value = value.add(Interval::product(yi, b[i]));
+            value = value + Interval::product(yi, b[i]);
         }
     }
     let value = (0..d).fold(value, |v, j| {
-        v.add(Interval::point(e[j].max_times(bx.lo[j], bx.hi[j])))
+        v + Interval::point(e[j].max_times(bx.lo[j], bx.hi[j]))
     });
     value.is_finite().then_some(value.hi)
 }
@@ -589,25 +589,25 @@ pub fn fast_radius_bound(
     let mut value = Interval::ZERO;
     let mut weight = Interval::ZERO;
     for (i, &yi) in duals.iter().enumerate() {
-        if !(yi > 0.0) {
+        if yi.is_nan() || yi <= 0.0 {
             continue;
         }
         if i < m {
             let mut square = Interval::ZERO;
             for (j, ej) in e.iter_mut().enumerate() {
                 let aij = a[(i, j)];
-                *ej = ej.sub(Interval::product(yi, aij));
-                square = square.add(Interval::product(aij, aij));
+                *ej = *ej - Interval::product(yi, aij);
+                square = square + Interval::product(aij, aij);
             }
-            value = value.add(Interval::product(yi, b[i]));
-            weight = weight.add(Interval::point(yi).mul(square.sqrt()));
+            value = value + Interval::product(yi, b[i]);
+            weight = weight + Interval::point(yi) * square.sqrt();
         } else {
-            value = value.add(Interval::product(yi, cap));
-            weight = weight.add(Interval::point(yi));
+            value = value + Interval::product(yi, cap);
+            weight = weight + Interval::point(yi);
         }
     }
     let value = (0..d).fold(value, |v, j| {
-        v.add(Interval::point(e[j].max_times(bx.lo[j], bx.hi[j])))
+        v + Interval::point(e[j].max_times(bx.lo[j], bx.hi[j]))
     });
     value.div_up(weight)
 }

@@ -48,48 +48,6 @@ impl Interval {
         self.lo.is_finite() && self.hi.is_finite()
     }
 
-    pub fn add(self, o: Interval) -> Interval {
-        Interval {
-            lo: next_down(self.lo + o.lo),
-            hi: next_up(self.hi + o.hi),
-        }
-    }
-
-    pub fn neg(self) -> Interval {
-        Interval {
-            lo: -self.hi,
-            hi: -self.lo,
-        }
-    }
-
-    pub fn sub(self, o: Interval) -> Interval {
-        self.add(o.neg())
-    }
-
-    pub fn mul(self, o: Interval) -> Interval {
-        let p = [
-            self.lo * o.lo,
-            self.lo * o.hi,
-            self.hi * o.lo,
-            self.hi * o.hi,
-        ];
-        let (lo, hi) = p
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                (l.min(v), h.max(v))
-            });
-        if p.iter().any(|v| v.is_nan()) {
-            return Interval {
-                lo: f64::NAN,
-                hi: f64::NAN,
-            };
-        }
-        Interval {
-            lo: next_down(lo),
-            hi: next_up(hi),
-        }
-    }
-
     /// `x * y` for exact floats.
     pub fn product(x: f64, y: f64) -> Interval {
         let p = x * y;
@@ -109,18 +67,72 @@ impl Interval {
 
     /// `max { v x : v in self, x in [lo, hi] }`, rounded up.
     pub fn max_times(self, lo: f64, hi: f64) -> f64 {
-        self.mul(Interval { lo, hi }).hi
+        (self * Interval { lo, hi }).hi
     }
 
     /// An upper bound on `self / den` for `den` of positive lower end.
     pub fn div_up(self, den: Interval) -> Option<f64> {
-        if !(den.lo > 0.0) || !self.is_finite() || !den.hi.is_finite() {
+        if den.lo.is_nan() || den.lo <= 0.0 || !self.is_finite() || !den.hi.is_finite() {
             return None;
         }
         // hi / w is largest at w = lo when hi >= 0, at w = hi when hi < 0.
         let w = if self.hi >= 0.0 { den.lo } else { den.hi };
         let q = next_up(self.hi / w);
         q.is_finite().then_some(q)
+    }
+}
+
+impl std::ops::Add for Interval {
+    type Output = Interval;
+    fn add(self, o: Interval) -> Interval {
+        Interval {
+            lo: next_down(self.lo + o.lo),
+            hi: next_up(self.hi + o.hi),
+        }
+    }
+}
+
+impl std::ops::Neg for Interval {
+    type Output = Interval;
+    fn neg(self) -> Interval {
+        Interval {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+}
+
+impl std::ops::Sub for Interval {
+    type Output = Interval;
+    fn sub(self, o: Interval) -> Interval {
+        self + -o
+    }
+}
+
+impl std::ops::Mul for Interval {
+    type Output = Interval;
+    fn mul(self, o: Interval) -> Interval {
+        let p = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
+        if p.iter().any(|v| v.is_nan()) {
+            return Interval {
+                lo: f64::NAN,
+                hi: f64::NAN,
+            };
+        }
+        let (lo, hi) = p
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        Interval {
+            lo: next_down(lo),
+            hi: next_up(hi),
+        }
     }
 }
 
@@ -155,16 +167,16 @@ mod tests {
         fn operations_enclose_the_exact_value(x in float(), y in float(), z in float()) {
             let (ix, iy, iz) = (Interval::point(x), Interval::point(y), Interval::point(z));
             let (rx, ry, rz) = (rat(x), rat(y), rat(z));
-            let s = ix.mul(iy).add(iz);
+            let s = ix * iy + iz;
             if s.is_finite() {
                 prop_assert!(contains(s, &(&rx * &ry + &rz)));
             }
-            let d = Interval::product(x, y).sub(iz.mul(iz));
+            let d = Interval::product(x, y) - iz * iz;
             if d.is_finite() {
                 prop_assert!(contains(d, &(&rx * &ry - &rz * &rz)));
             }
             let one = BigRational::from_integer(BigInt::from(1));
-            let den = iy.mul(iy).add(Interval::point(1.0));
+            let den = iy * iy + Interval::point(1.0);
             if let Some(q) = s.div_up(den) {
                 prop_assert!(rat(q) >= (&rx * &ry + &rz) / (&ry * &ry + one));
             }
