@@ -1295,14 +1295,18 @@ fn check_overlap(
     let mut holds = radius <= bound || seam();
     // An overlap is reported only with a ball that fits: the LP's center,
     // checked row by row. Where it does not fit, the LP's radius is not
-    // borne out (a simplex that lost the digits of a thin intersection;
-    // HiGHS finds radius 0 there on ppopt-gen-x10-t5-m25-s6), and the LP is
-    // solved again with the radius capped near the bound.
-    let fits = solution
-        .iter()
-        .chain(&witnesses)
-        .map(|s| fitting_radius(&a, &b, &s.x.rows(0, p).into_owned()))
-        .fold(f64::NEG_INFINITY, f64::max);
+    // borne out (LPs solved at tolerances near the bound; HiGHS at
+    // tolerances of 1e-10 finds radius 0 there on ppopt-gen-x10-t5-m25-s6),
+    // and the LP is solved again with the radius capped near the bound.
+    let fits = if holds {
+        f64::NEG_INFINITY
+    } else {
+        solution
+            .iter()
+            .chain(&witnesses)
+            .map(|s| fitting_radius(&a, &b, &s.x.rows(0, p).into_owned()))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
     let mut solution = solution;
     let mut proof_cap = cap;
     let witnessed = fits > bound;
