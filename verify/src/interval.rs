@@ -4,11 +4,12 @@
 //! IEEE 754 binary64 arithmetic rounds each `+`, `*` and `sqrt` to the
 //! nearest float, so the exact result lies between the computed float's
 //! neighbours: `next_down(fl(x)) <= x <= next_up(fl(x))`, underflow
-//! included (Rust's f64 operations are IEEE 754 on every target it
-//! supports, and it never contracts `a * b + c` into a fused operation).
-//! An [`Interval`] keeps `lo <= true value <= hi` through every operation,
-//! so a bound read off its `hi` is as rigorous as the rational re-check and
-//! a hundred times cheaper. A non-finite end proves nothing: callers fall
+//! included. Rust's f64 operations are IEEE 754 binary64 on the targets
+//! this project builds for (x86-64 with SSE2, aarch64; not the 32-bit x87
+//! targets, whose excess precision Rust documents), and Rust never
+//! contracts `a * b + c` into a fused operation. An [`Interval`] keeps `lo <= true value <= hi` through every operation,
+//! so a bound read off its `hi` is as rigorous as the rational re-check,
+//! and far cheaper. A non-finite end proves nothing: callers fall
 //! back to the rationals.
 
 /// The next float above `f` (`f64::next_up` is above this crate's MSRV).
