@@ -1297,7 +1297,7 @@ fn check_overlap(
     // checked row by row. Where it does not fit, the LP's radius is not
     // borne out (LPs solved at tolerances near the bound; HiGHS at
     // tolerances of 1e-10 finds radius 0 there on ppopt-gen-x10-t5-m25-s6),
-    // and the LP is solved again with the radius capped near the bound.
+    // and the LP is solved again about its center (below).
     let fits = if holds {
         f64::NEG_INFINITY
     } else {
@@ -1307,27 +1307,35 @@ fn check_overlap(
             .map(|s| fitting_radius(&a, &b, &s.x.rows(0, p).into_owned()))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let mut solution = solution;
-    let mut proof_cap = cap;
     let witnessed = fits > bound;
+    // Undecided: solve again about each center, on the rows within `reach`
+    // of it and with the radius capped there. Far rows (a parameter-set row
+    // at 1e7) set the LP's units and so its absolute tolerance; without
+    // them the simplex resolves 1e-9. Fewer rows bound a larger set, so a
+    // thin answer there holds for the pair (within tolerance only: the
+    // shifted offsets are rounded).
+    let mut localized = false;
     if !holds && !witnessed {
-        let small = 16.0 * bound;
-        for be in [backend, lp::second_opinion(backend)] {
-            if let LpOutcome::Optimal(s) = lp::chebyshev(be, &a, &b, small) {
-                if s.x[p] <= bound {
-                    solution = Some(s);
-                    proof_cap = small;
-                    holds = true;
-                    break;
-                }
-            }
-        }
+        localized = solution.iter().chain(&witnesses).any(|s| {
+            let center = s.x.rows(0, p).into_owned();
+            let reach = LOCAL_REACH * unit.value().max(center.amax());
+            let shifted = &b - &a * &center;
+            let near: Vec<usize> = (0..a.nrows())
+                .filter(|&r| shifted[r] <= reach * a.row(r).norm())
+                .collect();
+            let na = DMatrix::from_fn(near.len(), p, |r, k| a[(near[r], k)]);
+            let nb = DVector::from_fn(near.len(), |r, _| shifted[near[r]]);
+            [backend, lp::second_opinion(backend)].into_iter().any(|be| {
+                matches!(lp::chebyshev(be, &na, &nb, reach), LpOutcome::Optimal(t) if t.x[p] <= bound)
+            })
+        });
+        holds = localized;
     }
     report.check(check::OVERLAP, holds, || {
         let found = if witnessed {
             format!("Chebyshev radius of the intersection {radius:.3e}; a ball of radius {fits:.3e} fits")
         } else {
-            format!("undecided: the LPs give radius {radius:.3e} but their ball does not fit (radius {fits:.3e} at its center), and the capped LPs prove nothing")
+            format!("undecided: the LPs give radius {radius:.3e} but their ball does not fit (radius {fits:.3e} at its center), and the LPs about the center prove nothing")
         };
         FailureDetail::new(
             format!("regions {i} and {j}"),
@@ -1338,14 +1346,19 @@ fn check_overlap(
     });
     if holds {
         let bx = bx.and_then(|b| b.exact.as_ref());
-        let thin = solution.as_ref().is_some_and(|s| s.x[p] <= bound);
+        let thin = !localized && solution.as_ref().is_some_and(|s| s.x[p] <= bound);
         let exact = thin
             && solution
                 .as_ref()
-                .is_some_and(|s| exact::radius_at_most(&a, &b, proof_cap, &s.duals, bx, bound));
+                .is_some_and(|s| exact::radius_at_most(&a, &b, cap, &s.duals, bx, bound));
         certs.claim(check::OVERLAP, exact);
     }
 }
+
+/// How far from an LP's center (in units of max(unit, |center|)) the rows
+/// of the localized re-solve of an undecided overlap reach: far above the
+/// overlap bound (1e-9 of the same scale), far below a region's size.
+const LOCAL_REACH: f64 = 1e-5;
 
 /// The radius of the largest ball about `center` inside `{a x <= b}`
 /// (negative when the center lies outside).
