@@ -45,8 +45,8 @@
 //!    of meeting bounding boxes (a sweep) of a region whose facet matching
 //!    failed, and of the regions holding a piece of such a facet; without
 //!    that point, every pair of meeting boxes (docs/certificates.md). The
-//!    walk argument holds beyond the coverage band only: the sweep also
-//!    finds overlaps thinner than that at junctions of many regions.
+//!    walk argument holds only beyond the coverage band: the sweep also
+//!    checks the pairs it cannot vouch for within the band.
 //!
 //! Together: the regions' union is closed under crossing any facet and
 //! meets Theta_f's boundary only on supporting hyperplanes, so (Theta_f

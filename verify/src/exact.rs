@@ -39,7 +39,7 @@ use num_bigint::BigInt;
 use num_integer::Integer;
 use num_traits::{Signed, ToPrimitive, Zero};
 
-use crate::interval::Interval;
+use crate::interval::{next_up, Interval};
 
 /// An exact binary rational `m 2^e`.
 #[derive(Debug, Clone)]
@@ -263,15 +263,6 @@ impl Bound {
     }
 }
 
-/// The next float above a finite `f` (`f64::next_up`, 1.86, is above this crate's MSRV).
-fn next_up(f: f64) -> f64 {
-    if f == 0.0 {
-        return f64::from_bits(1);
-    }
-    let bits = f.to_bits();
-    f64::from_bits(if f > 0.0 { bits + 1 } else { bits - 1 })
-}
-
 /// `x <= y` for a bound and a finite f64.
 pub fn at_most(x: &Bound, y: f64) -> bool {
     Dyadic::from_f64(y).is_some_and(|y| x.num <= &y * &x.den)
@@ -286,6 +277,19 @@ pub struct ExactBox {
 }
 
 impl ExactBox {
+    /// An interval that holds `max { e'x : lo <= x <= hi }` for every e in
+    /// the intervals: per coordinate, `max_x e_j x_j` lies in the product
+    /// of `e_j` and `[lo_j, hi_j]`.
+    pub fn support_enclosed(&self, e: &[Interval]) -> Interval {
+        e.iter().enumerate().fold(Interval::ZERO, |s, (j, &ej)| {
+            s + ej
+                * Interval {
+                    lo: self.lo[j],
+                    hi: self.hi[j],
+                }
+        })
+    }
+
     /// `max { e'x : lo <= x <= hi }`, exactly.
     pub fn support_of(&self, e: &[Dyadic]) -> Dyadic {
         let mut s = Dyadic::zero();
@@ -553,7 +557,7 @@ pub fn fast_linear_bound(
     duals: &DVector<f64>,
     bx: &ExactBox,
 ) -> Option<f64> {
-    let (m, d) = a.shape();
+    let m = a.nrows();
     let mut e: Vec<Interval> = q.iter().map(|&v| Interval::point(v)).collect();
     let mut value = Interval::ZERO;
     for (i, &yi) in duals.iter().enumerate().take(m) {
@@ -564,9 +568,7 @@ pub fn fast_linear_bound(
             value = value + Interval::product(yi, b[i]);
         }
     }
-    let value = (0..d).fold(value, |v, j| {
-        v + Interval::point(e[j].max_times(bx.lo[j], bx.hi[j]))
-    });
+    let value = value + bx.support_enclosed(&e);
     value.is_finite().then_some(value.hi)
 }
 
@@ -606,9 +608,7 @@ pub fn fast_radius_bound(
             weight = weight + Interval::point(yi);
         }
     }
-    let value = (0..d).fold(value, |v, j| {
-        v + Interval::point(e[j].max_times(bx.lo[j], bx.hi[j]))
-    });
+    let value = value + bx.support_enclosed(&e);
     value.div_up(weight)
 }
 
@@ -858,6 +858,17 @@ mod tests {
         let y = DVector::from_vec(vec![0.5, 0.0, 0.5, 0.0, 0.0]);
         let r = radius_bound(&a, &b, 1e6, &y, None).unwrap();
         assert!(at_most(&r, 1.0) && !at_most(&r, 0.999));
+        // The interval path proves the same, within a few ulps.
+        let bx = ExactBox {
+            lo: vec![0.0; 2],
+            hi: vec![2.0; 2],
+        };
+        let fast = fast_radius_bound(&a, &b, 1e6, &y, &bx).unwrap();
+        assert!((1.0..1.0 + 1e-14).contains(&fast), "{fast}");
+        let q = DVector::from_vec(vec![1.0, 1.0]);
+        let y1 = DVector::from_vec(vec![1.0, 1.0, 0.0, 0.0]);
+        let fast = fast_linear_bound(&a, &b, &q, &y1, &bx).unwrap();
+        assert!((4.0..4.0 + 1e-14).contains(&fast), "{fast}");
         let c = DVector::from_vec(vec![1.0, 1.0]);
         assert!(ball_inside(&a, &b, &c, 1.0));
         assert!(!ball_inside(&a, &b, &c, 1.0 + 1e-15));

@@ -66,11 +66,6 @@ impl Interval {
         }
     }
 
-    /// `max { v x : v in self, x in [lo, hi] }`, rounded up.
-    pub fn max_times(self, lo: f64, hi: f64) -> f64 {
-        (self * Interval { lo, hi }).hi
-    }
-
     /// An upper bound on `self / den` for `den` of positive lower end.
     pub fn div_up(self, den: Interval) -> Option<f64> {
         if den.lo.is_nan() || den.lo <= 0.0 || !self.is_finite() || !den.hi.is_finite() {

@@ -329,12 +329,6 @@ impl RowTerms {
     }
 }
 
-/// The largest row-term magnitude of the problem at (z, theta): the
-/// reference for [`SCALE_FLOOR`] of scaled slacks.
-pub fn largest_row_terms(qp: &Mpqp, z: &DVector<f64>, theta: &DVector<f64>) -> f64 {
-    all_row_terms(qp, z, theta).into_iter().fold(0.0, f64::max)
-}
-
 /// `violation / max(scale, floor)`, zero when both vanish.
 fn ratio(violation: f64, scale: f64, floor: f64) -> f64 {
     let den = scale.max(floor);
