@@ -2,6 +2,8 @@
 the Rust point location and against Clarabel, evaluate_many, files, pictures."""
 
 import _thread
+import signal
+import threading
 import time
 
 import numpy as np
@@ -210,14 +212,25 @@ def test_progress_callback_and_its_errors():
 
 def test_ctrl_c_interrupts_the_enumeration():
     mpqp = empc.Mpqp.from_file(problem_path("ppopt-gen-x6-t3-m15-s2"))
+    seen = threading.Event()
+
+    def on_sigint(signum, frame):
+        seen.set()
+        raise KeyboardInterrupt
 
     def press_ctrl_c(regions, frontier, seconds):
-        # As if the user pressed Ctrl-C during the enumeration; the pause lets
-        # the waiting thread see the signal before the enumeration ends.
+        # As if the user pressed Ctrl-C during the enumeration. The callback
+        # waits until the waiting (main) thread has run the handler, so the
+        # test does not depend on how fast a loaded machine schedules it.
         _thread.interrupt_main()
-        time.sleep(0.2)
+        seen.wait(30)
 
-    with pytest.raises(KeyboardInterrupt):
-        mpqp.regions(progress=press_ctrl_c)
+    old = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            mpqp.regions(progress=press_ctrl_c)
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert seen.is_set()
     # The package works on after an interruption.
     assert len(mpqp.regions()) == mpqp.truth["regions"]
