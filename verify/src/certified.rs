@@ -101,7 +101,8 @@ const LP_CAP: f64 = 1e8;
 
 /// Relative to `max(1, |theta|)`: the widest overlap accepted as a seam of
 /// round-off where several regions meet, when both laws are optimal in it
-/// (`check_overlap`). 1e-8: the seams of ppopt-gen-x8-t4-m20-s5 reach 4.3e-9
+/// (`check_overlap`), and the widest gap between a facet and the regions
+/// across it (`seam_covered`). 1e-8: the seams of ppopt-gen-x8-t4-m20-s5 reach 4.3e-9
 /// at |theta| ~ 0.2 (laws 2e-7 apart, both optimal); 100 times below the
 /// containment band `kkt`.
 const SEAM_WIDTH: f64 = 1e-8;
@@ -942,6 +943,15 @@ fn check_facets(
                             tol,
                             unit,
                         );
+                        if !covered {
+                            // Only a seam left between the facet and the
+                            // regions across it?
+                            let mut all = starting.clone();
+                            all.extend(&meeting);
+                            let list: Vec<&CriticalRegion> =
+                                all.iter().map(|&x| &regions[x]).collect();
+                            covered = seam_covered(&leftover, &polytopes(&list), tol, unit);
+                        }
                         found.loose = true;
                         found.flagged.extend(meeting);
                     }
@@ -1091,6 +1101,46 @@ fn leftover_covered(
     left.iter().all(|(la, lb)| {
         let mut still = Vec::new();
         uncovered_parts(la, lb, &restricted, tol, unit, true, &mut still);
+        still.is_empty()
+    })
+}
+
+/// True when the parts `left` of a facet (from [`facet_leftover`]) are
+/// covered by `pieces` widened across the facet by a seam of
+/// `SEAM_WIDTH` times max(unit, |theta|) at each part (within tolerance
+/// only). Neighbours' rows on a common plane come from two laws and meet
+/// to round-off times |theta|: on ppopt-gen-x10-t5-m25-s6 a neighbour
+/// starts 1.9e-6 beyond a facet at |theta| ~ 711 whose plane passes 0.5
+/// from the origin, outside the band relative to the row's offset. A row
+/// loosened by 1e-4 leaves a far wider gap and fails.
+fn seam_covered(
+    (plane, left): &Leftover,
+    pieces: &[(&DMatrix<f64>, &DVector<f64>)],
+    tol: &Tolerances,
+    unit: ParameterUnit,
+) -> bool {
+    let Some(plane) = plane else {
+        return false;
+    };
+    left.iter().all(|(la, lb)| {
+        let dim = la.ncols();
+        let LpOutcome::Optimal(s) = lp::chebyshev(Backend::Kernel, la, lb, unit.cap(LP_CAP)) else {
+            return false;
+        };
+        // |theta| about the part: its ball's largest.
+        let at = plane.point(&s.x.rows(0, dim).into_owned()).amax() + s.x[dim];
+        let widened = plane.with_seam(SEAM_WIDTH * unit.value().max(at));
+        let restricted = restrict_pieces(&widened, pieces, tol);
+        let mut still = Vec::new();
+        uncovered_parts(
+            la,
+            lb,
+            &restricted.iter().collect::<Vec<_>>(),
+            tol,
+            unit,
+            true,
+            &mut still,
+        );
         still.is_empty()
     })
 }

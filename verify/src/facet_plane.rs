@@ -19,12 +19,16 @@ use crate::units::ParameterUnit;
 
 /// The facet's hyperplane `{u x = h}` and an orthonormal basis of u's
 /// complement (the columns of a Householder reflection but the first).
+#[derive(Clone)]
 pub struct Plane {
     u: DVector<f64>,
     h: f64,
     basis: DMatrix<f64>,
     /// The unit of the rows' scale (bands of [`Plane::restrict`]).
     unit: ParameterUnit,
+    /// A distance (in theta) by which [`Rule::Across`] pieces are widened
+    /// besides their band: a seam between neighbours ([`Plane::with_seam`]).
+    seam: f64,
 }
 
 /// How a row parallel to u (constant on H) is judged.
@@ -56,6 +60,19 @@ impl Plane {
             u,
             basis,
             unit,
+            seam: 0.0,
+        }
+    }
+
+    /// The same plane with `Rule::Across` pieces widened by `seam` (a
+    /// distance in theta) besides their band: the rows of two neighbours'
+    /// laws meet to round-off times |theta|, which the band, relative to
+    /// each row's own offset, misses where a facet's plane passes near
+    /// the origin but the facet lies far from it.
+    pub fn with_seam(&self, seam: f64) -> Self {
+        Self {
+            seam,
+            ..self.clone()
         }
     }
 
@@ -83,7 +100,12 @@ impl Plane {
             }
             let q = qa.row(k).transpose();
             let scale = self.unit.row_scale(q.norm(), qb[k]);
-            let band = band * scale;
+            let band = band * scale
+                + if rule == Rule::Across {
+                    self.seam * q.norm()
+                } else {
+                    0.0
+                };
             let along = q.dot(&self.u);
             let slack = qb[k] - along * self.h;
             let in_plane = self.basis.transpose() * &q;
