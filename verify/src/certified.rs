@@ -1202,20 +1202,45 @@ fn uncovered_parts(
         // Infeasible: empty; a failed solve cannot prove a hole.
         _ => false,
     };
+    // Whether a piece meets the cell: only a thin or empty intersection
+    // rules it out. A failed solve keeps the piece (subtracting a piece
+    // that misses costs work, skipping one that covers reports a hole: on
+    // ppopt-gen-x10-t5-m25-s6 a cell of radius 9.5e-6 inside a piece with
+    // 4.8e-4 to spare was left over that way).
+    let meets = |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap)
+    {
+        LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
+        LpOutcome::Infeasible => false,
+        _ => true,
+    };
+    // A part left over is reported only with a ball that fits, checked row
+    // by row at either solver's center: an LP solved near its tolerance
+    // claims radii of 1e-8 whose balls lie outside the part.
+    let holds_ball = |a: &DMatrix<f64>, b: &DVector<f64>| {
+        [Backend::Kernel, lp::second_opinion(Backend::Kernel)]
+            .into_iter()
+            .any(|be| match lp::chebyshev(be, a, b, cap) {
+                LpOutcome::Optimal(s) => {
+                    let center = s.x.rows(0, a.ncols()).into_owned();
+                    unit.is_full_dimensional(tol, s.x[a.ncols()].min(fitting_radius(a, b, &center)))
+                }
+                _ => false,
+            })
+    };
     // Pieces that miss the cell are skipped in a loop, not by recursion:
     // around a facet of a 49,236-region partition there are thousands, and
     // one frame each overflowed a worker's stack.
     let mut start = 0;
     let (qa, qb) = loop {
         let Some(&(qa, qb)) = pieces.get(start) else {
-            if full(a, b) {
+            if holds_ball(a, b) {
                 out.push((a.clone(), b.clone()));
             }
             return;
         };
         start += 1;
         let (ia, ib) = stack(&[(a, b), (qa, qb)]);
-        if full(&ia, &ib) {
+        if meets(&ia, &ib) {
             break (qa, qb);
         }
     };
@@ -1228,7 +1253,7 @@ fn uncovered_parts(
         .copied()
         .filter(|(ra, rb)| {
             let (ia, ib) = stack(&[(a, b), (ra, rb)]);
-            full(&ia, &ib)
+            meets(&ia, &ib)
         })
         .collect();
     // F \ Q = union over k of F ∩ {q_k y >= b_k} ∩ {q_l y <= b_l, l < k}.
