@@ -1195,6 +1195,31 @@ fn uncovered_parts(
     first_only: bool,
     out: &mut Vec<(DMatrix<f64>, DVector<f64>)>,
 ) {
+    difference(a, b, pieces, pieces, (false, 0), tol, unit, first_only, out);
+}
+
+/// Parts left over that are subtracted again by [`difference`] on one
+/// path, at most: each holds a ball outside the pieces subtracted before.
+const REPAIRS: usize = 16;
+
+/// [`uncovered_parts`] of the cell `{a y <= b}` by `pieces`, a part of
+/// `all` (those that meet the cell): a part left over whose ball's center
+/// lies in a piece of `all` (one an LP wrongly judged to miss an enclosing
+/// cell) has that piece subtracted (`forced`: the first piece is taken
+/// without asking the LP again) before it is reported, up to `repairs`
+/// times.
+#[allow(clippy::too_many_arguments)]
+fn difference(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    pieces: &[&(DMatrix<f64>, DVector<f64>)],
+    all: &[&(DMatrix<f64>, DVector<f64>)],
+    (forced, repairs): (bool, usize),
+    tol: &Tolerances,
+    unit: ParameterUnit,
+    first_only: bool,
+    out: &mut Vec<(DMatrix<f64>, DVector<f64>)>,
+) {
     let cap = unit.cap(LP_CAP);
     let full = |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap)
     {
@@ -1216,15 +1241,16 @@ fn uncovered_parts(
     // A part left over is reported only with a ball that fits, checked row
     // by row at either solver's center: an LP solved near its tolerance
     // claims radii of 1e-8 whose balls lie outside the part.
-    let holds_ball = |a: &DMatrix<f64>, b: &DVector<f64>| {
+    let ball = |a: &DMatrix<f64>, b: &DVector<f64>| {
         [Backend::Kernel, lp::second_opinion(Backend::Kernel)]
             .into_iter()
-            .any(|be| match lp::chebyshev(be, a, b, cap) {
+            .find_map(|be| match lp::chebyshev(be, a, b, cap) {
                 LpOutcome::Optimal(s) => {
                     let center = s.x.rows(0, a.ncols()).into_owned();
-                    unit.is_full_dimensional(tol, s.x[a.ncols()].min(fitting_radius(a, b, &center)))
+                    let fits = s.x[a.ncols()].min(fitting_radius(a, b, &center));
+                    unit.is_full_dimensional(tol, fits).then_some(center)
                 }
-                _ => false,
+                _ => None,
             })
     };
     // Pieces that miss the cell are skipped in a loop, not by recursion:
@@ -1233,12 +1259,34 @@ fn uncovered_parts(
     let mut start = 0;
     let (qa, qb) = loop {
         let Some(&(qa, qb)) = pieces.get(start) else {
-            if holds_ball(a, b) {
-                out.push((a.clone(), b.clone()));
+            let Some(center) = ball(a, b) else {
+                return;
+            };
+            // Subtracted, the piece leaves parts beyond one of its rows,
+            // whose balls lie outside it.
+            let inside = all
+                .iter()
+                .find(|&&(qa, qb)| unit.is_full_dimensional(tol, fitting_radius(qa, qb, &center)));
+            match inside {
+                Some(&piece) if repairs < REPAIRS => difference(
+                    a,
+                    b,
+                    &[piece],
+                    all,
+                    (true, repairs + 1),
+                    tol,
+                    unit,
+                    first_only,
+                    out,
+                ),
+                _ => out.push((a.clone(), b.clone())),
             }
             return;
         };
         start += 1;
+        if forced && start == 1 {
+            break (qa, qb);
+        }
         let (ia, ib) = stack(&[(a, b), (qa, qb)]);
         if meets(&ia, &ib) {
             break (qa, qb);
@@ -1268,7 +1316,17 @@ fn uncovered_parts(
         rb[k] = -qb[k];
         let (pa, pb) = stack(&[(a, b), (&ra, &rb)]);
         if full(&pa, &pb) {
-            uncovered_parts(&pa, &pb, &rest, tol, unit, first_only, out);
+            difference(
+                &pa,
+                &pb,
+                &rest,
+                all,
+                (false, repairs),
+                tol,
+                unit,
+                first_only,
+                out,
+            );
             if first_only && !out.is_empty() {
                 return;
             }
