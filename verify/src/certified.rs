@@ -1122,28 +1122,54 @@ fn seam_covered(
     let Some(plane) = plane else {
         return false;
     };
-    left.iter().all(|(la, lb)| {
+    // |theta| about a part: its ball's largest.
+    let reach = |la: &DMatrix<f64>, lb: &DVector<f64>| {
         let dim = la.ncols();
-        let LpOutcome::Optimal(s) = lp::chebyshev(Backend::Kernel, la, lb, unit.cap(LP_CAP)) else {
+        match lp::chebyshev(Backend::Kernel, la, lb, unit.cap(LP_CAP)) {
+            LpOutcome::Optimal(s) => {
+                Some(plane.point(&s.x.rows(0, dim).into_owned()).amax() + s.x[dim])
+            }
+            _ => None,
+        }
+    };
+    left.iter().all(|part| {
+        let mut part = part.clone();
+        let Some(mut at) = reach(&part.0, &part.1) else {
             return false;
         };
-        // |theta| about the part: its ball's largest.
-        let at = plane.point(&s.x.rows(0, dim).into_owned()).amax() + s.x[dim];
-        let widened = plane.with_seam(SEAM_WIDTH * unit.value().max(at));
-        let restricted = restrict_pieces(&widened, pieces, tol);
-        let mut still = Vec::new();
-        uncovered_parts(
-            la,
-            lb,
-            &restricted.iter().collect::<Vec<_>>(),
-            tol,
-            unit,
-            true,
-            &mut still,
-        );
-        still.is_empty()
+        // An elongated part reaches beyond its ball: what is left at the
+        // seam of the ball's |theta| is tried again at its own.
+        for _ in 0..SEAM_TRIALS {
+            let widened = plane.with_seam(SEAM_WIDTH * unit.value().max(at));
+            let restricted = restrict_pieces(&widened, pieces, tol);
+            let mut still = Vec::new();
+            uncovered_parts(
+                &part.0,
+                &part.1,
+                &restricted.iter().collect::<Vec<_>>(),
+                tol,
+                unit,
+                true,
+                &mut still,
+            );
+            let Some(next) = still.pop() else {
+                return true;
+            };
+            match reach(&next.0, &next.1) {
+                Some(further) if further > 1.5 * at => {
+                    at = further;
+                    part = next;
+                }
+                _ => return false,
+            }
+        }
+        false
     })
 }
+
+/// Widenings by [`seam_covered`] of one part, at most (each at 1.5 times
+/// the |theta| of the one before).
+const SEAM_TRIALS: usize = 8;
 
 /// The positions in `pieces` of those that hold a (p-1)-dimensional piece
 /// of the points just beyond the facet `{a x <= b, row tight}` (in H's
