@@ -99,14 +99,6 @@ pub mod check {
 /// ([`ParameterUnit::cap`]).
 const LP_CAP: f64 = 1e8;
 
-/// Relative to `max(1, |theta|)`: the widest overlap accepted as a seam of
-/// round-off where several regions meet, when both laws are optimal in it
-/// (`check_overlap`), and the widest gap between a facet and the regions
-/// across it (`seam_covered`). 1e-8: the seams of ppopt-gen-x8-t4-m20-s5 reach 4.3e-9
-/// at |theta| ~ 0.2 (laws 2e-7 apart, both optimal); 100 times below the
-/// containment band `kkt`.
-const SEAM_WIDTH: f64 = 1e-8;
-
 /// `1 + cos` of two rows taken as opposite by the overlap claim's
 /// two-row certificate: an angle up to 1.4e-3. The bound itself accounts for the tilt
 /// (over the bounding box), so this only picks the candidates.
@@ -279,7 +271,8 @@ impl BoundingBox {
 /// it holds, re-proven exactly: by the box alone when the box support is
 /// small enough, by the `hint` row of inner (expected to be q itself up to
 /// round-off) and the box, else by the LP's multipliers. `Err` holds the
-/// excess. `bx` must contain inner.
+/// excess. `bx` must contain inner. `seam` (the parameter unit) lets a
+/// maximum within a seam of `beta` hold within tolerance.
 fn bounded(
     inner: (&DMatrix<f64>, &DVector<f64>),
     bx: Option<&BoundingBox>,
@@ -287,6 +280,7 @@ fn bounded(
     beta: f64,
     backend: Backend,
     hint: Option<usize>,
+    seam: Option<f64>,
 ) -> Result<bool, f64> {
     if let (Some(bx), Some(o)) = (bx, hint) {
         let residual = q - inner.0.row(o).transpose();
@@ -309,6 +303,15 @@ fn bounded(
             }
         }
     }
+    // A row of a law is exact to round-off times |theta| where it is
+    // evaluated, not times its offset: beyond `beta` by at most
+    // |q| times the seam at the maximizer holds within
+    // tolerance (`seam`: the unit). Region 18401 of ppopt-gen-x10-t5-m25-s6
+    // lies at |theta| ~ 727 between rows of offset 5e-3; its stored rows
+    // and those of its active set differ there by 4.3e-6.
+    let within_seam = |s: &lp::LpSolution| {
+        seam.is_some_and(|u| s.value <= beta + q.norm() * ParameterUnit::seam_in(u, s.x.amax()))
+    };
     let judge = |outcome: LpOutcome| match outcome {
         LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_at_most(
             inner.0,
@@ -318,6 +321,7 @@ fn bounded(
             bx.and_then(|b| b.exact.as_ref()),
             beta,
         )),
+        LpOutcome::Optimal(s) if within_seam(&s) => Ok(false),
         LpOutcome::Optimal(s) => Err(s.value - beta),
         // An empty inner set is contained in anything; no certificate.
         LpOutcome::Infeasible => Ok(false),
@@ -361,7 +365,7 @@ fn bounded(
             }
             let (a, b) = stack(&[(inner.0, inner.1), (&box_a, &box_b)]);
             match lp::maximize(backend, q, &a, &b) {
-                LpOutcome::Optimal(s) if s.value <= beta => Ok(false),
+                LpOutcome::Optimal(s) if s.value <= beta || within_seam(&s) => Ok(false),
                 LpOutcome::Optimal(s) => Err(s.value - beta),
                 _ => Err(e),
             }
@@ -388,7 +392,8 @@ fn contained(
         let c = outer.0.row(i).transpose();
         let scale = unit.row_scale(c.norm(), outer.1[i]);
         let beta = outer.1[i] + tol.kkt * scale;
-        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i)).map_err(|e| (i, e))?;
+        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i), Some(unit.value()))
+            .map_err(|e| (i, e))?;
     }
     Ok(all_exact)
 }
@@ -976,7 +981,7 @@ fn check_facets(
                 }
                 let scale = unit.row_scale(poly.a.row(row).norm(), poly.b[row]);
                 let beta = poly.b[row] + tol.kkt * scale;
-                let outcome = bounded((lifted.0, lifted.1), None, &c, beta, backend, None);
+                let outcome = bounded((lifted.0, lifted.1), None, &c, beta, backend, None, None);
                 if let Ok(exact) = outcome {
                     certs.claim(check::BOUNDARY, exact);
                 }
@@ -1107,7 +1112,7 @@ fn leftover_covered(
 
 /// True when the parts `left` of a facet (from [`facet_leftover`]) are
 /// covered by `pieces` widened across the facet by a seam of
-/// `SEAM_WIDTH` times max(unit, |theta|) at each part (within tolerance
+/// `ParameterUnit::seam`, 1e-8 times max(unit, |theta|) at each part (within tolerance
 /// only). Neighbours' rows on a common plane come from two laws and meet
 /// to round-off times |theta|: on ppopt-gen-x10-t5-m25-s6 a neighbour
 /// starts 1.9e-6 beyond a facet at |theta| ~ 711 whose plane passes 0.5
@@ -1140,7 +1145,7 @@ fn seam_covered(
         // An elongated part reaches beyond its ball: what is left at the
         // seam of the ball's |theta| is tried again at its own.
         for _ in 0..SEAM_TRIALS {
-            let widened = plane.with_seam(SEAM_WIDTH * unit.value().max(at));
+            let widened = plane.with_seam(unit.seam(at));
             let restricted = restrict_pieces(&widened, pieces, tol);
             let mut still = Vec::new();
             uncovered_parts(
@@ -1428,7 +1433,7 @@ fn check_overlap(
     // failed solve is no verdict.
     let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[p]);
     let bound = solution.as_ref().map_or(unit.min_radius(tol), limit);
-    // A slab up to SEAM_WIDTH times max(unit, |theta|) where both laws are
+    // A slab up to `ParameterUnit::seam` (1e-8 times max(unit, |theta|)) where both laws are
     // optimal (KKT to `kkt`, the verifier's own residuals) is a seam where
     // several regions meet (rows of two laws agree to round-off, not
     // exactly), not a partition error: held within tolerance only. A row
@@ -1446,9 +1451,7 @@ fn check_overlap(
     let seam = || {
         solution.as_ref().is_some_and(|s| {
             let center = s.x.rows(0, p).into_owned();
-            radius <= SEAM_WIDTH * unit.value().max(center.amax())
-                && optimal_at(i, &center)
-                && optimal_at(j, &center)
+            radius <= unit.seam(center.amax()) && optimal_at(i, &center) && optimal_at(j, &center)
         })
     };
     let mut holds = radius <= bound || seam();

@@ -528,7 +528,12 @@ fn check_region_facets(
             Some(j) if !usable_link(partition, k, j) => {}
             Some(j) => {
                 let neighbor = &partition.regions[j];
-                let inside = interior_distance(&neighbor.polytope, &probe) > 0.0;
+                // Within a seam of round-off (`ParameterUnit::seam`): the
+                // probe of region 19140 of ppopt-gen-x10-t5-m25-s6 lies
+                // 7e-12 outside its neighbour, whose piece of the facet has
+                // radius 5.5e-8 (HiGHS), and strictly inside no region.
+                let inside =
+                    interior_distance(&neighbor.polytope, &probe) > -unit.seam(probe.amax());
                 // Without the facet-to-facet property a facet is shared by
                 // several neighbours and one link cannot name them all; the
                 // link is then right when the recorded neighbour holds a
