@@ -271,8 +271,7 @@ impl BoundingBox {
 /// it holds, re-proven exactly: by the box alone when the box support is
 /// small enough, by the `hint` row of inner (expected to be q itself up to
 /// round-off) and the box, else by the LP's multipliers. `Err` holds the
-/// excess. `bx` must contain inner. `seam` (the parameter unit) lets a
-/// maximum within a seam of `beta` hold within tolerance.
+/// excess. `bx` must contain inner.
 fn bounded(
     inner: (&DMatrix<f64>, &DVector<f64>),
     bx: Option<&BoundingBox>,
@@ -280,7 +279,6 @@ fn bounded(
     beta: f64,
     backend: Backend,
     hint: Option<usize>,
-    seam: Option<f64>,
 ) -> Result<bool, f64> {
     if let (Some(bx), Some(o)) = (bx, hint) {
         let residual = q - inner.0.row(o).transpose();
@@ -303,15 +301,6 @@ fn bounded(
             }
         }
     }
-    // A row of a law is exact to round-off times |theta| where it is
-    // evaluated, not times its offset: beyond `beta` by at most
-    // |q| times the seam at the maximizer holds within
-    // tolerance (`seam`: the unit). Region 18401 of ppopt-gen-x10-t5-m25-s6
-    // lies at |theta| ~ 727 between rows of offset 5e-3; its stored rows
-    // and those of its active set differ there by 4.3e-6.
-    let within_seam = |s: &lp::LpSolution| {
-        seam.is_some_and(|u| s.value <= beta + q.norm() * ParameterUnit::seam_in(u, s.x.amax()))
-    };
     let judge = |outcome: LpOutcome| match outcome {
         LpOutcome::Optimal(s) if s.value <= beta => Ok(exact::linear_at_most(
             inner.0,
@@ -321,7 +310,6 @@ fn bounded(
             bx.and_then(|b| b.exact.as_ref()),
             beta,
         )),
-        LpOutcome::Optimal(s) if within_seam(&s) => Ok(false),
         LpOutcome::Optimal(s) => Err(s.value - beta),
         // An empty inner set is contained in anything; no certificate.
         LpOutcome::Infeasible => Ok(false),
@@ -365,7 +353,7 @@ fn bounded(
             }
             let (a, b) = stack(&[(inner.0, inner.1), (&box_a, &box_b)]);
             match lp::maximize(backend, q, &a, &b) {
-                LpOutcome::Optimal(s) if s.value <= beta || within_seam(&s) => Ok(false),
+                LpOutcome::Optimal(s) if s.value <= beta => Ok(false),
                 LpOutcome::Optimal(s) => Err(s.value - beta),
                 _ => Err(e),
             }
@@ -392,8 +380,7 @@ fn contained(
         let c = outer.0.row(i).transpose();
         let scale = unit.row_scale(c.norm(), outer.1[i]);
         let beta = outer.1[i] + tol.kkt * scale;
-        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i), Some(unit.value()))
-            .map_err(|e| (i, e))?;
+        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i)).map_err(|e| (i, e))?;
     }
     Ok(all_exact)
 }
@@ -981,7 +968,7 @@ fn check_facets(
                 }
                 let scale = unit.row_scale(poly.a.row(row).norm(), poly.b[row]);
                 let beta = poly.b[row] + tol.kkt * scale;
-                let outcome = bounded((lifted.0, lifted.1), None, &c, beta, backend, None, None);
+                let outcome = bounded((lifted.0, lifted.1), None, &c, beta, backend, None);
                 if let Ok(exact) = outcome {
                     certs.claim(check::BOUNDARY, exact);
                 }
@@ -1112,8 +1099,8 @@ fn leftover_covered(
 
 /// True when the parts `left` of a facet (from [`facet_leftover`]) are
 /// covered by `pieces` widened across the facet by a seam of
-/// `ParameterUnit::seam`, 1e-8 times max(unit, |theta|) at each part (within tolerance
-/// only). Neighbours' rows on a common plane come from two laws and meet
+/// `ParameterUnit::seam`, 1e-8 times max(unit, |theta|) at each part
+/// (within tolerance only). Neighbours' rows on a common plane come from two laws and meet
 /// to round-off times |theta|: on ppopt-gen-x10-t5-m25-s6 a neighbour
 /// starts 1.9e-6 beyond a facet at |theta| ~ 711 whose plane passes 0.5
 /// from the origin, outside the band relative to the row's offset. A row

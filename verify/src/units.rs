@@ -64,12 +64,7 @@ impl ParameterUnit {
     /// The widest seam of round-off at |theta| = `at` (infinity norm):
     /// `SEAM_WIDTH` times max(unit, at).
     pub fn seam(self, at: f64) -> f64 {
-        Self::seam_in(self.unit, at)
-    }
-
-    /// [`ParameterUnit::seam`] for a unit given by its value.
-    pub fn seam_in(unit: f64, at: f64) -> f64 {
-        SEAM_WIDTH * unit.max(at)
+        SEAM_WIDTH * self.unit.max(at)
     }
 
     /// True when a set of this inscribed radius is full-dimensional.
@@ -82,8 +77,8 @@ impl ParameterUnit {
 /// regions. Rows of two laws meet to round-off times |theta| where they
 /// are evaluated, not times their offsets: accepted (within tolerance
 /// only) as an overlap where both laws are optimal, as a gap between a
-/// facet and the regions across it, as a stored row beyond a derived one
-/// and as a probe just outside a neighbour. 1e-8: the seams of
+/// facet and the regions across it and as a probe just outside a
+/// neighbour. 1e-8: the seams of
 /// ppopt-gen-x8-t4-m20-s5 reach 4.3e-9 at |theta| ~ 0.2 (laws 2e-7 apart,
 /// both optimal), those of ppopt-gen-x10-t5-m25-s6 4.3e-6 at |theta| ~ 727;
 /// 100 times below the containment band `kkt`, and far below a row moved
