@@ -1100,11 +1100,12 @@ fn leftover_covered(
 /// True when the parts `left` of a facet (from [`facet_leftover`]) are
 /// covered by `pieces` widened across the facet by a seam of
 /// `ParameterUnit::seam`, 1e-8 times max(unit, |theta|) at each part
-/// (within tolerance only). Neighbours' rows on a common plane come from two laws and meet
-/// to round-off times |theta|: on ppopt-gen-x10-t5-m25-s6 a neighbour
-/// starts 1.9e-6 beyond a facet at |theta| ~ 711 whose plane passes 0.5
-/// from the origin, outside the band relative to the row's offset. A row
-/// loosened by 1e-4 leaves a far wider gap and fails.
+/// (within tolerance only). Neighbours' rows on a common plane come from
+/// two laws and meet to round-off times |theta|: on
+/// ppopt-gen-x10-t5-m25-s6 a neighbour starts 1.9e-6 beyond a facet at
+/// |theta| ~ 711 whose plane passes 0.5 from the origin, outside the band
+/// relative to the row's offset. A row loosened by 1e-4 leaves a far wider
+/// gap and fails.
 fn seam_covered(
     (plane, left): &Leftover,
     pieces: &[(&DMatrix<f64>, &DVector<f64>)],
@@ -1420,11 +1421,12 @@ fn check_overlap(
     // failed solve is no verdict.
     let radius = solution.as_ref().map_or(f64::INFINITY, |s| s.x[p]);
     let bound = solution.as_ref().map_or(unit.min_radius(tol), limit);
-    // A slab up to `ParameterUnit::seam` (1e-8 times max(unit, |theta|)) where both laws are
-    // optimal (KKT to `kkt`, the verifier's own residuals) is a seam where
-    // several regions meet (rows of two laws agree to round-off, not
-    // exactly), not a partition error: held within tolerance only. A row
-    // loosened by 1e-4 makes a slab far wider and fails.
+    // A slab up to `ParameterUnit::seam` (1e-8 times max(unit, |theta|))
+    // where both laws are optimal (KKT to `kkt`, the verifier's own
+    // residuals) is a seam where several regions meet (rows of two laws
+    // agree to round-off, not exactly), not a partition error: held within
+    // tolerance only. A row loosened by 1e-4 makes a slab far wider and
+    // fails.
     let qp = &partition.problem.problem;
     let optimal_at = |k: usize, theta: &DVector<f64>| {
         let r = &regions[k];
