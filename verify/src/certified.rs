@@ -1240,23 +1240,26 @@ fn difference(
     out: &mut Vec<(DMatrix<f64>, DVector<f64>)>,
 ) {
     let cap = unit.cap(LP_CAP);
-    let full = |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap)
-    {
+    // Full-dimensional by the kernel's Chebyshev LP; `failed`: the answer
+    // where the solve fails.
+    let thick = |a: &DMatrix<f64>, b: &DVector<f64>, failed: bool| match lp::chebyshev(
+        Backend::Kernel,
+        a,
+        b,
+        cap,
+    ) {
         LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
-        // Infeasible: empty; a failed solve cannot prove a hole.
-        _ => false,
+        LpOutcome::Infeasible => false,
+        _ => failed,
     };
+    // A part of the cell: a failed solve cannot prove a hole.
+    let full = |a: &DMatrix<f64>, b: &DVector<f64>| thick(a, b, false);
     // Whether a piece meets the cell: only a thin or empty intersection
     // rules it out. A failed solve keeps the piece (subtracting a piece
     // that misses costs work, skipping one that covers reports a hole: on
     // ppopt-gen-x10-t5-m25-s6 a cell of radius 9.5e-6 inside a piece with
     // 4.8e-4 to spare was left over that way).
-    let meets = |a: &DMatrix<f64>, b: &DVector<f64>| match lp::chebyshev(Backend::Kernel, a, b, cap)
-    {
-        LpOutcome::Optimal(s) => unit.is_full_dimensional(tol, s.x[a.ncols()]),
-        LpOutcome::Infeasible => false,
-        _ => true,
-    };
+    let meets = |a: &DMatrix<f64>, b: &DVector<f64>| thick(a, b, true);
     // A part left over is reported only with a ball that fits, checked row
     // by row at either solver's center: an LP solved near its tolerance
     // claims radii of 1e-8 whose balls lie outside the part.

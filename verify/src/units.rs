@@ -78,11 +78,10 @@ impl ParameterUnit {
 /// are evaluated, not times their offsets: accepted (within tolerance
 /// only) as an overlap where both laws are optimal, as a gap between a
 /// facet and the regions across it and as a probe just outside a
-/// neighbour. 1e-8: the seams of
-/// ppopt-gen-x8-t4-m20-s5 reach 4.3e-9 at |theta| ~ 0.2 (laws 2e-7 apart,
-/// both optimal), those of ppopt-gen-x10-t5-m25-s6 4.3e-6 at |theta| ~ 727;
-/// 100 times below the containment band `kkt`, and far below a row moved
-/// by 1e-4.
+/// neighbour. 1e-8: the seams of ppopt-gen-x8-t4-m20-s5 reach 4.3e-9 at
+/// |theta| ~ 0.2 (laws 2e-7 apart, both optimal), the gaps of
+/// ppopt-gen-x10-t5-m25-s6 1.9e-6 at |theta| ~ 711; 100 times below the
+/// containment band `kkt`, and far below a row moved by 1e-4.
 pub const SEAM_WIDTH: f64 = 1e-8;
 
 #[cfg(test)]
