@@ -202,14 +202,149 @@ fn solve(
             }
         }
     }
-    if run(t, rc, basis, d, width, m, tol).is_err() {
-        return LpOutcome::Infeasible;
+    let mut x = DVector::zeros(d);
+    for round in 0..=REFACTORIZATIONS {
+        if run(t, rc, basis, d, width, m, tol).is_err() {
+            return LpOutcome::Infeasible;
+        }
+        // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
+        x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
+        refine(c, a, b, basis, m, t, width, &mut x);
+        // The pivots update the tableau without refactorizing it; on rows
+        // that are nearly parallel (slab-like regions of ppopt-gen-x10, 25
+        // rows) it drifts until a basis passes as optimal whose point
+        // violates a row by 2.5e-2, or whose multipliers (recomputed by
+        // `refine`) are negative. Either sends the solve back to the
+        // simplex from a tableau rebuilt from the basis.
+        let primal_violated = (0..m).any(|j| {
+            let slack = b(j) - (0..d).map(|r| a(j, r) * x[r]).sum::<f64>();
+            slack < -VIOLATION * tol * 1.0_f64.max(b(j).abs())
+        });
+        let dual_violated = dual_violation(t, d, width, tol);
+        if !(primal_violated || dual_violated)
+            || round == REFACTORIZATIONS
+            || !refactor(a, b, c, sign, basis, m, t, rc, width)
+        {
+            break;
+        }
+        if dual_violation(t, d, width, tol) && dual_pivots(t, rc, basis, d, width, m, tol).is_err()
+        {
+            // No column can enter: the dual is unbounded along the row,
+            // the primal infeasible, which round-off alone cannot cause
+            // after a feasible phase 1; keep the point.
+            break;
+        }
     }
-    // pi_r (of the sign-scaled row r) is minus the artificial's reduced cost.
-    let mut x = DVector::from_fn(d, |r, _| sign[r] * -rc[m + r]);
-    refine(c, a, b, basis, m, t, width, &mut x);
     let value = c.iter().zip(x.iter()).map(|(ci, xi)| ci * xi).sum();
     LpOutcome::Optimal { x, value }
+}
+
+/// Tableau rebuilds after which a point that still violates a row is
+/// returned as it is (round-off of an ill-conditioned basis, not drift).
+const REFACTORIZATIONS: usize = 3;
+
+/// A row violated by more than this many pivot tolerances (relative to
+/// max(1, |b_j|)) at the returned point, or a multiplier as negative
+/// relative to the largest, triggers a refactorization.
+const VIOLATION: f64 = 10.0;
+
+/// Rebuilds the phase-2 tableau and reduced costs from the basis alone:
+/// `T = B^-1 [A_s' I c_s]` with B the basic columns of the initial tableau
+/// (sign-scaled rows), and `rc = cost - c_B' T`. False when a basic column
+/// is artificial or B is singular (the tableau is left as it was).
+#[allow(clippy::too_many_arguments)]
+fn refactor(
+    a: &impl Fn(usize, usize) -> f64,
+    b: &impl Fn(usize) -> f64,
+    c: &[f64],
+    sign: &[f64],
+    basis: &[usize],
+    m: usize,
+    t: &mut [f64],
+    rc: &mut [f64],
+    width: usize,
+) -> bool {
+    let d = c.len();
+    if basis.iter().any(|&j| j >= m) {
+        return false;
+    }
+    let initial = |r: usize, j: usize| -> f64 {
+        if j < m {
+            sign[r] * a(j, r)
+        } else if j < m + d {
+            f64::from(u8::from(j - m == r))
+        } else {
+            sign[r] * -c[r]
+        }
+    };
+    let basic = DMatrix::from_fn(d, d, |r, k| initial(r, basis[k]));
+    let full = DMatrix::from_fn(d, width, initial);
+    let Some(rebuilt) = basic.lu().solve(&full) else {
+        return false;
+    };
+    if rebuilt.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    for r in 0..d {
+        for j in 0..width {
+            t[r * width + j] = rebuilt[(r, j)];
+        }
+    }
+    for j in 0..width {
+        let cost = if j < m { b(j) } else { 0.0 };
+        rc[j] = cost - (0..d).map(|r| b(basis[r]) * rebuilt[(r, j)]).sum::<f64>();
+    }
+    true
+}
+
+/// True when a basic multiplier (the tableau's right-hand side) is
+/// negative beyond `VIOLATION` pivot tolerances of the largest one.
+fn dual_violation(t: &[f64], d: usize, width: usize, tol: f64) -> bool {
+    let rhs = width - 1;
+    let largest = (0..d).fold(1.0_f64, |acc, r| acc.max(t[r * width + rhs].abs()));
+    (0..d).any(|r| t[r * width + rhs] < -VIOLATION * tol * largest)
+}
+
+/// Dual simplex pivots on the tableau until its right-hand side (the basic
+/// multipliers) is nonnegative: the most negative row leaves, and of the
+/// columns with a negative entry in it the one of least reduced cost per
+/// unit enters (reduced costs, the slacks, stay nonnegative). In x this is
+/// a primal simplex step: the row of negative multiplier is released and
+/// x moves along the edge to the first row it meets.
+fn dual_pivots(
+    t: &mut [f64],
+    rc: &mut [f64],
+    basis: &mut [usize],
+    d: usize,
+    width: usize,
+    allowed: usize,
+    tol: f64,
+) -> Result<(), Unbounded> {
+    let rhs = width - 1;
+    for _ in 0..100 * (d + allowed) + 100 {
+        let largest = (0..d).fold(1.0_f64, |acc, r| acc.max(t[r * width + rhs].abs()));
+        let leaving = (0..d)
+            .filter(|&r| t[r * width + rhs] < -tol * largest)
+            .min_by(|&r, &k| t[r * width + rhs].total_cmp(&t[k * width + rhs]));
+        let Some(r) = leaving else {
+            return Ok(());
+        };
+        let mut entering: Option<(usize, f64)> = None;
+        for j in 0..allowed {
+            let e = t[r * width + j];
+            if e < -tol {
+                let ratio = rc[j].max(0.0) / -e;
+                if entering.is_none_or(|(_, best)| ratio < best) {
+                    entering = Some((j, ratio));
+                }
+            }
+        }
+        let Some((j, _)) = entering else {
+            return Err(Unbounded);
+        };
+        pivot(t, rc, basis, d, width, r, j);
+    }
+    Ok(())
 }
 
 /// Recomputes the optimum from the final basis instead of the reduced costs
