@@ -366,6 +366,10 @@ fn bounded(
 /// `tol.kkt` scaled by each outer row (in `unit`), row by row (`Ok(all rows exact)`);
 /// returns the first violated outer row and its excess otherwise.
 /// `hint(i)`: a row of inner that should prove outer row i (see [`bounded`]).
+/// With `slivers` (inner full-dimensional: a region, not a facet, whose
+/// caps hold no ball at all) a row whose cap holds no ball holds within
+/// tolerance ([`cap_is_thin`]).
+#[allow(clippy::too_many_arguments)]
 fn contained(
     inner: (&DMatrix<f64>, &DVector<f64>),
     bx: Option<&BoundingBox>,
@@ -374,15 +378,58 @@ fn contained(
     unit: ParameterUnit,
     backend: Backend,
     hint: &dyn Fn(usize) -> Option<usize>,
+    slivers: bool,
 ) -> Result<bool, (usize, f64)> {
     let mut all_exact = true;
     for i in 0..outer.0.nrows() {
         let c = outer.0.row(i).transpose();
         let scale = unit.row_scale(c.norm(), outer.1[i]);
         let beta = outer.1[i] + tol.kkt * scale;
-        all_exact &= bounded(inner, bx, &c, beta, backend, hint(i)).map_err(|e| (i, e))?;
+        match bounded(inner, bx, &c, beta, backend, hint(i)) {
+            Ok(exact) => all_exact &= exact,
+            Err(e)
+                if slivers && e.is_finite() && cap_is_thin(inner, &c, beta, tol, unit, backend) =>
+            {
+                all_exact = false;
+            }
+            Err(e) => return Err((i, e)),
+        }
     }
     Ok(all_exact)
+}
+
+/// True when the part of `inner` beyond the row `q'x <= beta` holds no
+/// ball of radius `min_radius` times max(unit, |theta|) (the overlap's
+/// bound): a sliver, not a region that reaches past the row. Between nearly
+/// parallel rows (a needle of ppopt-gen-x10-t5-m25-s6, radius 1.3e-5, its
+/// rows 1e-7 apart in direction) both solvers' maxima of a row sit 4e-6
+/// beyond it at points 2e-8 outside the other rows: their feasibility
+/// tolerance, amplified by the rows' angle. A cap is judged thin only when
+/// a solver says so and no solver's ball fits (checked row by row); a row
+/// loosened by 1e-4 leaves a cap far thicker.
+fn cap_is_thin(
+    inner: (&DMatrix<f64>, &DVector<f64>),
+    q: &DVector<f64>,
+    beta: f64,
+    tol: &Tolerances,
+    unit: ParameterUnit,
+    backend: Backend,
+) -> bool {
+    let p = q.len();
+    let beyond = DMatrix::from_fn(1, p, |_, j| -q[j]);
+    let (a, b) = stack(&[inner, (&beyond, &DVector::from_element(1, -beta))]);
+    let limit = |x: &DVector<f64>| tol.min_radius * unit.value().max(x.amax());
+    let mut thin = false;
+    for be in [backend, lp::second_opinion(backend)] {
+        if let LpOutcome::Optimal(s) = lp::chebyshev(be, &a, &b, unit.cap(LP_CAP)) {
+            let center = s.x.rows(0, p).into_owned();
+            if fitting_radius(&a, &b, &center) > limit(&center) {
+                return false;
+            }
+            thin |= s.x[p] <= limit(&center);
+        }
+    }
+    thin
 }
 
 /// A polytope's rows `a theta <= b` with the origin of each row.
@@ -694,7 +741,7 @@ fn check_geometry(
             .and_then(|o| origins.iter().position(|x| x == o))
     };
     let to_stored = |k: usize| poly.origins.iter().position(|x| *x == origins[k]);
-    let outcome = contained(stored, bx, (&a, &b), tol, unit, backend, &to_stored)
+    let outcome = contained(stored, bx, (&a, &b), tol, unit, backend, &to_stored, true)
         .map_err(|(i, e)| {
             format!(
                 "stored region exceeds derived row {i} ({:?}) by {e:.3e}",
@@ -702,14 +749,23 @@ fn check_geometry(
             )
         })
         .and_then(|x| {
-            contained((&a, &b), theta_box, stored, tol, unit, backend, &by_origin)
-                .map(|y| x && y)
-                .map_err(|(i, e)| {
-                    format!(
-                        "derived region exceeds stored row {i} ({:?}) by {e:.3e}",
-                        poly.origins.get(i)
-                    )
-                })
+            contained(
+                (&a, &b),
+                theta_box,
+                stored,
+                tol,
+                unit,
+                backend,
+                &by_origin,
+                true,
+            )
+            .map(|y| x && y)
+            .map_err(|(i, e)| {
+                format!(
+                    "derived region exceeds stored row {i} ({:?}) by {e:.3e}",
+                    poly.origins.get(i)
+                )
+            })
         });
     if let Ok(exact) = outcome {
         certs.claim(check::POLYTOPE, exact);
@@ -847,6 +903,7 @@ fn check_facets(
                     unit,
                     backend,
                     &|_| None,
+                    false,
                 ) {
                     Ok(exact) => {
                         certs.claim(check::FACETS, exact);
@@ -2028,6 +2085,49 @@ mod tests {
                     bx.hi[j]
                 );
             }
+        }
+    }
+
+    /// A wedge `0 <= y <= 1e-4 x, x <= 1` against the row `x >= delta`
+    /// that cuts its apex: beyond the row lies a triangle of legs delta and
+    /// 1e-4 delta. At delta = 5e-6 it reaches 5e-6 past the row (above the
+    /// `kkt` band of 1e-6) but holds no ball of radius `min_radius` (its
+    /// inradius is 2.5e-10): containment within tolerance only, as for
+    /// region 18401 of ppopt-gen-x10-t5-m25-s6, a needle whose rows meet at
+    /// angles of 1e-4. At delta = 1e-4 (a row moved by 1e-4, the mutation
+    /// the judge must catch) the cap's inradius is 5e-9 and containment
+    /// fails.
+    #[test]
+    fn a_sliver_at_a_needle_apex_is_within_tolerance_a_thick_cap_fails() {
+        let inner_a = DMatrix::from_row_slice(3, 2, &[0.0, -1.0, -1e-4, 1.0, 1.0, 0.0]);
+        let inner_b = DVector::from_vec(vec![0.0, 0.0, 1.0]);
+        let tol = Tolerances::default();
+        let no_hint = |_: usize| None;
+        for backend in [Backend::Kernel, Backend::Clarabel] {
+            let apex = |delta: f64| {
+                let outer_a = DMatrix::from_row_slice(1, 2, &[-1.0, 0.0]);
+                let outer_b = DVector::from_vec(vec![-delta]);
+                contained(
+                    (&inner_a, &inner_b),
+                    None,
+                    (&outer_a, &outer_b),
+                    &tol,
+                    ParameterUnit::ONE,
+                    backend,
+                    &no_hint,
+                    true,
+                )
+            };
+            assert_eq!(
+                apex(5e-6),
+                Ok(false),
+                "{backend:?}: a sliver, within tolerance only"
+            );
+            assert!(
+                apex(1e-4).is_err(),
+                "{backend:?}: a cap of inradius 5e-9 fails"
+            );
+            assert!(apex(1e-2).is_err(), "{backend:?}");
         }
     }
 }
