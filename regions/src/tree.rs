@@ -151,9 +151,12 @@ pub struct SearchTree {
     root: Option<u64>,
     /// Leaf blocks: the count of candidates, then per candidate its region,
     /// the count of region rows its leaf's path does not already imply, and
-    /// those rows' indices (into `region_rows`). A block is contiguous: a
-    /// leaf reads one run of memory before its rows.
-    leaf_data: Vec<u32>,
+    /// copies of those rows (`dim + 2` numbers each, as in `region_rows`).
+    /// Counts and ids are stored as the bits of the f64. A block is one
+    /// contiguous run of memory: a query reads no row through an index
+    /// (rows reached by index into `region_rows` cost a dependent load
+    /// each, and on a partition of thousands of regions a cache miss).
+    leaf_data: Vec<f64>,
     /// Region rows, `dim + 2` numbers each (a, b, then the row's
     /// `Tolerances::row_scale`), region after region.
     region_rows: Vec<f64>,
@@ -214,6 +217,15 @@ fn dot_pairwise(a: &[f64], x: &[f64]) -> f64 {
     even + odd
 }
 
+/// True when theta violates none of the rows (`dim + 2` numbers each: a,
+/// b, the row's scale).
+fn holds(rows: &[f64], dim: usize, theta: &[f64], tol: &Tolerances) -> bool {
+    rows.chunks_exact(dim + 2).all(|row| {
+        let slack = row[dim] - dot(&row[..dim], theta);
+        !tol.is_violated(slack, row[dim + 1])
+    })
+}
+
 impl SearchTree {
     /// Builds the tree of the given regions (their polytopes and ids as in
     /// the partition: `regions[i].id == i`).
@@ -252,8 +264,14 @@ impl SearchTree {
             }
             region_start.push(region_norms.len() as u32);
         }
-        let (descent, root, leaf_data) =
-            descent_layout(dim, &hyperplanes, &nodes, regions, &region_start);
+        let (descent, root, leaf_data) = descent_layout(
+            dim,
+            &hyperplanes,
+            &nodes,
+            regions,
+            &region_start,
+            &region_rows,
+        );
         let mut tree = Self {
             dim,
             hyperplanes,
@@ -349,31 +367,22 @@ impl SearchTree {
         // Which candidates hold theta: only the rows the path leaves open
         // can be violated. Of two or more, the deepest (over all rows).
         let block = (link & !LEAF_BIT) as usize;
-        let count = self.leaf_data[block] as usize;
+        let stride = dim + 2;
+        let count = self.leaf_data[block].to_bits() as usize;
         let mut at = block + 1;
-        let mut found: Option<(u32, usize, usize)> = None;
+        let mut found: Option<(usize, usize, usize)> = None;
         for k in 0..count {
-            let id = self.leaf_data[at];
-            let rows = self.leaf_data[at + 1] as usize;
-            if self.holds(&self.leaf_data[at + 2..at + 2 + rows], theta, tol) {
+            let id = self.leaf_data[at].to_bits() as usize;
+            let end = at + 2 + self.leaf_data[at + 1].to_bits() as usize * stride;
+            if holds(&self.leaf_data[at + 2..end], dim, theta, tol) {
                 if let Some((_, first, j)) = found {
                     return self.deepest(first, count - j, theta, tol);
                 }
                 found = Some((id, at, k));
             }
-            at += 2 + rows;
+            at = end;
         }
-        found.map(|(id, _, _)| id as usize)
-    }
-
-    /// True when theta violates none of the region rows `rows`.
-    fn holds(&self, rows: &[u32], theta: &[f64], tol: &Tolerances) -> bool {
-        let stride = self.dim + 2;
-        rows.iter().all(|&i| {
-            let row = &self.region_rows[i as usize * stride..(i as usize + 1) * stride];
-            let slack = row[self.dim] - dot(&row[..self.dim], theta);
-            !tol.is_violated(slack, row[self.dim + 1])
-        })
+        found.map(|(id, _, _)| id)
     }
 
     /// The scan's rule among the `count` leaf candidates from offset `at`
@@ -388,13 +397,13 @@ impl SearchTree {
     ) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
         for _ in 0..count {
-            let id = self.leaf_data[at] as usize;
+            let id = self.leaf_data[at].to_bits() as usize;
             if let Some(depth) = self.depth_in(id, theta, tol) {
                 if best.is_none_or(|(_, d)| depth > d) {
                     best = Some((id, depth));
                 }
             }
-            at += 2 + self.leaf_data[at + 1] as usize;
+            at += 2 + self.leaf_data[at + 1].to_bits() as usize * (self.dim + 2);
         }
         best.map(|(id, _)| id)
     }
@@ -528,8 +537,11 @@ fn descent_layout(
     nodes: &[Node],
     regions: &[CriticalRegion],
     region_start: &[u32],
-) -> (Vec<f64>, Option<u64>, Vec<u32>) {
+    region_rows: &[f64],
+) -> (Vec<f64>, Option<u64>, Vec<f64>) {
     let stride = dim + 3;
+    let row_stride = dim + 2;
+    let bits = |n: usize| f64::from_bits(n as u64);
     let mut descent = Vec::new();
     let mut leaf_data = Vec::new();
     if nodes.is_empty() {
@@ -568,21 +580,25 @@ fn descent_layout(
             }
             Node::Leaf(ids) => {
                 let block = leaf_data.len();
-                leaf_data.push(ids.len() as u32);
+                leaf_data.push(bits(ids.len()));
                 for &id in ids {
-                    leaf_data.push(id as u32);
+                    leaf_data.push(bits(id));
                     let count_at = leaf_data.len();
-                    leaf_data.push(0);
-                    for row in region_start[id]..region_start[id + 1] {
-                        let implied = units[row as usize].as_ref().is_some_and(|unit| {
+                    leaf_data.push(0.0);
+                    let mut open = 0;
+                    for row in region_start[id] as usize..region_start[id + 1] as usize {
+                        let implied = units[row].as_ref().is_some_and(|unit| {
                             path.iter()
                                 .any(|&(h, went_le)| unit.implied_by(&hyperplanes[h], went_le))
                         });
                         if !implied {
-                            leaf_data.push(row);
+                            leaf_data.extend_from_slice(
+                                &region_rows[row * row_stride..(row + 1) * row_stride],
+                            );
+                            open += 1;
                         }
                     }
-                    leaf_data[count_at] = (leaf_data.len() - count_at - 1) as u32;
+                    leaf_data[count_at] = bits(open);
                 }
                 LEAF_BIT | block as u64
             }
