@@ -1883,26 +1883,28 @@ pub fn check_partition_certified(
     let mut order: Vec<usize> = (0..regions.len()).filter(|&i| boxes[i].is_some()).collect();
     let lo = |i: usize| boxes[i].as_ref().map_or(f64::INFINITY, |b| b.lo[0]);
     order.sort_by(|&x, &y| lo(x).total_cmp(&lo(y)));
-    let (boxes_ref, order_ref, loose_ref) = (&boxes, &order, &loose);
-    let swept: Vec<(usize, usize)> = order
+    // Each loose region against every region whose box starts before its
+    // own ends (a prefix of `order`): the pairs with a loose member and
+    // meeting boxes. Walking from every region instead (the classic sweep)
+    // cost 49 s on x10-s6, where boxes of needles span Theta and only
+    // 5,622 of 49,236 regions are loose.
+    let starts: Vec<f64> = order.iter().map(|&i| lo(i)).collect();
+    let (boxes_ref, order_ref) = (&boxes, &order);
+    let loose_ids: Vec<usize> = order.iter().copied().filter(|&i| loose[i]).collect();
+    let swept: Vec<(usize, usize)> = loose_ids
         .par_iter()
-        .enumerate()
-        .flat_map_iter(|(k, &i)| {
+        .flat_map_iter(|&i| {
             let bi = boxes_ref[i].as_ref().expect("filtered");
-            let mut found = Vec::new();
-            for &j in &order_ref[k + 1..] {
-                if lo(j) > bi.hi[0] - unit.min_radius(tol) {
-                    break;
-                }
-                if (loose_ref[i] || loose_ref[j])
-                    && boxes_ref[j]
-                        .as_ref()
-                        .is_some_and(|bj| bi.meets(bj, -unit.min_radius(tol)))
-                {
-                    found.push((i.min(j), i.max(j)));
-                }
-            }
-            found
+            let end = starts.partition_point(|&x| x <= bi.hi[0] - unit.min_radius(tol));
+            order_ref[..end]
+                .iter()
+                .filter(move |&&j| {
+                    j != i
+                        && boxes_ref[j]
+                            .as_ref()
+                            .is_some_and(|bj| bi.meets(bj, -unit.min_radius(tol)))
+                })
+                .map(move |&j| (i.min(j), i.max(j)))
         })
         .collect();
     pairs.extend(swept);

@@ -12,12 +12,15 @@
 //! <= band`. Rows of two laws that meet on a facet are not parallel to
 //! round-off: on ppopt-gen-x8-t4-m20-s5 neighbours' facet rows differ by
 //! angles up to 1e-4 over regions of size 1e-2. Rows are bucketed by the
-//! projection of their unit normal on a fixed direction (buckets of width
-//! 2 [`TILT_MAX`], so a lookup reads three) and sorted by offset `r / |q|`
-//! within a bucket, so a lookup is a few binary searches and a scan of the
-//! rows in the window that the band and the tilt allow. Two unit normals
-//! within TILT_MAX have keys within TILT_MAX sqrt(sum_j 1/(j+2)), which
-//! sets the buckets' width (at least 2 TILT_MAX). Rows whose band in offset
+//! projections of their unit normal on two fixed directions (one in the
+//! plane; buckets of width 2 [`TILT_MAX`] or more, so a lookup reads 3 x 3
+//! cells) and sorted by offset `r / |q|` within a cell, so a lookup is a
+//! few binary searches and a scan of the rows in the window that the band
+//! and the tilt allow. Two unit normals within TILT_MAX have keys within
+//! TILT_MAX |u| for a direction u, which sets the buckets' width. One
+//! projection alone left x10-s6's lookups scanning 400 M rows, 99.8 % of
+//! them with other normals (its regions' rows crowd a few directions, at
+//! offsets near 0, where the window in offset spans them all). Rows whose band in offset
 //! is wide are kept apart, by bucket only: a lookup reads all of their
 //! home buckets (on ppopt-gen-x10-t5-m25-s6, a parameter box of 727, 2 %
 //! of 540,000 rows are wide; scanning them all made every lookup cost
@@ -44,7 +47,8 @@ const WIDE: f64 = 1e-3;
 
 #[derive(Clone, Copy)]
 struct Entry {
-    bucket: i64,
+    /// The cell of the normal's two keys.
+    bucket: (i64, i64),
     offset: f64,
     region: u32,
     row: u32,
@@ -52,17 +56,38 @@ struct Entry {
     normal: u32,
 }
 
-/// The key of a unit normal (module docs).
-fn key(n: impl Iterator<Item = f64>) -> f64 {
-    n.enumerate()
-        .map(|(j, x)| x / ((j + 2) as f64).sqrt())
-        .sum()
+/// Component j of the two key directions (module docs): weights
+/// 1/sqrt(j+2), the second with alternating signs (in 1-D the two agree).
+fn direction(which: usize, j: usize) -> f64 {
+    let sign = if which == 1 && j % 2 == 1 { -1.0 } else { 1.0 };
+    sign / ((j + 2) as f64).sqrt()
+}
+
+/// The two keys of a unit normal (module docs).
+fn keys(n: &[f64]) -> (f64, f64) {
+    let key = |which| {
+        n.iter()
+            .enumerate()
+            .map(|(j, x)| x * direction(which, j))
+            .sum()
+    };
+    (key(0), key(1))
+}
+
+/// The cell of a unit normal's keys.
+fn cell(n: &[f64], width: f64) -> (i64, i64) {
+    let (k0, k1) = keys(n);
+    ((k0 / width).floor() as i64, (k1 / width).floor() as i64)
 }
 
 /// The width of the buckets in `dim` dimensions (module docs): normals
-/// within [`TILT_MAX`] fall in neighbouring buckets.
+/// within [`TILT_MAX`] fall in neighbouring buckets of both keys (the two
+/// directions have the same length).
 fn bucket_width(dim: usize) -> f64 {
-    let spread = (0..dim).map(|j| 1.0 / (j + 2) as f64).sum::<f64>().sqrt();
+    let spread = (0..dim)
+        .map(|j| direction(0, j).powi(2))
+        .sum::<f64>()
+        .sqrt();
     TILT_MAX * spread.max(2.0) * (1.0 + 1e-9)
 }
 
@@ -137,14 +162,15 @@ impl PlaneIndex {
                 if norm == 0.0 || !norm.is_finite() || !b[k].is_finite() || a.ncols() != dim {
                     continue;
                 }
+                let unit: Vec<f64> = a.row(k).iter().map(|x| x / norm).collect();
                 let entry = Entry {
-                    bucket: (key(a.row(k).iter().map(|x| x / norm)) / bucket_width).floor() as i64,
+                    bucket: cell(&unit, bucket_width),
                     offset: b[k] / norm,
                     region: region.id as u32,
                     row: k as u32,
                     normal: normals.len() as u32,
                 };
-                normals.extend(a.row(k).iter().map(|x| x / norm));
+                normals.extend(unit);
                 let w = band * Tolerances::row_scale(norm, b[k]) / norm;
                 if w > WIDE {
                     wide.push(entry);
@@ -184,9 +210,11 @@ impl PlaneIndex {
         let w = (self.width + TILT_MAX * (2.0 * window.radius + window.center.norm()))
             * (1.0 + 1e-9)
             + f64::EPSILON * c.abs();
-        let home = (key(n.iter().copied()) / self.bucket_width).floor() as i64;
+        let home = cell(n.as_slice(), self.bucket_width);
         let (entries, wide) = (&self.entries, &self.wide);
-        let ranges = (home - 1..=home + 1).flat_map(move |k| {
+        let cells = (home.0 - 1..=home.0 + 1)
+            .flat_map(move |k0| (home.1 - 1..=home.1 + 1).map(move |k1| (k0, k1)));
+        let ranges = cells.flat_map(move |k| {
             let lo = entries.partition_point(|e| (e.bucket, e.offset) < (k, c - w));
             let hi = entries.partition_point(|e| (e.bucket, e.offset) <= (k, c + w));
             let near = &entries[lo..hi.max(lo)];
