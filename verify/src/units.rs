@@ -84,9 +84,52 @@ impl ParameterUnit {
 /// containment band `kkt`, and far below a row moved by 1e-4.
 pub const SEAM_WIDTH: f64 = 1e-8;
 
+/// How far beyond the bulk of a right-hand side an entry counts as
+/// "no bound" ([`far_rhs_cap`]).
+pub const FAR_RATIO: f64 = 1e10;
+
+/// Where a "no bound" entry is capped, in units of the bulk: far above
+/// what a solution of the bulk's size reaches, near enough for an
+/// interior-point method (Clarabel calls a well-conditioned QP dual
+/// infeasible with slacks of 1e11 against a cost of 18).
+pub const FAR_CAP: f64 = 1e4;
+
+/// The cap for right-hand sides that stand for "no bound" (w = 1e20 or
+/// 1e300, as QP codes write infinity), `None` without such entries: the
+/// sizes of `values` are taken in ascending order from `base`, each
+/// joining the bulk while it is at most [`FAR_RATIO`] times the bulk's
+/// largest; the first beyond that and all larger are far, and the cap is
+/// [`FAR_CAP`] times the bulk's largest. A row `a x <= b` with b above the
+/// cap is replaced by `a x <= cap`, a subset: an LP or QP answer valid for
+/// the capped rows that leaves them inactive is valid for the originals
+/// (the QP's KKT test in the user's data decides that), while b = 1e300 in
+/// an LP's units or in Clarabel's iterates overflows (the answers were NaN
+/// and "inaccurate" on traffic2d-N3 with every w = 1e300).
+pub fn far_rhs_cap(values: impl Iterator<Item = f64>, base: f64) -> Option<f64> {
+    let mut sizes: Vec<f64> = values.map(f64::abs).filter(|x| x.is_finite()).collect();
+    sizes.sort_by(f64::total_cmp);
+    let mut bulk = base.abs().max(f64::MIN_POSITIVE);
+    for &x in &sizes {
+        if x > FAR_RATIO * bulk {
+            return Some(FAR_CAP * bulk);
+        }
+        bulk = bulk.max(x);
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn far_right_hand_sides_are_capped_above_the_bulk() {
+        let values = [3.0, -40.0, 1e300, 2.0, 1e20];
+        assert_eq!(far_rhs_cap(values.into_iter(), 1.0), Some(4e5));
+        assert_eq!(far_rhs_cap([3.0, 5e9, 1e15].into_iter(), 1.0), None);
+        assert_eq!(far_rhs_cap([3.0, 5e9, 1e20].into_iter(), 1.0), Some(5e13));
+        assert_eq!(far_rhs_cap([3.0, -1e7].into_iter(), 1.0), None);
+    }
 
     #[test]
     fn unit_scale_is_the_core_row_scale() {

@@ -127,3 +127,42 @@ fn an_unbounded_parameter_set_verifies_clean() {
     let outcome = run_checks(&file, Some(&partition), Vec::new(), &options).unwrap();
     assert!(outcome.report.ok(), "{}", outcome.report);
 }
+
+/// Right-hand sides that stand for "no bound", as QP codes write infinity:
+/// traffic2d-N3 with every w = 1e300, and with every other w = 1e20. The
+/// sampler's LPs took their units from 1e300 (every other row became 0 and
+/// the samples NaN), and Clarabel failed on every point (slacks of 1e300,
+/// then "dual infeasible" at 1e11); both now cap such rows far above the
+/// rest, and the partition verifies clean, paths and samples included.
+#[test]
+fn right_hand_sides_of_no_bound_verify_clean() {
+    let base: empc::MpqpFile = empc_testkit::read_shared("problems", "traffic2d-N3.json");
+    for (label, far) in [("every w = 1e300", 1e300), ("every other w = 1e20", 1e20)] {
+        let mut data = base.problem.data().clone();
+        for i in 0..data.w.len() {
+            if far > 1e100 || i % 2 == 0 {
+                data.w[i] = far;
+            }
+        }
+        let qp = empc::Mpqp::new(data, &empc::Tolerances::default()).unwrap();
+        let file = empc::MpqpFile {
+            problem: qp,
+            ..base.clone()
+        };
+        let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).unwrap();
+        let options = RunOptions {
+            certify: true,
+            ..RunOptions::default()
+        };
+        let outcome = run_checks(&file, Some(&partition), Vec::new(), &options).unwrap();
+        assert!(outcome.report.ok(), "{label}:\n{}", outcome.report);
+        assert!(
+            outcome
+                .report
+                .count(empc_verify::partition::check::COVERAGE)
+                .checked
+                > 0,
+            "{label}"
+        );
+    }
+}
