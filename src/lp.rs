@@ -21,7 +21,10 @@
 //! (Dantzig, Linear Programming and Extensions, ch. 6). An unbounded dual
 //! means an infeasible primal; an infeasible dual an unbounded (or infeasible)
 //! primal. Pivoting uses Dantzig's rule and falls back to Bland's rule, which
-//! cannot cycle, after a run of degenerate pivots.
+//! cannot cycle, after a run of degenerate pivots. The tableau is updated,
+//! never refactorized, during the pivots; each answer is checked instead
+//! (the point against every row, the basic multipliers' signs), and a
+//! failed check rebuilds the tableau from the basis and pivots on.
 //!
 //! `regions/benches/lp.rs` compares this kernel with good_lp (microlp
 //! backend) on the Chebyshev LPs of real regions; docs/regions.md records why the
@@ -229,9 +232,9 @@ fn solve(
         }
         if dual_violation(t, d, width, tol) && dual_pivots(t, rc, basis, d, width, m, tol).is_err()
         {
-            // No column can enter: the dual is unbounded along the row,
-            // the primal infeasible, which round-off alone cannot cause
-            // after a feasible phase 1; keep the point.
+            // No column can enter: no y >= 0 meets A'y = -c, so the LP in
+            // x would be unbounded, which round-off alone cannot cause
+            // after phase 1 found such a y; keep the point.
             break;
         }
     }
