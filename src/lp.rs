@@ -304,8 +304,19 @@ fn refactor(
 /// negative beyond `VIOLATION` pivot tolerances of the largest one.
 fn dual_violation(t: &[f64], d: usize, width: usize, tol: f64) -> bool {
     let rhs = width - 1;
-    let largest = (0..d).fold(1.0_f64, |acc, r| acc.max(t[r * width + rhs].abs()));
+    let largest = largest_multiplier(t, d, width);
     (0..d).any(|r| t[r * width + rhs] < -VIOLATION * tol * largest)
+}
+
+/// max(1, the largest basic multiplier's magnitude).
+fn largest_multiplier(t: &[f64], d: usize, width: usize) -> f64 {
+    (0..d).fold(1.0_f64, |acc, r| acc.max(t[r * width + width - 1].abs()))
+}
+
+/// Pivots after which a simplex run stops: a guard against loops of
+/// round-off (Bland's rule cannot cycle in exact arithmetic).
+fn pivot_limit(d: usize, allowed: usize) -> usize {
+    100 * (d + allowed) + 100
 }
 
 /// Dual simplex pivots on the tableau until its right-hand side (the basic
@@ -324,8 +335,8 @@ fn dual_pivots(
     tol: f64,
 ) -> Result<(), Unbounded> {
     let rhs = width - 1;
-    for _ in 0..100 * (d + allowed) + 100 {
-        let largest = (0..d).fold(1.0_f64, |acc, r| acc.max(t[r * width + rhs].abs()));
+    for _ in 0..pivot_limit(d, allowed) {
+        let largest = largest_multiplier(t, d, width);
         let leaving = (0..d)
             .filter(|&r| t[r * width + rhs] < -tol * largest)
             .min_by(|&r, &k| t[r * width + rhs].total_cmp(&t[k * width + rhs]));
@@ -409,9 +420,8 @@ fn run(
     tol: f64,
 ) -> Result<(), Unbounded> {
     let rhs = width - 1;
-    let max_pivots = 100 * (d + allowed) + 100;
     let mut degenerate_run = 0;
-    for _ in 0..max_pivots {
+    for _ in 0..pivot_limit(d, allowed) {
         let bland = degenerate_run >= DEGENERATE_RUN_BEFORE_BLAND;
         // 1. Entering column.
         let mut entering = None;
