@@ -150,6 +150,12 @@ fn right_hand_sides_of_no_bound_verify_clean() {
             ..base.clone()
         };
         let partition = explore_file(&file, &ExploreOptions::default(), &mut |_| {}).unwrap();
+        if far > 1e100 {
+            // No row can bind: one region, the unconstrained law (the
+            // explorer once gave zero regions on such a w).
+            assert_eq!(partition.regions.len(), 1, "{label}");
+            assert!(partition.regions[0].active_set.is_empty(), "{label}");
+        }
         let options = RunOptions {
             certify: true,
             ..RunOptions::default()
