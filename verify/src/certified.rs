@@ -420,14 +420,11 @@ fn cap_is_thin(
     let (a, b) = stack(&[inner, (&beyond, &DVector::from_element(1, -beta))]);
     let limit = |x: &DVector<f64>| tol.min_radius * unit.value().max(x.amax());
     let mut thin = false;
-    for be in [backend, lp::second_opinion(backend)] {
-        if let LpOutcome::Optimal(s) = lp::chebyshev(be, &a, &b, unit.cap(LP_CAP)) {
-            let center = s.x.rows(0, p).into_owned();
-            if fitting_radius(&a, &b, &center) > limit(&center) {
-                return false;
-            }
-            thin |= s.x[p] <= limit(&center);
+    for (center, radius, fits) in solver_balls(&a, &b, unit.cap(LP_CAP), backend) {
+        if fits > limit(&center) {
+            return false;
         }
+        thin |= radius <= limit(&center);
     }
     thin
 }
@@ -1321,16 +1318,10 @@ fn difference(
     // by row at either solver's center: an LP solved near its tolerance
     // claims radii of 1e-8 whose balls lie outside the part.
     let ball = |a: &DMatrix<f64>, b: &DVector<f64>| {
-        [Backend::Kernel, lp::second_opinion(Backend::Kernel)]
-            .into_iter()
-            .find_map(|be| match lp::chebyshev(be, a, b, cap) {
-                LpOutcome::Optimal(s) => {
-                    let center = s.x.rows(0, a.ncols()).into_owned();
-                    let fits = s.x[a.ncols()].min(fitting_radius(a, b, &center));
-                    unit.is_full_dimensional(tol, fits).then_some(center)
-                }
-                _ => None,
-            })
+        solver_balls(a, b, cap, Backend::Kernel).find_map(|(center, radius, fits)| {
+            unit.is_full_dimensional(tol, radius.min(fits))
+                .then_some(center)
+        })
     };
     // Pieces that miss the cell are skipped in a loop, not by recursion:
     // around a facet of a 49,236-region partition there are thousands, and
@@ -1570,6 +1561,28 @@ fn check_overlap(
 /// of the localized re-solve of an undecided overlap reach: far above the
 /// overlap bound (1e-9 of the same scale), far below a region's size.
 const LOCAL_REACH: f64 = 1e-5;
+
+/// The Chebyshev ball of `{a x <= b}` by `backend`, then by its second
+/// opinion, each as (center, the LP's radius, the radius that fits about
+/// the center row by row), lazily: LPs solved near their tolerance claim
+/// radii whose balls lie outside the set.
+fn solver_balls<'a>(
+    a: &'a DMatrix<f64>,
+    b: &'a DVector<f64>,
+    cap: f64,
+    backend: Backend,
+) -> impl Iterator<Item = (DVector<f64>, f64, f64)> + 'a {
+    [backend, lp::second_opinion(backend)]
+        .into_iter()
+        .filter_map(move |be| match lp::chebyshev(be, a, b, cap) {
+            LpOutcome::Optimal(s) => {
+                let center = s.x.rows(0, a.ncols()).into_owned();
+                let fits = fitting_radius(a, b, &center);
+                Some((center, s.x[a.ncols()], fits))
+            }
+            _ => None,
+        })
+}
 
 /// The radius of the largest ball about `center` inside `{a x <= b}`
 /// (negative when the center lies outside).
