@@ -481,9 +481,7 @@ impl<'a> ReferenceSolver<'a> {
         let magnitude = q.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         // Rows of "no bound" (b = 1e300) capped far above the others
         // (`units::far_rhs_cap`); the KKT test below runs on the real rows.
-        if let Some(cap) = crate::units::far_rhs_cap(b.iter().copied(), magnitude.max(1.0)) {
-            b.iter_mut().filter(|x| **x > cap).for_each(|x| *x = cap);
-        }
+        crate::units::cap_far_rhs(&mut b, magnitude.max(1.0));
         let s = (magnitude / REFERENCE_MAGNITUDE).max(1.0);
         if s > 1.0 {
             q.iter_mut().chain(b.iter_mut()).for_each(|x| *x /= s);

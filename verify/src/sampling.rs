@@ -105,9 +105,7 @@ impl Equilibrated {
         // Rows of "no bound" (b = 1e300) would set the units of every
         // other row to 1e-300: capped far above the others, a subset of
         // the set (`units::far_rhs_cap`).
-        if let Some(cap) = crate::units::far_rhs_cap(eb.iter().copied(), 1.0) {
-            eb.iter_mut().filter(|x| **x > cap).for_each(|x| *x = cap);
-        }
+        crate::units::cap_far_rhs(eb.as_mut_slice(), 1.0);
         let size = eb
             .iter()
             .filter(|x| x.is_finite())

@@ -105,7 +105,7 @@ pub const FAR_CAP: f64 = 1e4;
 /// (the QP's KKT test in the user's data decides that), while b = 1e300 in
 /// an LP's units or in Clarabel's iterates overflows (the answers were NaN
 /// and "inaccurate" on traffic2d-N3 with every w = 1e300).
-pub fn far_rhs_cap(values: impl Iterator<Item = f64>, base: f64) -> Option<f64> {
+fn far_rhs_cap(values: impl Iterator<Item = f64>, base: f64) -> Option<f64> {
     let mut sizes: Vec<f64> = values.map(f64::abs).filter(|x| x.is_finite()).collect();
     sizes.sort_by(f64::total_cmp);
     let mut bulk = base.abs().max(f64::MIN_POSITIVE);
@@ -116,6 +116,16 @@ pub fn far_rhs_cap(values: impl Iterator<Item = f64>, base: f64) -> Option<f64> 
         bulk = bulk.max(x);
     }
     None
+}
+
+/// `values` with their entries of "no bound" capped ([`far_rhs_cap`]).
+pub fn cap_far_rhs(values: &mut [f64], base: f64) {
+    if let Some(cap) = far_rhs_cap(values.iter().copied(), base) {
+        values
+            .iter_mut()
+            .filter(|x| **x > cap)
+            .for_each(|x| *x = cap);
+    }
 }
 
 #[cfg(test)]
