@@ -24,6 +24,37 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// Seconds between two plain lines when stderr is not a terminal.
 const LINE_INTERVAL: Duration = Duration::from_secs(5);
 
+/// The environment variable that sets the plain lines' interval in seconds
+/// (a CI log that wants more or fewer lines).
+pub const INTERVAL_VARIABLE: &str = "EMPC_PROGRESS_SECONDS";
+
+/// The interval between two plain lines: `EMPC_PROGRESS_SECONDS` when it is
+/// a number of seconds in [0, 86400], else 5 s (a bad value is named on
+/// stderr once, not fatal: progress must never stop a job).
+pub fn line_interval() -> Duration {
+    let Ok(text) = std::env::var(INTERVAL_VARIABLE) else {
+        return LINE_INTERVAL;
+    };
+    match parse_interval(&text) {
+        Some(interval) => interval,
+        None => {
+            eprintln!(
+                "empc: warning: {INTERVAL_VARIABLE}={text:?} is not a number of seconds \
+                 from 0 to 86400; progress lines come every {} s",
+                LINE_INTERVAL.as_secs()
+            );
+            LINE_INTERVAL
+        }
+    }
+}
+
+fn parse_interval(text: &str) -> Option<Duration> {
+    let seconds: f64 = text.trim().parse().ok()?;
+    (0.0..=86_400.0)
+        .contains(&seconds)
+        .then(|| Duration::from_secs_f64(seconds))
+}
+
 /// A progress reporter; see the module docs.
 #[derive(Clone)]
 pub struct Progress {
@@ -73,7 +104,7 @@ impl Progress {
                 label,
                 total,
                 None,
-                LINE_INTERVAL,
+                line_interval(),
                 Some(Box::new(std::io::stderr())),
             )
         }
@@ -220,6 +251,15 @@ mod tests {
         }
         fn flush(&mut self) -> std::io::Result<()> {
             Ok(())
+        }
+    }
+
+    #[test]
+    fn intervals_parse_from_seconds() {
+        assert_eq!(parse_interval("0"), Some(Duration::ZERO));
+        assert_eq!(parse_interval(" 2.5 "), Some(Duration::from_millis(2500)));
+        for bad in ["", "-1", "NaN", "inf", "1e9", "5s"] {
+            assert_eq!(parse_interval(bad), None, "{bad}");
         }
     }
 

@@ -228,3 +228,58 @@ fn generators_are_seeded_and_deterministic() {
     assert!(out.stderr.contains("variables"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Progress reaches a pipe (a CI log), not only a terminal: with stderr
+/// captured, `empc regions` writes lines with the region count, the frontier
+/// and the rate. Before: nothing at all when stderr was not a terminal. The
+/// interval comes from EMPC_PROGRESS_SECONDS so that the test does not
+/// depend on how long the exploration takes; a bad value is a warning.
+#[test]
+fn progress_lines_reach_a_pipe() {
+    let dir = scratch_dir("regions_cli_progress");
+    // 3,818 regions: about a second in the test build, ten lines at 0.1 s.
+    let problem = dir.join("gen.json");
+    let args = [
+        "example",
+        "random",
+        "--variables",
+        "10",
+        "--rows",
+        "20",
+        "--parameters",
+        "4",
+        "--seed",
+        "1",
+        "-o",
+        problem.to_str().unwrap(),
+    ];
+    empc!(&args).ok();
+    let explore = |interval: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_empc"))
+            .args(["regions", problem.to_str().unwrap(), "--json"])
+            .env("EMPC_PROGRESS_SECONDS", interval)
+            .output()
+            .unwrap()
+    };
+    let out = explore("0");
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("empc regions:"))
+        .collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("regions, frontier") && l.contains("regions/s")),
+        "no progress line with counts in:\n{stderr}"
+    );
+    let out = explore("soon");
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("EMPC_PROGRESS_SECONDS=\"soon\" is not a number of seconds"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -79,9 +79,6 @@ struct Summary {
     complete: bool,
 }
 
-/// Seconds between progress lines when stderr is not a terminal.
-const PROGRESS_LINE_SECONDS: u64 = 3;
-
 /// Progress on stderr from before validation to the end: an indicatif
 /// spinner on a terminal, otherwise one line every few seconds (from a
 /// thread, so that long layers still report).
@@ -112,12 +109,13 @@ impl ProgressReport {
             };
         }
         let (shared, flag) = (latest.clone(), stop.clone());
+        let interval = crate::progress::line_interval();
         let printer = std::thread::spawn(move || {
             let started = Instant::now();
             let mut last_print = Instant::now();
             while !flag.load(Ordering::Relaxed) {
                 std::thread::sleep(Duration::from_millis(100));
-                if last_print.elapsed() < Duration::from_secs(PROGRESS_LINE_SECONDS) {
+                if last_print.elapsed() < interval {
                     continue;
                 }
                 last_print = Instant::now();
