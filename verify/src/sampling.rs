@@ -16,7 +16,7 @@
 //!
 //! Every LP here (center, box, ray, feasibility of a theta) is solved on an
 //! equilibrated copy ([`Equilibrated`]): rows and columns scaled to unit
-//! size, the right-hand side in units of its own size, and the answer
+//! size, the right-hand side in units of its median entry, and the answer
 //! mapped back. Parameters and variables of the lifted set can differ by
 //! many orders of magnitude (parameters x1e-6 beside variables x1e-3), and
 //! the simplex's tolerances are absolute: on the raw lifted set of such a
@@ -90,6 +90,19 @@ pub(crate) fn column_units(a: &DMatrix<f64>) -> DVector<f64> {
     ruiz(a).2
 }
 
+/// The median of the nonzero finite sizes of `values` (0 without one).
+fn median_size(values: impl Iterator<Item = f64>) -> f64 {
+    let mut sizes: Vec<f64> = values
+        .map(f64::abs)
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .collect();
+    if sizes.is_empty() {
+        return 0.0;
+    }
+    sizes.sort_by(f64::total_cmp);
+    sizes[sizes.len() / 2]
+}
+
 impl Equilibrated {
     fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Self {
         let m = a.nrows();
@@ -106,10 +119,7 @@ impl Equilibrated {
         // other row to 1e-300: capped far above the others, a subset of
         // the set (`units::far_rhs_cap`).
         crate::units::cap_far_rhs(eb.as_mut_slice(), 1.0);
-        let size = eb
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0_f64, |m, x| m.max(x.abs()));
+        let size = median_size(eb.iter().copied());
         if size > 0.0 {
             eb.unscale_mut(size);
             cols.scale_mut(size);
@@ -169,7 +179,7 @@ impl<'a> FeasibleSet<'a> {
         let eq = Equilibrated::new(&lifted_a, &lifted_b);
         // The Chebyshev ball in the equilibrated coordinates, where every
         // direction of (theta, z) has its natural unit; the cap is in the
-        // units of the set's own size (b' is of size 1).
+        // units of the set's own size (b' has median size 1).
         let (ball, _) = chebyshev_ball_scaled(&eq.a, &eq.b, radius_cap, tol.lp_feasibility)?;
         let center = DVector::from_fn(p, |j, _| ball[j] * eq.cols[j]);
         let mut lower = center.clone();
@@ -393,6 +403,36 @@ mod tests {
             // Within 1e-3 (relative to the ray) of |theta1 + theta2| = 1 or the box.
             let s = (t[0] + t[1]).abs();
             assert!(s > 0.99 || t.amax() > 2.9, "{t}");
+        }
+    }
+
+    /// The rows |z_j| <= 1e7 of PPOPT's family beside a parameter box of
+    /// 193: equilibrated by the largest right-hand side, the box rows' b
+    /// became 2e-5 in the LP's units and the kernel's absolute tolerance
+    /// let 6 of 200 rays end up to 0.0094 outside Theta (the coverage
+    /// check then called such samples holes). In units of the median
+    /// right-hand side every ray ends in Theta.
+    #[test]
+    fn rays_end_inside_theta_beside_far_variable_bounds() {
+        let tol = Tolerances::default();
+        let size = empc::generators::RandomMpqpSize {
+            variables: 8,
+            rows: 20,
+            parameters: 4,
+            seed: 22,
+        };
+        let (qp, _) = empc::generators::random_mpqp(size).unwrap();
+        let set = FeasibleSet::new(&qp, 1e3, &tol).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for _ in 0..200 {
+            let d = set.random_direction(&mut rng);
+            let t = set.ray_extent(set.center(), &d).unwrap();
+            let end = set.center() + &d * t;
+            let over = (qp.theta_a() * &end - qp.theta_b()).max();
+            assert!(
+                over <= 1e-9 * qp.theta_b().amax(),
+                "{over:e} beyond Theta at t = {t}"
+            );
         }
     }
 }
