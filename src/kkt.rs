@@ -102,18 +102,145 @@ pub fn affine_law(
     active: &ActiveSet,
     tol: &Tolerances,
 ) -> Result<AffineLaw, SingularKkt> {
+    law_and_factor(qp, hf, active, tol).map(|(law, _)| law)
+}
+
+/// The Schur complement's factor and `H^-1 G_A'`, kept for refinement.
+struct SchurFactor {
+    chol: Cholesky<f64, Dyn>,
+    hinv_gat: DMatrix<f64>,
+}
+
+/// An affine law and its rounding error: `high + low` is the law to about
+/// twice the working precision where cond(KKT) eps is small.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefinedLaw {
+    pub high: AffineLaw,
+    pub low: AffineLaw,
+}
+
+impl RefinedLaw {
+    /// `high + low`, rounded once.
+    pub fn rounded(&self) -> AffineLaw {
+        AffineLaw {
+            gain: &self.high.gain + &self.low.gain,
+            offset: &self.high.offset + &self.low.offset,
+            dual_gain: &self.high.dual_gain + &self.low.dual_gain,
+            dual_offset: &self.high.dual_offset + &self.low.dual_offset,
+        }
+    }
+}
+
+/// [`affine_law`] with one step of iterative refinement whose KKT residual
+/// is computed in twice the working precision ([`dot2`]): the correction
+/// is the law's rounding error, kept apart as `low`. A region's row
+/// `G_i K - S_i` can be 1e-6 of its terms (a facet nearly parallel to
+/// the data's rows); formed from K in double precision alone it loses
+/// those six digits (rows 2e-10 off their direction on a generated
+/// 5-parameter problem, whose polytope then held a ball 3,000 times its
+/// true radius and overlapped its neighbours).
+pub fn affine_law_refined(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    active: &ActiveSet,
+    tol: &Tolerances,
+) -> Result<RefinedLaw, SingularKkt> {
+    let (high, factor) = law_and_factor(qp, hf, active, tol)?;
+    let (ga, wa, sa) = active_rows(qp, active);
+    let (n, p, k) = (qp.n(), qp.p(), active.len());
+    let h = qp.h();
+    // Residuals of the p + 1 columns (theta's, then the offset's):
+    // r1 = -(F | f) - H (K | k) - G_A' (L | l), r2 = (S_A | w_A) - G_A (K | k).
+    let z_col = |c: usize, r: usize| {
+        if c < p {
+            high.gain[(r, c)]
+        } else {
+            high.offset[r]
+        }
+    };
+    let l_col = |c: usize, r: usize| {
+        if c < p {
+            high.dual_gain[(r, c)]
+        } else {
+            high.dual_offset[r]
+        }
+    };
+    let mut r1 = DMatrix::zeros(n, p + 1);
+    let mut r2 = DMatrix::zeros(k, p + 1);
+    for c in 0..=p {
+        for i in 0..n {
+            let data = if c < p {
+                qp.f_theta()[(i, c)]
+            } else {
+                qp.f()[i]
+            };
+            let terms = std::iter::once((-data, 1.0))
+                .chain((0..n).map(|j| (-h[(i, j)], z_col(c, j))))
+                .chain((0..k).map(|a| (-ga[(a, i)], l_col(c, a))));
+            r1[(i, c)] = dot2(terms);
+        }
+        for a in 0..k {
+            let data = if c < p { sa[(a, c)] } else { wa[a] };
+            let terms =
+                std::iter::once((data, 1.0)).chain((0..n).map(|j| (-ga[(a, j)], z_col(c, j))));
+            r2[(a, c)] = dot2(terms);
+        }
+    }
+    // The correction solves the KKT system for the residual, by the same
+    // Schur complement: dL = M^-1 (G_A H^-1 r1 - r2), dK = H^-1 (r1 - G_A' dL).
+    let hinv_r1 = hf.solve(&r1);
+    let (dz, dl) = match &factor {
+        None => (hinv_r1, DMatrix::zeros(0, p + 1)),
+        Some(f) => {
+            let dl = f.chol.solve(&(&ga * &hinv_r1 - &r2));
+            let dz = &hinv_r1 - &f.hinv_gat * &dl;
+            (dz, dl)
+        }
+    };
+    let low = AffineLaw {
+        gain: dz.columns(0, p).into_owned(),
+        offset: dz.column(p).into_owned(),
+        dual_gain: dl.columns(0, p).into_owned(),
+        dual_offset: dl.column(p).into_owned(),
+    };
+    Ok(RefinedLaw { high, low })
+}
+
+/// `sum a_i b_i` with the error of every product and sum carried along
+/// (Ogita, Rump and Oishi's Dot2): as accurate as if computed in twice the
+/// working precision, then rounded once.
+pub fn dot2(terms: impl Iterator<Item = (f64, f64)>) -> f64 {
+    let (mut sum, mut error) = (0.0_f64, 0.0_f64);
+    for (a, b) in terms {
+        let product = a * b;
+        let product_error = a.mul_add(b, -product);
+        let next = sum + product;
+        let z = next - sum;
+        error += (sum - (next - z)) + (product - z) + product_error;
+        sum = next;
+    }
+    sum + error
+}
+
+fn law_and_factor(
+    qp: &Mpqp,
+    hf: &HessianFactor,
+    active: &ActiveSet,
+    tol: &Tolerances,
+) -> Result<(AffineLaw, Option<SchurFactor>), SingularKkt> {
     let (ga, wa, sa) = active_rows(qp, active);
     let n = qp.n();
     let p = qp.p();
     if active.is_empty() {
         let hinv_f = hf.solve(qp.f_theta());
         let hinv_f0 = hf.solve_vec(qp.f());
-        return Ok(AffineLaw {
+        let law = AffineLaw {
             gain: -hinv_f,
             offset: -hinv_f0,
             dual_gain: DMatrix::zeros(0, p),
             dual_offset: DVector::zeros(0),
-        });
+        };
+        return Ok((law, None));
     }
     let hinv_gat = hf.solve(&ga.transpose()); // n x k
     let m = &ga * &hinv_gat; // k x k
@@ -139,12 +266,13 @@ pub fn affine_law(
     let gain = -(&hinv_fth + &hinv_gat * &dual_gain);
     let offset = -(&hinv_f0 + &hinv_gat * &dual_offset);
     debug_assert_eq!(gain.shape(), (n, p));
-    Ok(AffineLaw {
+    let law = AffineLaw {
         gain,
         offset,
         dual_gain,
         dual_offset,
-    })
+    };
+    Ok((law, Some(SchurFactor { chol, hinv_gat })))
 }
 
 /// Scaled KKT residuals of a candidate `(z, lambda, A)` at theta; each is

@@ -103,15 +103,20 @@ impl CriticalRegion {
         active: &ActiveSet,
         tol: &Tolerances,
     ) -> Result<BuiltRegion, Rejection> {
-        let law = kkt::affine_law(qp, hf, active, tol).map_err(|_| Rejection::Dependent)?;
+        // Rows of the polytope come from the law and its rounding error,
+        // each summed in twice the working precision: a row G_i K - S_i
+        // can be 1e-6 of its terms (see `kkt::affine_law_refined`).
+        let refined =
+            kkt::affine_law_refined(qp, hf, active, tol).map_err(|_| Rejection::Dependent)?;
+        let law = refined.rounded();
+        let (high, low) = (&refined.high, &refined.low);
         let p = qp.p();
+        let n = qp.n();
         let mut rows: Vec<Vec<f64>> = Vec::new();
         let mut rhs: Vec<f64> = Vec::new();
         let mut origins: Vec<RowOrigin> = Vec::new();
         let mut tight = active.rows().to_vec();
         let gain_scale = 1.0_f64.max(law.gain.amax());
-        let g_gain = qp.g() * &law.gain;
-        let g_offset = qp.g() * &law.offset;
         let dual_scale = 1.0_f64.max(law.dual_gain.amax());
         let mut push =
             |row: Vec<f64>, b: f64, scale: f64, origin: RowOrigin| -> Result<bool, Rejection> {
@@ -140,9 +145,21 @@ impl CriticalRegion {
                 _ => {
                     let gi = qp.g().row(i);
                     let row: Vec<f64> = (0..p)
-                        .map(|j| g_gain[(i, j)] - qp.s_theta()[(i, j)])
+                        .map(|j| {
+                            kkt::dot2(
+                                (0..n)
+                                    .flat_map(|l| {
+                                        [(gi[l], high.gain[(l, j)]), (gi[l], low.gain[(l, j)])]
+                                    })
+                                    .chain([(-qp.s_theta()[(i, j)], 1.0)]),
+                            )
+                        })
                         .collect();
-                    let b = qp.w()[i] - g_offset[i];
+                    let b = kkt::dot2(
+                        (0..n)
+                            .flat_map(|l| [(-gi[l], high.offset[l]), (-gi[l], low.offset[l])])
+                            .chain([(qp.w()[i], 1.0)]),
+                    );
                     let scale = gain_scale * gi.iter().map(|x| x.abs()).sum::<f64>()
                         + qp.s_theta().row(i).iter().map(|x| x.abs()).sum::<f64>();
                     if !push(row, b, 1.0_f64.max(scale), RowOrigin::Primal(i))? {
