@@ -400,7 +400,7 @@ fn cross(
     if outside_from.is_infinite() {
         if let Some(found) = try_active_set(qp, hf, view, &proposal, &facet.point, tol, &mut work) {
             if !is_self(view, &found, region.id, tol)
-                && reaches(view, &found, region, facet, &probe)
+                && reaches(view, &found, region, facet, &probe, tol)
             {
                 work.facet_to_facet += 1;
                 return (found, work);
@@ -438,7 +438,7 @@ fn cross(
         for candidate in candidates_from_solution(qp, &sol, tol) {
             if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
                 if is_self(view, &found, region.id, tol)
-                    || !reaches(view, &found, region, facet, &probe)
+                    || !reaches(view, &found, region, facet, &probe, tol)
                 {
                     continue;
                 }
@@ -483,28 +483,50 @@ fn is_self(view: &Collector, found: &Crossing, id: usize, tol: &Tolerances) -> b
     }
 }
 
-/// True when the finding reaches the probe beyond the facet: its interior
-/// distance at the probe is above minus half the probe's distance from the
-/// facet's hyperplane. Within the activity tolerance of a degenerate facet
-/// the QP (and the facet-to-facet proposal) can name a region beside this
-/// one on its own side, ending at the hyperplane: its distance at the probe
-/// is minus the whole step, while a region across holds the probe (up to
-/// round-off). A link to the former would name the wrong side.
+/// True when the finding lies across the facet: it reaches the probe
+/// beyond the facet (its interior distance there is above minus half the
+/// probe's distance from the facet's hyperplane), or its Chebyshev ball
+/// lies beyond that hyperplane. Within the activity tolerance of a
+/// degenerate facet the QP (and the facet-to-facet proposal) can name a
+/// region beside this one on its own side, ending at the hyperplane: its
+/// distance at the probe is minus the whole step, and its ball lies behind
+/// the hyperplane (up to the rows' round-off). A region across holds the
+/// probe (up to round-off), or, thinner than half the step, has its ball
+/// beyond; touching the facet's point, it then holds points just beyond
+/// the facet (convexity), and the two share a piece of the facet. On a
+/// generated 5-parameter problem a wedge of radius 5.4e-6 at |theta| ~ 660
+/// across a facet was rejected by the probe alone (6.5e-4 beyond) and left
+/// out.
 fn reaches(
     view: &Collector,
     found: &Crossing,
     region: &CriticalRegion,
     facet: &Facet,
     probe: &DVector<f64>,
+    tol: &Tolerances,
 ) -> bool {
-    let polytope = match found {
-        Crossing::Known(id) => &view.built[*id].region.polytope,
-        Crossing::New(b) => &b.region.polytope,
+    let other = match found {
+        Crossing::Known(id) => &view.built[*id].region,
+        Crossing::New(b) => &b.region,
         _ => return true,
     };
     let row = region.polytope.a.row(facet.row);
-    let beyond = ((row * probe)[0] - region.polytope.b[facet.row]) / row.norm();
-    polytope.interior_distance(probe) > -0.5 * beyond
+    let distance_beyond =
+        |x: &DVector<f64>| ((row * x)[0] - region.polytope.b[facet.row]) / row.norm();
+    if other.polytope.interior_distance(probe) > -0.5 * distance_beyond(probe) {
+        return true;
+    }
+    let center = &other.chebyshev_center;
+    let beyond = distance_beyond(center);
+    // Beyond, and sharing a piece of the facet (not only its point, to
+    // the activity tolerance): a region that touches a small facet at one
+    // corner lies beyond its hyperplane too.
+    beyond > tol.min_radius.max(0.5 * other.chebyshev_radius)
+        && (region.polytope.dim() < 2
+            || region
+                .polytope
+                .shared_face_radius(facet.row, &other.polytope, tol)
+                .is_some_and(|r| tol.is_full_dimensional(r)))
 }
 
 /// Regions of a layer crossed together (see `graph`).

@@ -161,24 +161,37 @@ impl Polytope {
             }
             offset[i] = self.b[i] / norm;
         }
-        // Duplicate hyperplanes: keep the first.
+        // Duplicate hyperplanes: keep the first. Two rows are one hyperplane
+        // when they lie within 1 % of `min_radius` of each other across the
+        // set's extent (its largest offset): rows of a needle's walls differ
+        // by 1e-8 in their normals and are distinct hyperplanes at |theta|
+        // ~ 1 (merged, they left a region of radius 1.8e-9 on a generated
+        // 5-parameter problem holding balls twice its own, overlapping 50
+        // regions). Rows closer than that are one up to round-off.
+        let extent = (0..m)
+            .filter(|&i| usable[i] && offset[i].is_finite())
+            .fold(1.0_f64, |e, i| e.max(offset[i].abs()));
+        let apart = 0.01 * tol.min_radius;
         for i in 0..m {
             if !usable[i] {
                 continue;
             }
             for k in (i + 1)..m {
                 if usable[k]
-                    && (0..p).all(|j| (normal[(i, j)] - normal[(k, j)]).abs() <= tol.active)
-                    && (offset[i] - offset[k]).abs() <= tol.active * 1.0_f64.max(offset[i].abs())
+                    && (normal.row(i) - normal.row(k)).norm() * extent
+                        + (offset[i] - offset[k]).abs()
+                        <= apart
                 {
                     usable[k] = false;
                 }
             }
         }
+        let distinct = usable.clone();
         if p > 2 && !clarkson(&normal, &offset, &mut usable, tol, lps) {
             return Vec::new();
         }
         let mut facets = Vec::new();
+        let mut lost = false;
         for i in 0..m {
             if !usable[i] {
                 continue;
@@ -189,8 +202,50 @@ impl Polytope {
                 *lps += 1;
                 facet_by_lp(&normal, &offset, &usable, i, tol)
             };
-            if let Some((point, radius)) = found {
-                if tol.is_full_dimensional(radius) || p == 1 {
+            match found {
+                Some((point, radius)) if tol.is_full_dimensional(radius) || p == 1 => {
+                    facets.push(Facet {
+                        row: i,
+                        point,
+                        radius,
+                    })
+                }
+                _ => lost = true,
+            }
+        }
+        // Rows Clarkson's pass kept but whose face is empty or thinner than
+        // `min_radius` are dropped; the rows it called redundant were judged
+        // against them. Then every dropped row is checked against the
+        // facets that remain, and stays (as a facet) where they reach
+        // beyond it: at the tip of a needle (regions of radius 6e-9 and
+        // 5.6e-7 along a parameter box of 660 on a generated 5-parameter
+        // problem) the facets alone held balls 360 times the region's, or
+        // cut 1.9e-4 beyond a row, and overlapped dozens of regions.
+        if lost && p > 2 {
+            let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
+            let mut inside = vec![false; m];
+            kept.iter().for_each(|&k| inside[k] = true);
+            for i in (0..m).filter(|&i| distinct[i] && !inside[i]) {
+                let c: Vec<f64> = (0..p).map(|j| -normal[(i, j)]).collect();
+                *lps += 1;
+                let reach = match lp::minimize_with(
+                    &c,
+                    kept.len(),
+                    |r, j| normal[(kept[r], j)],
+                    |r| offset[kept[r]],
+                    tol.lp_feasibility,
+                ) {
+                    LpOutcome::Optimal { value, .. } => -value - offset[i],
+                    LpOutcome::Unbounded => f64::INFINITY,
+                    LpOutcome::Infeasible => 0.0,
+                };
+                if reach <= tol.min_radius {
+                    continue;
+                }
+                let mut with = inside.clone();
+                with[i] = true;
+                *lps += 1;
+                if let Some((point, radius)) = facet_by_lp(&normal, &offset, &with, i, tol) {
                     facets.push(Facet {
                         row: i,
                         point,
@@ -199,7 +254,31 @@ impl Polytope {
                 }
             }
         }
+        facets.sort_by_key(|f| f.row);
         facets
+    }
+
+    /// The radius of the largest ball of the face of `row` (within its
+    /// hyperplane) that also lies in `other`: how large a piece of that
+    /// face the two share (`None`: none). Rows of both must be of unit norm.
+    pub fn shared_face_radius(
+        &self,
+        row: usize,
+        other: &Polytope,
+        tol: &Tolerances,
+    ) -> Option<f64> {
+        let (m, p) = (self.len(), self.dim());
+        let count = m + other.len();
+        let normal = DMatrix::from_fn(count, p, |i, j| {
+            if i < m {
+                self.a[(i, j)]
+            } else {
+                other.a[(i - m, j)]
+            }
+        });
+        let offset = DVector::from_fn(count, |i, _| if i < m { self.b[i] } else { other.b[i - m] });
+        let usable = vec![true; count];
+        facet_by_lp(&normal, &offset, &usable, row, tol).map(|(_, r)| r)
     }
 
     /// The polytope restricted to the given rows (in the given order).
@@ -467,6 +546,36 @@ fn facet_by_lp(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two rows whose normals differ by 5e-9 and offsets by 1e-7 at
+    /// |theta| ~ 100 are two hyperplanes, the second the tighter one on
+    /// the whole box: it is the facet. The old test (normals and relative
+    /// offsets within 1e-8) took them as one and kept the looser first row,
+    /// which left a slab of 1e-7 outside the region inside the polytope.
+    #[test]
+    fn nearly_parallel_rows_are_distinct_hyperplanes() {
+        let tol = Tolerances::default();
+        let tilted = DVector::from_vec(vec![1.0, 5e-9, 0.0]).normalize();
+        let mut rows = vec![[1.0, 0.0, 0.0], [tilted[0], tilted[1], tilted[2]]];
+        let mut b = vec![100.0, 100.0 - 1e-7];
+        for j in 0..3 {
+            let mut e = [0.0; 3];
+            e[j] = -1.0;
+            rows.push(e);
+            b.push(if j == 0 { 0.0 } else { 1.0 });
+            if j > 0 {
+                e[j] = 1.0;
+                rows.push(e);
+                b.push(1.0);
+            }
+        }
+        let a = DMatrix::from_fn(rows.len(), 3, |i, j| rows[i][j]);
+        let origins = (0..rows.len()).map(RowOrigin::ParamSet).collect();
+        let poly = Polytope::new(a, DVector::from_vec(b), origins);
+        let mut lps = 0;
+        let kept: Vec<usize> = poly.facets(&tol, &mut lps).iter().map(|f| f.row).collect();
+        assert!(kept.contains(&1) && !kept.contains(&0), "facets {kept:?}");
+    }
 
     fn square_with_redundant_rows() -> Polytope {
         // 0 <= x <= 1, 0 <= y <= 1, x + y <= 5 (redundant), x <= 1 again.
