@@ -214,13 +214,12 @@ impl Polytope {
             }
         }
         // Rows Clarkson's pass kept but whose face is empty or thinner than
-        // `min_radius` are dropped; the rows it called redundant were judged
-        // against them. Then every dropped row is checked against the
-        // facets that remain, and stays (as a facet) where they reach
-        // beyond it: at the tip of a needle (regions of radius 6e-9 and
-        // 5.6e-7 along a parameter box of 660 on a generated 5-parameter
-        // problem) the facets alone held balls 360 times the region's, or
-        // cut 1.9e-4 beyond a row, and overlapped dozens of regions.
+        // `min_radius` are dropped, and the rows it called redundant were
+        // judged against them. So every dropped row is checked against the
+        // facets that remain and stays (as a facet) where they reach beyond
+        // it by more than `min_radius`: a safeguard for needles, whose
+        // faces are thin (on a generated 45,916-region problem it costs 764
+        // LPs of 3.2 M).
         if lost && p > 2 {
             let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
             let mut inside = vec![false; m];
