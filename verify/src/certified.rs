@@ -404,9 +404,9 @@ fn contained(
 /// parallel rows (a needle of ppopt-gen-x10-t5-m25-s6, radius 1.3e-5, its
 /// rows 1e-7 apart in direction) both solvers' maxima of a row sit 4e-6
 /// beyond it at points 2e-8 outside the other rows: their feasibility
-/// tolerance, amplified by the rows' angle. A cap is judged thin only when
-/// a solver says so and no solver's ball fits (checked row by row); a row
-/// loosened by 1e-4 leaves a cap far thicker.
+/// tolerance, amplified by the rows' angle. A cap is judged thin when no
+/// solver's ball fits in it (checked row by row) or a solver finds it
+/// empty; a row loosened by 1e-4 leaves a cap far thicker.
 fn cap_is_thin(
     inner: (&DMatrix<f64>, &DVector<f64>),
     q: &DVector<f64>,
@@ -419,14 +419,27 @@ fn cap_is_thin(
     let beyond = DMatrix::from_fn(1, p, |_, j| -q[j]);
     let (a, b) = stack(&[inner, (&beyond, &DVector::from_element(1, -beta))]);
     let limit = |x: &DVector<f64>| tol.min_radius * unit.value().max(x.amax());
-    let mut thin = false;
-    for (center, radius, fits) in solver_balls(&a, &b, unit.cap(LP_CAP), backend) {
+    // Only a ball checked row by row counts: on a slab of radius 5.6e-7 at
+    // |theta| ~ 660 both solvers put a row's maximum 1.9e-4 beyond it
+    // (HiGHS leaves it 4.5e-4 to spare) and claimed caps of radius above
+    // the bound whose balls do not fit.
+    let mut answered = false;
+    for (center, _, fits) in solver_balls(&a, &b, unit.cap(LP_CAP), backend) {
         if fits > limit(&center) {
             return false;
         }
-        thin |= radius <= limit(&center);
+        answered = true;
     }
-    thin
+    // A solver that finds the cap empty has no ball for it either.
+    answered
+        || [backend, lp::second_opinion(backend)]
+            .into_iter()
+            .any(|be| {
+                matches!(
+                    lp::chebyshev(be, &a, &b, unit.cap(LP_CAP)),
+                    LpOutcome::Infeasible
+                )
+            })
 }
 
 /// A polytope's rows `a theta <= b` with the origin of each row.
@@ -608,7 +621,7 @@ fn check_region(
     let center = &region.chebyshev_center;
     if center.len() == qp.p() {
         let (z, lambda) = (region.law.primal(center), region.law.dual(center));
-        let outcome = solver.solve_near(center, &z)?;
+        let outcome = solver.solve_near(center, &z, Some(&region.active_set))?;
         check_point(
             qp,
             tol,
@@ -630,7 +643,7 @@ fn check_region(
             // multipliers, hence the certain rows, are not unique).
             let rhs = qp.rhs(center);
             let gz = qp.g() * &s.z;
-            let loose: Vec<usize> = region
+            let mut loose: Vec<usize> = region
                 .active_set
                 .rows()
                 .iter()
@@ -640,7 +653,7 @@ fn check_region(
                     (rhs[r] - gz[r]).abs() > tol.kkt * scale
                 })
                 .collect();
-            let missing: Vec<usize> = s
+            let mut missing: Vec<usize> = s
                 .active_set
                 .rows()
                 .iter()
@@ -652,6 +665,19 @@ fn check_region(
                     affine_law(qp, hf, &with, tol).is_ok()
                 })
                 .collect();
+            // Clarabel's rows are judged within its tolerance. Where they
+            // differ from the set, the exact KKT point of the set at the
+            // center decides: when it is the optimum, the set's rows are
+            // on their bounds there and a row of positive slack is not
+            // active (on a generated 5-parameter problem Clarabel called 4
+            // rows of slack 1.6e-7 of their terms active beside a region of
+            // radius 1.3e-7).
+            if !(loose.is_empty() && missing.is_empty()) {
+                if let Some(signs) = exact::exact_optimum(qp, center, &region.active_set) {
+                    loose.clear();
+                    missing.retain(|&r| signs[r] == std::cmp::Ordering::Equal);
+                }
+            }
             report.check(check::ACTIVE_SET, loose.is_empty() && missing.is_empty(), || {
                 FailureDetail::new(
                     &location,

@@ -34,6 +34,7 @@
 use std::cmp::Ordering;
 use std::ops::{Add, Mul, Neg, Sub};
 
+use empc::{ActiveSet, Mpqp, RowKind};
 use nalgebra::{DMatrix, DVector};
 use num_bigint::BigInt;
 use num_integer::Integer;
@@ -373,6 +374,76 @@ fn solve_columns(columns: &[Vec<Dyadic>], t: &[Dyadic]) -> Option<(Vec<BigInt>, 
         y.iter_mut().for_each(|v| *v = -&*v);
     }
     Some((y, previous))
+}
+
+/// The exact KKT point of `active` at theta, on the file's data: z and
+/// lambda solve `H z + G_A' lambda = -(f + F theta)`, `G_A z = w_A + S_A
+/// theta` exactly (Bareiss). When that point is feasible and its
+/// inequality multipliers are nonnegative it is the QP's optimum (KKT is
+/// sufficient for a convex QP, and H > 0 makes the optimum unique); then
+/// the sign of every row's slack there (`Equal`: on its bound). `None`
+/// when the system has no solution or the point is not optimal.
+pub fn exact_optimum(qp: &Mpqp, theta: &DVector<f64>, active: &ActiveSet) -> Option<Vec<Ordering>> {
+    let (n, p, m) = (qp.n(), qp.p(), qp.m());
+    let rows = active.rows();
+    let k = rows.len();
+    let exact = Dyadic::from_f64;
+    let th = dyadics(theta.iter().copied())?;
+    let affine = |constant: f64, coefficients: &mut dyn Iterator<Item = f64>| {
+        let mut s = exact(constant)?;
+        for (c, v) in coefficients.enumerate() {
+            s = &s + &(&exact(v)? * &th[c]);
+        }
+        Some(s)
+    };
+    let mut columns: Vec<Vec<Dyadic>> = Vec::with_capacity(n + k);
+    for j in 0..n {
+        let upper = (0..n).map(|i| qp.h()[(i, j)]);
+        let lower = rows.iter().map(|&a| qp.g()[(a, j)]);
+        columns.push(dyadics(upper.chain(lower))?);
+    }
+    for &a in rows {
+        let upper = (0..n).map(|i| qp.g()[(a, i)]);
+        columns.push(dyadics(upper.chain(std::iter::repeat_n(0.0, k)))?);
+    }
+    let mut t = Vec::with_capacity(n + k);
+    for i in 0..n {
+        t.push(-&affine(
+            qp.f()[i],
+            &mut (0..p).map(|c| qp.f_theta()[(i, c)]),
+        )?);
+    }
+    for &a in rows {
+        t.push(affine(
+            qp.w()[a],
+            &mut (0..p).map(|c| qp.s_theta()[(a, c)]),
+        )?);
+    }
+    let (y, den) = solve_columns(&columns, &t)?;
+    for (r, &a) in rows.iter().enumerate() {
+        if qp.row_kind(a) != RowKind::Equality && y[n + r].is_negative() {
+            return None;
+        }
+    }
+    let den = integer(&den);
+    let z: Vec<Dyadic> = y[..n].iter().map(integer).collect();
+    let mut signs = Vec::with_capacity(m);
+    for i in 0..m {
+        // den * slack = den (w_i + s_i theta) - g_i (den z).
+        let bound = affine(qp.w()[i], &mut (0..p).map(|c| qp.s_theta()[(i, c)]))?;
+        let g = dyadics((0..n).map(|j| qp.g()[(i, j)]))?;
+        let slack = &(&bound * &den) - &dot(g.iter(), z.iter());
+        let sign = slack.cmp(&Dyadic::zero());
+        let feasible = match qp.row_kind(i) {
+            RowKind::Equality => sign == Ordering::Equal,
+            _ => sign != Ordering::Less,
+        };
+        if !feasible {
+            return None;
+        }
+        signs.push(sign);
+    }
+    Some(signs)
 }
 
 fn integer(i: &BigInt) -> Dyadic {

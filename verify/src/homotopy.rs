@@ -39,8 +39,10 @@ use empc::{ActiveSet, Mpqp, ProblemError, Tolerances};
 use nalgebra::DVector;
 
 use crate::error::VerifyError;
-use crate::kkt::{multiplier_share, rhs, row_terms, stationarity_terms};
-use crate::point::{check_against_reference, check_kkt, fmt_vector, Candidate};
+use crate::kkt::{
+    gradient_terms, multiplier_share, rhs, row_terms, stationarity_terms, GRADIENT_FLOOR,
+};
+use crate::point::{check_against_reference, check_kkt_floored, fmt_vector, Candidate};
 use crate::reference::{ReferenceOutcome, ReferenceSolver};
 use crate::report::{FailureDetail, Report};
 
@@ -183,11 +185,37 @@ pub fn check_trace(
         }
     };
 
+    // Every point is measured against the path's largest stationarity
+    // terms too (`kkt::kkt_residuals_floored`): z rounded on the way.
+    let shaped = |z: &DVector<f64>, set: &ActiveSet, lambda: &DVector<f64>| {
+        z.len() == qp.n()
+            && lambda.len() == set.len()
+            && set.rows().iter().all(|&r| r < qp.m())
+            && z.iter().chain(lambda.iter()).all(|v| v.is_finite())
+    };
+    let initial_point = (
+        0.0,
+        &trace.initial.z,
+        &trace.initial.active_set,
+        &trace.initial.lambda,
+    );
+    let path_terms = std::iter::once(initial_point)
+        .chain(
+            trace
+                .steps
+                .iter()
+                .map(|s| (s.tau_to, &s.z, &s.active_set, &s.lambda)),
+        )
+        .filter(|(_, z, set, lambda)| shaped(z, set, lambda))
+        .map(|(tau, z, set, lambda)| gradient_terms(qp, &trace.theta_at(tau), z, set, lambda))
+        .fold(0.0_f64, f64::max);
+    let floor = GRADIENT_FLOOR * path_terms;
+
     // 1. The initial point.
     let theta0 = trace.theta_at(0.0);
     let initial = &trace.initial;
     let loc = at("initial point (tau = 0)");
-    check_kkt(
+    check_kkt_floored(
         qp,
         tol,
         Candidate {
@@ -196,11 +224,12 @@ pub fn check_trace(
             active_set: &initial.active_set,
             lambda: &initial.lambda,
         },
+        floor,
         ctx,
         &loc,
         report,
     );
-    let reference = solver.solve_near(&theta0, &initial.z)?;
+    let reference = solver.solve_near(&theta0, &initial.z, Some(&initial.active_set))?;
     check_against_reference(qp, tol, &theta0, &initial.z, &reference, ctx, &loc, report);
 
     // 2. The steps.
@@ -270,7 +299,7 @@ pub fn check_trace(
         let theta_from = trace.theta_at(step.tau_from);
         let lambda_start = carry_multipliers(&prev_set, &prev_lambda, &step.active_set);
         if k > 0 {
-            check_kkt(
+            check_kkt_floored(
                 qp,
                 tol,
                 Candidate {
@@ -279,6 +308,7 @@ pub fn check_trace(
                     active_set: &step.active_set,
                     lambda: &lambda_start,
                 },
+                floor,
                 ctx,
                 &step_loc(&format!("start (tau = {})", step.tau_from)),
                 report,
@@ -287,7 +317,7 @@ pub fn check_trace(
         // 2d. KKT and reference at the end (the breakpoint).
         let theta_to = trace.theta_at(step.tau_to);
         let end_loc = step_loc(&format!("end (tau = {})", step.tau_to));
-        check_kkt(
+        check_kkt_floored(
             qp,
             tol,
             Candidate {
@@ -296,6 +326,7 @@ pub fn check_trace(
                 active_set: &step.active_set,
                 lambda: &step.lambda,
             },
+            floor,
             ctx,
             &end_loc,
             report,
@@ -320,7 +351,7 @@ pub fn check_trace(
             let z_mid = (&prev_z + &step.z) * 0.5;
             let lambda_mid = (&lambda_start + &step.lambda) * 0.5;
             let mid_loc = step_loc(&format!("middle (tau = {tau_mid})"));
-            check_kkt(
+            check_kkt_floored(
                 qp,
                 tol,
                 Candidate {
@@ -329,11 +360,12 @@ pub fn check_trace(
                     active_set: &step.active_set,
                     lambda: &lambda_mid,
                 },
+                floor,
                 ctx,
                 &mid_loc,
                 report,
             );
-            let reference = solver.solve_near(&theta_mid, &z_mid)?;
+            let reference = solver.solve_near(&theta_mid, &z_mid, Some(&step.active_set))?;
             check_against_reference(
                 qp, tol, &theta_mid, &z_mid, &reference, ctx, &mid_loc, report,
             );

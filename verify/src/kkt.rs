@@ -351,6 +351,38 @@ pub fn kkt_residuals(
     active: &ActiveSet,
     lambda: &DVector<f64>,
 ) -> KktResiduals {
+    kkt_residuals_floored(qp, theta, z, active, lambda, 0.0)
+}
+
+/// The largest stationarity term `d_j terms_j` of a point (in
+/// equilibrated variables, as the stationarity residual measures them).
+pub fn gradient_terms(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    z: &DVector<f64>,
+    active: &ActiveSet,
+    lambda: &DVector<f64>,
+) -> f64 {
+    let scale = stationarity_terms(qp, theta, z, active, lambda);
+    let d = HessianFactor::new(qp).d;
+    (0..qp.n()).map(|j| scale[j] * d[j]).fold(0.0_f64, f64::max)
+}
+
+/// [`kkt_residuals`] with the stationarity scale at least `floor` (in
+/// equilibrated variables): a point of a homotopy path is measured against
+/// [`GRADIENT_FLOOR`] times the path's largest terms too. PPOPT's family
+/// has f = 0 and F = 0, so z = 0 is optimal wherever no row is active;
+/// reached after steps where |z| was 55, z is 1e-15 there, which against
+/// the point's own terms (also 1e-15) was a stationarity residual of 0.35
+/// (eight false alarms on a generated x8-t4-m20 problem, seed 22).
+pub fn kkt_residuals_floored(
+    qp: &Mpqp,
+    theta: &DVector<f64>,
+    z: &DVector<f64>,
+    active: &ActiveSet,
+    lambda: &DVector<f64>,
+    floor: f64,
+) -> KktResiduals {
     let n = qp.n();
     let rows = active.rows();
     // Stationarity, per variable.
@@ -367,7 +399,8 @@ pub fn kkt_residuals(
     let largest = (0..n)
         .map(|j| scale[j] * d[j])
         .fold(0.0_f64, f64::max)
-        .max(GRADIENT_FLOOR * gradient_size(qp, &d));
+        .max(GRADIENT_FLOOR * gradient_size(qp, &d))
+        .max(floor);
     let stationarity = ratio(
         (0..n).map(|j| stat[j].abs() * d[j]).fold(0.0_f64, nan_max),
         largest,

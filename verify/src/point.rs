@@ -8,7 +8,9 @@
 //! the objective, each at most `Tolerances::agreement`.
 //! Active sets are not compared: in degenerate problems several are optimal.
 
-use crate::kkt::{gradient, kkt_residuals, nan_max, objective, HessianFactor, KktResiduals};
+use crate::kkt::{
+    gradient, kkt_residuals_floored, nan_max, objective, HessianFactor, KktResiduals,
+};
 use empc::{ActiveSet, Mpqp, Tolerances};
 use nalgebra::DVector;
 
@@ -40,6 +42,20 @@ pub fn check_kkt(
     qp: &Mpqp,
     tol: &Tolerances,
     candidate: Candidate<'_>,
+    context: &str,
+    location: &str,
+    report: &mut Report,
+) -> KktResiduals {
+    check_kkt_floored(qp, tol, candidate, 0.0, context, location, report)
+}
+
+/// [`check_kkt`] with the stationarity scale at least `floor`
+/// ([`crate::kkt::kkt_residuals_floored`]).
+pub fn check_kkt_floored(
+    qp: &Mpqp,
+    tol: &Tolerances,
+    candidate: Candidate<'_>,
+    floor: f64,
     context: &str,
     location: &str,
     report: &mut Report,
@@ -77,12 +93,13 @@ pub fn check_kkt(
         );
         return KktResiduals::infinite();
     }
-    let r = kkt_residuals(
+    let r = kkt_residuals_floored(
         qp,
         candidate.theta,
         candidate.z,
         candidate.active_set,
         candidate.lambda,
+        floor,
     );
     for (measure, value) in [
         (measure::STATIONARITY, r.stationarity),

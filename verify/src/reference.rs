@@ -429,12 +429,39 @@ impl<'a> ReferenceSolver<'a> {
     /// 1e-12 by daqp, was "2.3e-5 from Clarabel"), so before the candidate
     /// is judged wrong the reference is asked again, more precisely. The
     /// tighter answer replaces the first only when it is accepted.
+    ///
+    /// Where Clarabel cannot decide, the candidate's active set `hint`
+    /// seeds the polish (with zero multipliers): its KKT point stands only
+    /// if it passes this crate's KKT test, and a KKT point of a convex QP
+    /// is its optimum wherever the set came from. On generated problems
+    /// with the 1e7 bounds of PPOPT's family Clarabel ends at
+    /// complementarity 1e-4 in regions of radius 5e-7 whose laws meet
+    /// every KKT condition to 1e-15.
     pub fn solve_near(
         &mut self,
         theta: &DVector<f64>,
         candidate: &DVector<f64>,
+        hint: Option<&ActiveSet>,
     ) -> Result<ReferenceOutcome, VerifyError> {
         let first = self.solve(theta)?;
+        if let (ReferenceOutcome::Inconclusive { status }, Some(hint)) = (&first, hint) {
+            let qp = self.qp;
+            let zero = DVector::zeros(qp.m());
+            let none = ActiveSet::empty();
+            if let Some(p) = polish(qp, theta, &zero, hint, &none, &self.tol) {
+                let objective = objective(qp, &p.z, theta);
+                return Ok(ReferenceOutcome::Solved(ReferenceSolution {
+                    z: p.z,
+                    lambda_full: p.lambda_full,
+                    active_set: p.active_set,
+                    weakly_active: p.weakly_active,
+                    objective,
+                    iterations: 0,
+                    polished: true,
+                    status: *status,
+                }));
+            }
+        }
         let ReferenceOutcome::Solved(s) = &first else {
             return Ok(first);
         };
