@@ -439,6 +439,30 @@ fn facet_point_unit(
     if norm == 0.0 {
         return None;
     }
+    if p >= 2 {
+        // In the facet's own coordinates (see `facet_plane`): with the
+        // equality `u x = h` as two rows, the LP's feasibility tolerance
+        // leaks through rows nearly parallel to u. On a slab of radius
+        // 3.2e-7 at |theta| ~ 660 its point lay 5.5 from the face's piece
+        // of radius 4 that the neighbour across holds, and the link was
+        // called wrong.
+        let plane = crate::facet_plane::Plane::new(a, b, row, ParameterUnit::ONE);
+        let (fa, fb) = plane.restrict(
+            a,
+            b,
+            Some(row),
+            crate::facet_plane::Rule::Face,
+            tol.kkt,
+            tol,
+        )?;
+        let dim = fa.ncols();
+        return match crate::lp::chebyshev(crate::lp::Backend::Kernel, &fa, &fb, radius_cap) {
+            crate::lp::LpOutcome::Optimal(s) => {
+                Some((plane.point(&s.x.rows(0, dim).into_owned()), s.x[dim]))
+            }
+            _ => None,
+        };
+    }
     let u = normal / norm;
     let mut lp_a = DMatrix::zeros(m + 3, p + 1);
     let mut lp_b = DVector::zeros(m + 3);
