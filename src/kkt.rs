@@ -360,6 +360,18 @@ mod tests {
     use crate::mpqp::tests::small;
 
     #[test]
+    fn dot2_keeps_what_plain_sums_cancel() {
+        // 1e16 + 1 - 1e16: the plain sum loses the 1.
+        assert_eq!(
+            dot2([(1e16, 1.0), (1.0, 1.0), (-1e16, 1.0)].into_iter()),
+            1.0
+        );
+        // (1 + 2^-30)(1 - 2^-30) - 1 = -2^-60: the product rounds to 1.
+        let e = 2f64.powi(-30);
+        assert_eq!(dot2([(1.0 + e, 1.0 - e), (-1.0, 1.0)].into_iter()), -e * e);
+    }
+
+    #[test]
     fn law_satisfies_kkt() {
         let tol = Tolerances::default();
         let qp = Mpqp::new(small(), &tol).unwrap();
