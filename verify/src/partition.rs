@@ -595,7 +595,32 @@ fn check_region_facets(
                 let other = &partition.regions[across];
                 let distance = law_jump(region, other, &piece_point);
                 report.observe("partition.law_jump", distance, || location.clone());
-                report.check(check::CONTINUITY, distance <= tol.agreement, || {
+                // Beyond `agreement` the jump still holds within tolerance
+                // where both laws are KKT points there: the QP's
+                // conditioning lets two laws optimal to `kkt` differ by
+                // more (a wedge of radius 3e-10, below `min_radius`, left
+                // between two regions of a generated x8-t4-m20 problem, seed
+                // 1, a jump of 1.9e-5; both laws pass KKT at the point).
+                let qp = &partition.problem.problem;
+                let both_optimal = || {
+                    [region, other].iter().all(|r| {
+                        let z = r.law.primal(&piece_point);
+                        let lambda = r.law.dual(&piece_point);
+                        z.len() == qp.n()
+                            && lambda.len() == r.active_set.len()
+                            && crate::kkt::kkt_residuals(
+                                qp,
+                                &piece_point,
+                                &z,
+                                &r.active_set,
+                                &lambda,
+                            )
+                            .max()
+                                <= tol.kkt
+                    })
+                };
+                let continuous = distance <= tol.agreement || both_optimal();
+                report.check(check::CONTINUITY, continuous, || {
                     FailureDetail::new(
                         &location,
                         format!(

@@ -54,3 +54,12 @@ fn verify_generated(variables: usize, rows: usize, parameters: usize, seed: u64)
 fn x8_t4_m20_seed_22_verifies_clean() {
     verify_generated(8, 20, 4, 22);
 }
+
+/// x8-t4-m20, seed 1 (3,412 regions). Before: two law jumps of 1.9e-5
+/// across a facet where a wedge of radius 3e-10 (below `min_radius`, so no
+/// region) lies between the two regions; both laws are KKT points there,
+/// which the continuity check now accepts.
+#[test]
+fn x8_t4_m20_seed_1_verifies_clean() {
+    verify_generated(8, 20, 4, 1);
+}
