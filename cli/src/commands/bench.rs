@@ -103,6 +103,9 @@ struct Row {
     /// the partition, the exploration's state), where the OS reports it.
     peak_rss_kb: Option<u64>,
     kb_per_region: Option<f64>,
+    /// What the exploration adds: the peak over the resident set before
+    /// it started, per region (the process's own size left out).
+    explore_kb_per_region: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     ppopt_here: Option<PpoptRun>,
 }
@@ -116,8 +119,17 @@ fn reset_peak_rss() -> bool {
 /// The peak resident set since the last reset, in KB (Linux: `VmHWM` of
 /// /proc/self/status).
 fn read_peak_rss_kb() -> Option<u64> {
+    read_status_kb("VmHWM:")
+}
+
+/// The resident set now, in KB (`VmRSS`).
+fn read_rss_kb() -> Option<u64> {
+    read_status_kb("VmRSS:")
+}
+
+fn read_status_kb(key: &str) -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
@@ -154,11 +166,15 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
         let mut seconds = Vec::with_capacity(args.repeat);
         let mut last = None;
         let mut peak_rss_kb = None;
+        let mut before_kb = None;
         for run in 0..args.repeat {
             // The previous run's partition goes first, so that the last
             // run's peak resident set is its own.
             drop(last.take());
             let measure_memory = run + 1 == args.repeat && reset_peak_rss();
+            if measure_memory {
+                before_kb = read_rss_kb();
+            }
             let partition = explore_file(&file, &options, &mut |_| {})
                 .map_err(|e| failed(anyhow::anyhow!("{}: {e}", file.name)))?;
             if measure_memory {
@@ -205,6 +221,9 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             locate_linear_us: linear,
             peak_rss_kb,
             kb_per_region: peak_rss_kb.map(|kb| kb as f64 / partition.regions.len().max(1) as f64),
+            explore_kb_per_region: peak_rss_kb.zip(before_kb).map(|(peak, before)| {
+                peak.saturating_sub(before) as f64 / partition.regions.len().max(1) as f64
+            }),
             ppopt_here,
         });
         progress.inc(1);
@@ -214,11 +233,11 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
         print_json(&rows)?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("| problem | regions | truth | seconds | regions/s | PPOPT fastest s | speed-up | LPs | QPs | threads | locate walk us | locate scan us | peak RSS KB | KB/region |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| problem | regions | truth | seconds | regions/s | PPOPT fastest s | speed-up | LPs | QPs | threads | locate walk us | locate scan us | peak RSS KB | KB/region | explore KB/region |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {} | {:.5} | {:.0} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {:.5} | {:.0} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} | {} | {} |",
             r.problem,
             r.regions,
             r.truth.map_or("-".into(), |t| t.to_string()),
@@ -233,7 +252,9 @@ fn regions(args: BenchRegionsArgs) -> Result<ExitCode, CliError> {
             r.locate_walk_us,
             r.locate_linear_us,
             r.peak_rss_kb.map_or("-".into(), |kb| kb.to_string()),
-            r.kb_per_region.map_or("-".into(), |kb| format!("{kb:.2}"))
+            r.kb_per_region.map_or("-".into(), |kb| format!("{kb:.2}")),
+            r.explore_kb_per_region
+                .map_or("-".into(), |kb| format!("{kb:.2}"))
         );
     }
     if args.ppopt.is_some() {
