@@ -137,6 +137,16 @@ fn tree_is_the_scan_on_a_generated_problem_of_over_a_thousand_regions() {
     assert!(part.incomplete.is_none());
     assert!(part.regions.len() >= 1000, "{} regions", part.regions.len());
     let tree = SearchTree::build(&part.regions, &Tolerances::default());
+    // A query's worst case against the scan's (every row of every region):
+    // the adjacency walk took 10.6 us at 3,550 regions, the scan 314 us.
+    let scan_rows: usize = part.regions.iter().map(|r| r.polytope.len()).sum();
+    let stats = tree.stats();
+    assert!(
+        stats.worst_case_comparisons * 20 <= scan_rows,
+        "worst case {} comparisons, depth {}, against {scan_rows} rows of the scan",
+        stats.worst_case_comparisons,
+        stats.depth
+    );
     let mut rng = empc_testkit::rng(6);
     let mut points = box_points(&part, &mut rng, 4000);
     points.extend(boundary_points(&part, &mut rng, 1));
