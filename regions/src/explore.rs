@@ -521,13 +521,22 @@ fn reaches(
     // Beyond, and sharing a piece of the facet (not only its point, to
     // the activity tolerance): a region that touches a small facet at one
     // corner lies beyond its hyperplane too.
-    beyond > tol.min_radius.max(0.5 * other.chebyshev_radius)
+    // Clearly full-dimensional too: at the threshold the facet reduction's
+    // own LP can disagree (a region of radius 1.09e-9, KKT matrix of
+    // condition 1e10, whose law is not optimal at its center in exact
+    // arithmetic, came in this way on a generated problem).
+    other.chebyshev_radius > THIN_ACROSS * tol.min_radius
+        && beyond > tol.min_radius.max(0.5 * other.chebyshev_radius)
         && (region.polytope.dim() < 2
             || region
                 .polytope
                 .shared_face_radius(facet.row, &other.polytope, tol)
                 .is_some_and(|r| tol.is_full_dimensional(r)))
 }
+
+/// How many times `min_radius` a region taken across a facet by its ball
+/// alone must measure ([`reaches`]).
+const THIN_ACROSS: f64 = 10.0;
 
 /// Regions of a layer crossed together (see `graph`).
 const LAYER_CHUNK: usize = 512;

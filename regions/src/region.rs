@@ -207,6 +207,17 @@ impl BuiltRegion {
         }
         let mut lps = 0;
         let facets = self.region.polytope.facets(tol, &mut lps);
+        if facets.is_empty() && !self.region.polytope.is_empty() {
+            // At the full-dimensionality threshold the reduction's own LP
+            // can find no interior: the rows stay (reduced to none, the
+            // polytope would be the whole space and hold every parameter,
+            // as a region of radius 1.09e-9 of a generated problem did), and
+            // with no facet to cross the verifier sees what is beyond them.
+            self.region.neighbors = vec![None; self.region.polytope.len()];
+            self.lps += lps;
+            self.finished = true;
+            return lps;
+        }
         let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
         self.region.polytope = self.region.polytope.select_rows(&kept);
         self.facets = facets
