@@ -331,7 +331,7 @@ pub fn check_trace(
             &end_loc,
             report,
         );
-        let reference = solver.solve(&theta_to)?;
+        let reference = solver.solve_near(&theta_to, &step.z, Some(&step.active_set))?;
         // The breakpoint of an `Infeasible` event lies on the boundary of the
         // feasible parameter set, where the QP's feasible set may have no
         // interior and an interior-point solver may call it infeasible or

@@ -314,9 +314,27 @@ fn check_sample(
 ) -> Result<(), VerifyError> {
     let location = format!("{label} at theta = {}", fmt_vector(theta));
     let held = holders(partition, theta, tol);
+    // The deepest region holding theta: its law is the candidate.
+    let best = held
+        .iter()
+        .copied()
+        .fold(None, |acc: Option<(usize, f64)>, h| match acc {
+            Some(a) if a.1 >= h.1 => Some(a),
+            _ => Some(h),
+        })
+        .map(|(k, _)| k);
+    let candidate = best.map(|k| {
+        let region = &partition.regions[k];
+        (region, law_point(region, theta))
+    });
     // Clarabel decides feasibility: the core LP that accepted the sample
     // scales its tolerance by the largest right-hand side (see docs/verify.md).
-    let reference = solver.solve(theta)?;
+    // Against a candidate, what Clarabel cannot decide or calls infeasible
+    // is tried from the candidate's active set (`solve_near`).
+    let reference = match &candidate {
+        Some((region, (z, _))) => solver.solve_near(theta, z, Some(&region.active_set))?,
+        None => solver.solve(theta)?,
+    };
     if held.is_empty() && matches!(reference, ReferenceOutcome::Infeasible { .. }) {
         return Ok(());
     }
@@ -357,19 +375,10 @@ fn check_sample(
             )
         },
     );
-    let (best, _) = held
-        .iter()
-        .copied()
-        .fold((held[0].0, f64::NEG_INFINITY), |acc, h| {
-            if h.1 > acc.1 {
-                h
-            } else {
-                acc
-            }
-        });
-    let region = &partition.regions[best];
-    let (z, lambda) = law_point(region, theta);
-    let location = format!("{location}, region {best}");
+    let Some((region, (z, lambda))) = candidate else {
+        return Ok(());
+    };
+    let location = format!("{location}, region {}", region.id);
     check_point(
         qp,
         tol,

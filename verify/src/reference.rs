@@ -430,13 +430,15 @@ impl<'a> ReferenceSolver<'a> {
     /// is judged wrong the reference is asked again, more precisely. The
     /// tighter answer replaces the first only when it is accepted.
     ///
-    /// Where Clarabel cannot decide, the candidate's active set `hint`
-    /// seeds the polish (with zero multipliers): its KKT point stands only
-    /// if it passes this crate's KKT test, and a KKT point of a convex QP
-    /// is its optimum wherever the set came from. On generated problems
-    /// with the 1e7 bounds of PPOPT's family Clarabel ends at
-    /// complementarity 1e-4 in regions of radius 5e-7 whose laws meet
-    /// every KKT condition to 1e-15.
+    /// Where Clarabel cannot decide, or calls QP(theta) infeasible, the
+    /// candidate's active set `hint` seeds the polish (with zero
+    /// multipliers): its KKT point stands only if it passes this crate's
+    /// KKT test (primal feasibility included, so it refutes the
+    /// infeasibility), and a KKT point of a convex QP is its optimum
+    /// wherever the set came from. On generated problems with the 1e7
+    /// bounds of PPOPT's family Clarabel ends at complementarity 1e-4 in
+    /// regions of radius 5e-7 whose laws meet every KKT condition to 1e-15,
+    /// and calls QPs infeasible whose optimum has |z| ~ 3e5.
     pub fn solve_near(
         &mut self,
         theta: &DVector<f64>,
@@ -444,7 +446,13 @@ impl<'a> ReferenceSolver<'a> {
         hint: Option<&ActiveSet>,
     ) -> Result<ReferenceOutcome, VerifyError> {
         let first = self.solve(theta)?;
-        if let (ReferenceOutcome::Inconclusive { status }, Some(hint)) = (&first, hint) {
+        let undecided = match &first {
+            ReferenceOutcome::Inconclusive { status } | ReferenceOutcome::Infeasible { status } => {
+                Some(*status)
+            }
+            ReferenceOutcome::Solved(_) => None,
+        };
+        if let (Some(status), Some(hint)) = (undecided, hint) {
             let qp = self.qp;
             let zero = DVector::zeros(qp.m());
             let none = ActiveSet::empty();
@@ -458,7 +466,7 @@ impl<'a> ReferenceSolver<'a> {
                     objective,
                     iterations: 0,
                     polished: true,
-                    status: *status,
+                    status,
                 }));
             }
         }
