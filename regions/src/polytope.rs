@@ -186,12 +186,10 @@ impl Polytope {
                 }
             }
         }
-        let distinct = usable.clone();
         if p > 2 && !clarkson(&normal, &offset, &mut usable, tol, lps) {
             return Vec::new();
         }
         let mut facets = Vec::new();
-        let mut lost = false;
         for i in 0..m {
             if !usable[i] {
                 continue;
@@ -202,49 +200,8 @@ impl Polytope {
                 *lps += 1;
                 facet_by_lp(&normal, &offset, &usable, i, tol)
             };
-            match found {
-                Some((point, radius)) if tol.is_full_dimensional(radius) || p == 1 => {
-                    facets.push(Facet {
-                        row: i,
-                        point,
-                        radius,
-                    })
-                }
-                _ => lost = true,
-            }
-        }
-        // Rows Clarkson's pass kept but whose face is empty or thinner than
-        // `min_radius` are dropped, and the rows it called redundant were
-        // judged against them. So every dropped row is checked against the
-        // facets that remain and stays (as a facet) where they reach beyond
-        // it by more than `min_radius`: a safeguard for needles, whose
-        // faces are thin (on a generated 45,916-region problem it costs 764
-        // LPs of 3.2 M).
-        if lost && p > 2 {
-            let kept: Vec<usize> = facets.iter().map(|f| f.row).collect();
-            let mut inside = vec![false; m];
-            kept.iter().for_each(|&k| inside[k] = true);
-            for i in (0..m).filter(|&i| distinct[i] && !inside[i]) {
-                let c: Vec<f64> = (0..p).map(|j| -normal[(i, j)]).collect();
-                *lps += 1;
-                let reach = match lp::minimize_with(
-                    &c,
-                    kept.len(),
-                    |r, j| normal[(kept[r], j)],
-                    |r| offset[kept[r]],
-                    tol.lp_feasibility,
-                ) {
-                    LpOutcome::Optimal { value, .. } => -value - offset[i],
-                    LpOutcome::Unbounded => f64::INFINITY,
-                    LpOutcome::Infeasible => 0.0,
-                };
-                if reach <= tol.min_radius {
-                    continue;
-                }
-                let mut with = inside.clone();
-                with[i] = true;
-                *lps += 1;
-                if let Some((point, radius)) = facet_by_lp(&normal, &offset, &with, i, tol) {
+            if let Some((point, radius)) = found {
+                if tol.is_full_dimensional(radius) || p == 1 {
                     facets.push(Facet {
                         row: i,
                         point,
@@ -253,7 +210,6 @@ impl Polytope {
                 }
             }
         }
-        facets.sort_by_key(|f| f.row);
         facets
     }
 
