@@ -518,13 +518,13 @@ fn reaches(
     }
     let center = &other.chebyshev_center;
     let beyond = distance_beyond(center);
-    // Beyond, and sharing a piece of the facet (not only its point, to
-    // the activity tolerance): a region that touches a small facet at one
-    // corner lies beyond its hyperplane too.
-    // Clearly full-dimensional too: at the threshold the facet reduction's
-    // own LP can disagree (a region of radius 1.09e-9, KKT matrix of
-    // condition 1e10, whose law is not optimal at its center in exact
-    // arithmetic, came in this way on a generated problem).
+    // Beyond, sharing a piece of the facet (not only its point, to the
+    // activity tolerance: a region that touches a small facet at one
+    // corner lies beyond its hyperplane too), and clearly full-dimensional
+    // (at the threshold the facet reduction's own LP can disagree: a region
+    // of radius 1.09e-9, KKT matrix of condition 1e10, whose law is not
+    // optimal at its center in exact arithmetic, came in this way on a
+    // generated problem).
     other.chebyshev_radius > THIN_ACROSS * tol.min_radius
         && beyond > tol.min_radius.max(0.5 * other.chebyshev_radius)
         && (region.polytope.dim() < 2
