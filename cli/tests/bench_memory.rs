@@ -4,6 +4,8 @@
 //! is well under 2 KB (exploration state kept to the end, facets of closed
 //! regions never dropped); the goal is at most ~4 KB a region.
 
+mod cli_common;
+
 use empc_testkit::{empc, scratch_dir};
 use serde_json::Value;
 
@@ -14,23 +16,7 @@ fn an_exploration_adds_at_most_4_kb_a_region() {
         return;
     }
     let dir = scratch_dir("bench_memory");
-    let problem = dir.join("gen.json");
-    // 3,818 regions: about a second in the test build.
-    let args = [
-        "example",
-        "random",
-        "--variables",
-        "10",
-        "--rows",
-        "20",
-        "--parameters",
-        "4",
-        "--seed",
-        "1",
-        "-o",
-        problem.to_str().unwrap(),
-    ];
-    empc!(&args).ok();
+    cli_common::generated_problem(&dir);
     let out = empc!(&["bench", "regions", dir.to_str().unwrap(), "--json"]).ok();
     let rows: Value = serde_json::from_str(&out.stdout).unwrap();
     let row = &rows[0];

@@ -3,6 +3,8 @@
 //! theta in [-3, 3]^2, so z = min(theta, 1) and the four regions are the
 //! quadrants around (1, 1).
 
+mod cli_common;
+
 use empc_testkit::{empc, scratch_dir};
 use serde_json::{json, Value};
 
@@ -238,22 +240,7 @@ fn generators_are_seeded_and_deterministic() {
 fn progress_lines_reach_a_pipe() {
     let dir = scratch_dir("regions_cli_progress");
     // 3,818 regions: about a second in the test build, ten lines at 0.1 s.
-    let problem = dir.join("gen.json");
-    let args = [
-        "example",
-        "random",
-        "--variables",
-        "10",
-        "--rows",
-        "20",
-        "--parameters",
-        "4",
-        "--seed",
-        "1",
-        "-o",
-        problem.to_str().unwrap(),
-    ];
-    empc!(&args).ok();
+    let problem = cli_common::generated_problem(&dir);
     let explore = |interval: &str| {
         std::process::Command::new(env!("CARGO_BIN_EXE_empc"))
             .args(["regions", problem.to_str().unwrap(), "--json"])

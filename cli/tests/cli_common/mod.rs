@@ -2,7 +2,7 @@
 //! and trace. The runner, scratch directories and file writing are
 //! empc-testkit's, re-exported under the names these tests use.
 
-#![allow(dead_code)] // each test file uses a part
+#![allow(dead_code, unused_imports)] // each test file uses a part
 
 use std::path::{Path, PathBuf};
 
@@ -66,4 +66,27 @@ pub fn tiny_trace(dir: &Path, problem: &Path) -> PathBuf {
     ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     trace
+}
+
+/// `empc example random --variables 10 --rows 20 --parameters 4 --seed 1`
+/// written to `dir/gen.json`: 3,818 regions, about a second to explore in
+/// the test build.
+pub fn generated_problem(dir: &Path) -> PathBuf {
+    let path = dir.join("gen.json");
+    let args = [
+        "example",
+        "random",
+        "--variables",
+        "10",
+        "--rows",
+        "20",
+        "--parameters",
+        "4",
+        "--seed",
+        "1",
+        "-o",
+        path.to_str().unwrap(),
+    ];
+    empc!(&args).ok();
+    path
 }
