@@ -720,25 +720,10 @@ mod tests {
     use num_rational::BigRational;
     use proptest::prelude::*;
 
-    /// min 1/2 |z|^2 - theta'z s.t. z <= 1, theta in [-3, 3]^2: z = min(theta, 1).
-    fn clip() -> Mpqp {
-        let data = empc::MpqpData {
-            h: DMatrix::identity(2, 2),
-            f: DVector::zeros(2),
-            f_theta: -DMatrix::identity(2, 2),
-            g: DMatrix::identity(2, 2),
-            w: DVector::from_element(2, 1.0),
-            s_theta: DMatrix::zeros(2, 2),
-            equalities: vec![],
-            theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., 0., 1., -1., 0., 0., -1.]),
-            theta_b: DVector::from_element(4, 3.0),
-        };
-        Mpqp::new(data, &empc::Tolerances::default()).unwrap()
-    }
-
     #[test]
     fn the_exact_optimum_names_its_active_rows() {
-        let qp = clip();
+        // z = min(theta, 1) componentwise.
+        let qp = crate::point::tests::qp();
         let theta = DVector::from_vec(vec![2.0, 0.5]);
         // {0}: z = (1, 0.5), lambda_0 = 1; row 1 has slack 0.5.
         let signs = exact_optimum(&qp, &theta, &ActiveSet::from_rows([0])).unwrap();

@@ -314,14 +314,15 @@ pub fn fmt_vector(v: &DVector<f64>) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::reference::solve_reference;
     use empc::MpqpData;
     use nalgebra::DMatrix;
 
-    fn qp() -> Mpqp {
-        // min 1/2|z|^2 - theta'z s.t. z <= 1, theta in [-5, 5]^2.
+    /// min 1/2|z|^2 - theta'z s.t. z <= 1, theta in [-5, 5]^2: z = min(theta, 1)
+    /// (also the exact module's test problem).
+    pub(crate) fn qp() -> Mpqp {
         let data = MpqpData {
             h: DMatrix::identity(2, 2),
             f: DVector::zeros(2),
