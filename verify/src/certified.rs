@@ -566,15 +566,20 @@ fn check_region(
         );
         return Ok(());
     }
-    match affine_law(qp, hf, &region.active_set, tol) {
-        Err(_) => report.fail(
+    // A set the float LICQ test calls dependent may still have a unique
+    // law, poorly conditioned: that one is solved in exact arithmetic.
+    let derived = affine_law(qp, hf, &region.active_set, tol)
+        .ok()
+        .or_else(|| exact::exact_law(qp, &region.active_set));
+    match derived {
+        None => report.fail(
             check::LAW,
             &location,
             "the active set is linearly dependent: it has no law",
-            "singular KKT matrix",
+            "singular KKT matrix in exact arithmetic",
             "linearly independent rows",
         ),
-        Ok(law) => {
+        Some(law) => {
             let d = [
                 relative_difference(&region.law.gain, &law.gain),
                 relative_difference(

@@ -34,6 +34,7 @@
 use std::cmp::Ordering;
 use std::ops::{Add, Mul, Neg, Sub};
 
+use empc::kkt::AffineLaw;
 use empc::{ActiveSet, Mpqp, RowKind};
 use nalgebra::{DMatrix, DVector};
 use num_bigint::BigInt;
@@ -318,11 +319,35 @@ impl ExactBox {
 /// y = 0. Returns the numerators and the common denominator (> 0); `None`
 /// when the system has no solution.
 fn solve_columns(columns: &[Vec<Dyadic>], t: &[Dyadic]) -> Option<(Vec<BigInt>, BigInt)> {
-    let k = t.len();
+    let solution = solve_system(columns, std::slice::from_ref(&t.to_vec()))?;
+    let y = solution.numerators.into_iter().next()?;
+    Some((y, solution.denominator))
+}
+
+/// The exact solution of `M Y = T` for several right-hand sides at once.
+struct Solution {
+    /// Per right-hand side, the numerators of y (columns without pivot: 0).
+    numerators: Vec<Vec<BigInt>>,
+    /// The common denominator (> 0).
+    denominator: BigInt,
+    /// The number of pivots: `columns.len()` when M has full column rank.
+    rank: usize,
+}
+
+/// [`solve_columns`] for the right-hand sides `ts` (each of length k) at
+/// once: one elimination, one common denominator. `None` when one of them
+/// has no solution.
+fn solve_system(columns: &[Vec<Dyadic>], ts: &[Vec<Dyadic>]) -> Option<Solution> {
+    let k = ts.first().map_or(0, Vec::len);
     let s = columns.len();
+    let width = s + ts.len();
     let mut m: Vec<Vec<BigInt>> = (0..k)
         .map(|r| {
-            let entries: Vec<&Dyadic> = columns.iter().map(|c| &c[r]).chain([&t[r]]).collect();
+            let entries: Vec<&Dyadic> = columns
+                .iter()
+                .map(|c| &c[r])
+                .chain(ts.iter().map(|t| &t[r]))
+                .collect();
             let base = entries
                 .iter()
                 .filter(|v| !v.is_zero())
@@ -349,7 +374,7 @@ fn solve_columns(columns: &[Vec<Dyadic>], t: &[Dyadic]) -> Option<(Vec<BigInt>, 
                 continue;
             }
             let f = m[r][col].clone();
-            for j in 0..=s {
+            for j in 0..width {
                 let v = &p * &m[r][j] - &f * &m[row][j];
                 let (q, rem) = v.div_rem(&previous);
                 if !rem.is_zero() {
@@ -362,18 +387,100 @@ fn solve_columns(columns: &[Vec<Dyadic>], t: &[Dyadic]) -> Option<(Vec<BigInt>, 
         pivots.push((row, col));
         row += 1;
     }
-    if (row..k).any(|r| !m[r][s].is_zero()) {
+    if (row..k).any(|r| (s..width).any(|j| !m[r][j].is_zero())) {
         return None;
     }
-    let mut y = vec![BigInt::zero(); s];
-    for (r, c) in pivots {
-        y[c] = m[r][s].clone();
+    let negative = previous.is_negative();
+    let numerators = (s..width)
+        .map(|j| {
+            let mut y = vec![BigInt::zero(); s];
+            for &(r, c) in &pivots {
+                y[c] = if negative { -&m[r][j] } else { m[r][j].clone() };
+            }
+            y
+        })
+        .collect();
+    Some(Solution {
+        numerators,
+        denominator: if negative { -previous } else { previous },
+        rank: pivots.len(),
+    })
+}
+
+/// `num / den` (den > 0) as the nearest float or one ulp beside it.
+fn ratio_f64(num: &BigInt, den: &BigInt) -> f64 {
+    if num.is_zero() {
+        return 0.0;
     }
-    if previous.is_negative() {
-        previous = -previous;
-        y.iter_mut().for_each(|v| *v = -&*v);
+    // A quotient of at least 64 significant bits, then one rounding.
+    let shift = 64 + den.bits() as i64 - num.bits() as i64;
+    let q = if shift >= 0 {
+        (num << usize::try_from(shift).unwrap_or(0)) / den
+    } else {
+        (num >> usize::try_from(-shift).unwrap_or(0)) / den
+    };
+    scaled_f64(&q, -shift)
+}
+
+/// A linear system by columns (each a vector of exact dyadics), or its
+/// right-hand sides.
+type Columns = Vec<Vec<Dyadic>>;
+
+/// The KKT matrix of `active` by columns and its p + 1 right-hand sides
+/// `[-F; S_A]` (one per parameter) and `[-f; w_A]`, as exact dyadics.
+fn kkt_system(qp: &Mpqp, active: &ActiveSet) -> Option<(Columns, Columns)> {
+    let (n, p) = (qp.n(), qp.p());
+    let rows = active.rows();
+    let k = rows.len();
+    let mut columns: Vec<Vec<Dyadic>> = Vec::with_capacity(n + k);
+    for j in 0..n {
+        let upper = (0..n).map(|i| qp.h()[(i, j)]);
+        let lower = rows.iter().map(|&a| qp.g()[(a, j)]);
+        columns.push(dyadics(upper.chain(lower))?);
     }
-    Some((y, previous))
+    for &a in rows {
+        let upper = (0..n).map(|i| qp.g()[(a, i)]);
+        columns.push(dyadics(upper.chain(std::iter::repeat_n(0.0, k)))?);
+    }
+    let side = |c: Option<usize>| {
+        let upper = (0..n).map(move |i| -c.map_or(qp.f()[i], |c| qp.f_theta()[(i, c)]));
+        let lower = rows
+            .iter()
+            .map(move |&a| c.map_or(qp.w()[a], |c| qp.s_theta()[(a, c)]));
+        dyadics(upper.chain(lower))
+    };
+    let sides = (0..p)
+        .map(Some)
+        .chain([None])
+        .map(side)
+        .collect::<Option<Vec<_>>>()?;
+    Some((columns, sides))
+}
+
+/// The affine law of `active` solved exactly on the file's data (Bareiss,
+/// then each entry rounded once to a float), for active sets whose float
+/// KKT system is too ill-conditioned to judge (`crate::kkt::affine_law`
+/// calls them dependent). `None` when the rows are linearly dependent in
+/// exact arithmetic, so that the set has no unique law.
+pub fn exact_law(qp: &Mpqp, active: &ActiveSet) -> Option<AffineLaw> {
+    let (n, p) = (qp.n(), qp.p());
+    let k = active.len();
+    if active.rows().iter().any(|&r| r >= qp.m()) {
+        return None;
+    }
+    let (columns, sides) = kkt_system(qp, active)?;
+    let solution = solve_system(&columns, &sides)?;
+    if solution.rank < n + k {
+        return None;
+    }
+    let den = &solution.denominator;
+    let entry = |c: usize, i: usize| ratio_f64(&solution.numerators[c][i], den);
+    Some(AffineLaw {
+        gain: DMatrix::from_fn(n, p, |j, c| entry(c, j)),
+        offset: DVector::from_fn(n, |j, _| entry(p, j)),
+        dual_gain: DMatrix::from_fn(k, p, |i, c| entry(c, n + i)),
+        dual_offset: DVector::from_fn(k, |i, _| entry(p, n + i)),
+    })
 }
 
 /// The exact KKT point of `active` at theta, on the file's data: z and
@@ -396,29 +503,11 @@ pub fn exact_optimum(qp: &Mpqp, theta: &DVector<f64>, active: &ActiveSet) -> Opt
         }
         Some(s)
     };
-    let mut columns: Vec<Vec<Dyadic>> = Vec::with_capacity(n + k);
-    for j in 0..n {
-        let upper = (0..n).map(|i| qp.h()[(i, j)]);
-        let lower = rows.iter().map(|&a| qp.g()[(a, j)]);
-        columns.push(dyadics(upper.chain(lower))?);
-    }
-    for &a in rows {
-        let upper = (0..n).map(|i| qp.g()[(a, i)]);
-        columns.push(dyadics(upper.chain(std::iter::repeat_n(0.0, k)))?);
-    }
-    let mut t = Vec::with_capacity(n + k);
-    for i in 0..n {
-        t.push(-&affine(
-            qp.f()[i],
-            &mut (0..p).map(|c| qp.f_theta()[(i, c)]),
-        )?);
-    }
-    for &a in rows {
-        t.push(affine(
-            qp.w()[a],
-            &mut (0..p).map(|c| qp.s_theta()[(a, c)]),
-        )?);
-    }
+    let (columns, sides) = kkt_system(qp, active)?;
+    // t = [-(f + F theta); w_A + S_A theta], from the p + 1 sides.
+    let t: Vec<Dyadic> = (0..n + k)
+        .map(|r| (0..p).fold(sides[p][r].clone(), |s, c| &s + &(&sides[c][r] * &th[c])))
+        .collect();
     let (y, den) = solve_columns(&columns, &t)?;
     for (r, &a) in rows.iter().enumerate() {
         if qp.row_kind(a) != RowKind::Equality && y[n + r].is_negative() {
@@ -735,6 +824,73 @@ mod tests {
         let edge = DVector::from_vec(vec![1.0, 0.5]);
         let signs = exact_optimum(&qp, &edge, &ActiveSet::empty()).unwrap();
         assert_eq!(signs, vec![Ordering::Equal, Ordering::Greater]);
+    }
+
+    /// z = theta under rows `g0 z <= w0`, `g1 z <= w1`.
+    fn two_rows(g1: [f64; 2], w1: f64) -> Mpqp {
+        let data = empc::MpqpData {
+            h: DMatrix::identity(2, 2),
+            f: DVector::zeros(2),
+            f_theta: -DMatrix::identity(2, 2),
+            g: DMatrix::from_row_slice(2, 2, &[1.0, 0.0, g1[0], g1[1]]),
+            w: DVector::from_vec(vec![1.0, w1]),
+            s_theta: DMatrix::zeros(2, 2),
+            equalities: vec![],
+            theta_a: DMatrix::from_row_slice(4, 2, &[1., 0., -1., 0., 0., 1., 0., -1.]),
+            theta_b: DVector::from_element(4, 5.0),
+        };
+        Mpqp::new(data, &empc::Tolerances::default()).unwrap()
+    }
+
+    #[test]
+    fn the_exact_law_of_nearly_parallel_rows_is_their_law() {
+        // Rows at 2^-20 rad: the float test calls them dependent (sigma_min^2
+        // ~ 2e-13 sigma_max^2), yet the law is unique. With z = (1, 1):
+        // lambda_1 = 2^20 (theta_1 - 1), lambda_0 = theta_0 - 1 - lambda_1.
+        let e = 2f64.powi(-20);
+        let qp = two_rows([1.0, e], 1.0 + e);
+        let both = ActiveSet::from_rows([0, 1]);
+        let tol = empc::Tolerances::default();
+        let hf = crate::kkt::HessianFactor::new(&qp);
+        assert!(crate::kkt::affine_law(&qp, &hf, &both, &tol).is_err());
+        let law = exact_law(&qp, &both).unwrap();
+        let big = 2f64.powi(20);
+        assert_eq!(law.gain, DMatrix::zeros(2, 2));
+        assert_eq!(law.offset, DVector::from_vec(vec![1.0, 1.0]));
+        assert_eq!(
+            law.dual_gain,
+            DMatrix::from_row_slice(2, 2, &[1.0, -big, 0.0, big])
+        );
+        assert_eq!(law.dual_offset, DVector::from_vec(vec![big - 1.0, -big]));
+        // It agrees with the float law where that one is well-posed.
+        let one = ActiveSet::from_rows([1]);
+        let float = crate::kkt::affine_law(&qp, &hf, &one, &tol).unwrap();
+        let exact = exact_law(&qp, &one).unwrap();
+        assert!((float.gain - exact.gain).amax() < 1e-15);
+        assert!((float.dual_offset - exact.dual_offset).amax() < 1e-15);
+    }
+
+    #[test]
+    fn parallel_rows_have_no_exact_law() {
+        // Row 1 is twice row 0, consistent (w1 = 2) or not (w1 = 3).
+        for w1 in [2.0, 3.0] {
+            let qp = two_rows([2.0, 0.0], w1);
+            assert!(exact_law(&qp, &ActiveSet::from_rows([0, 1])).is_none());
+        }
+    }
+
+    #[test]
+    fn ratios_round_to_the_float_nearby() {
+        let cases: [(i64, i64); 4] = [(1, 3), (-22, 7), (1 << 62, 3), (5, 1 << 40)];
+        for (n, d) in cases {
+            let r = ratio_f64(&BigInt::from(n), &BigInt::from(d));
+            let want = n as f64 / d as f64;
+            assert!(
+                (r - want).abs() <= 2.0 * f64::EPSILON * want.abs(),
+                "{n}/{d}"
+            );
+        }
+        assert_eq!(ratio_f64(&BigInt::zero(), &BigInt::from(7)), 0.0);
     }
 
     fn square() -> (DMatrix<f64>, DVector<f64>) {
