@@ -244,6 +244,7 @@ struct Work {
     lps: usize,
     qps: usize,
     facet_to_facet: usize,
+    by_room_probe: usize,
 }
 
 fn graph(
@@ -287,6 +288,7 @@ fn graph(
                     stats.lps += work.lps;
                     stats.qps += work.qps;
                     stats.facet_to_facet += work.facet_to_facet;
+                    stats.by_room_probe += work.by_room_probe;
                     stats.facets_crossed += 1;
                     let neighbor = match crossing {
                         Crossing::Boundary => None,
@@ -450,14 +452,129 @@ fn cross(
             }
         }
     }
+    // 3. Every probe outside Theta_f. Theta_f is convex, so the facet lies
+    //    on its boundary only if the facet's hyperplane supports it; a
+    //    region across can be a sliver shallower than the closest probe's
+    //    step at the facet's center yet deeper elsewhere on the facet (on a
+    //    generated 5-parameter problem: under 1e-8 deep at the center, of
+    //    radius 4.5e-7, left as a hole). One LP finds the facet point with
+    //    the most room across; the probe goes beyond the midpoint between it
+    //    and the facet's center (inside Theta_f by convexity).
+    if fallback.is_none() && outside_from.is_finite() {
+        work.lps += 1;
+        if let Some(probe) = probe_with_room(qp, region, facet, tol) {
+            work.qps += 1;
+            if let QpOutcome::Optimal(sol) = qp::solve(qp, hf, &probe, tol) {
+                for candidate in candidates_from_solution(qp, &sol, tol) {
+                    if let Some(found) =
+                        try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work)
+                    {
+                        if !is_self(view, &found, region.id, tol)
+                            && reaches(view, &found, region, facet, &probe, tol)
+                        {
+                            work.by_room_probe += 1;
+                            return (found, work);
+                        }
+                    }
+                }
+            }
+        }
+    }
     let nothing = if outside_from.is_finite() {
-        // Infeasible down to the closest probe: the facet lies on Theta_f's
-        // boundary (within that probe's step).
+        // Infeasible down to the closest probe and no room across anywhere
+        // on the facet: the facet lies on Theta_f's boundary.
         Crossing::Boundary
     } else {
         Crossing::Unresolved
     };
     (fallback.unwrap_or(nothing), work)
+}
+
+/// The least room across a facet, relative to `max(1, |theta|_inf)`, for
+/// which [`probe_with_room`] probes.
+const ROOM_FLOOR: f64 = 1e-12;
+
+/// A probe across the facet inside Theta_f, if there is room: the LP
+///
+/// ```text
+/// max t  s.t.  theta in the region, on the facet's hyperplane,
+///              (theta + t u, z) in the lifted feasible set,  0 <= t <= step
+/// ```
+///
+/// (u the facet's unit normal, step the widest probe's) gives theta* and t*;
+/// with t* clear of the LP's tolerance the probe is `(theta* + c) / 2 + t*/4
+/// u` for the facet's center c, a point of Theta_f as the midpoint of
+/// `(theta*, t*)` and `(c, 0)`, pulled halfway back.
+fn probe_with_room(
+    qp: &Mpqp,
+    region: &CriticalRegion,
+    facet: &Facet,
+    tol: &Tolerances,
+) -> Option<DVector<f64>> {
+    let (p, n) = (qp.p(), qp.n());
+    let d = p + n + 1;
+    let poly = &region.polytope;
+    let normal = poly.a.row(facet.row).transpose();
+    let norm = normal.norm();
+    if norm.is_nan() || norm <= 0.0 {
+        return None;
+    }
+    let u = &normal / norm;
+    let step =
+        tol.facet_step * PROBE_SCALES[PROBE_SCALES.len() - 1] * 1.0_f64.max(facet.point.amax());
+    let (lifted, lifted_b) = qp.lifted_feasible_set();
+    let mut rows: Vec<(Vec<f64>, f64)> = Vec::with_capacity(poly.a.nrows() + lifted.nrows() + 3);
+    let mut push = |mut row: Vec<f64>, rhs: f64| {
+        let size = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if size > 0.0 && size.is_finite() {
+            row.iter_mut().for_each(|v| *v /= size);
+            rows.push((row, rhs / size));
+        }
+    };
+    for i in 0..poly.a.nrows() {
+        let mut row = vec![0.0; d];
+        for j in 0..p {
+            row[j] = poly.a[(i, j)];
+        }
+        if i == facet.row {
+            push(row.iter().map(|v| -v).collect(), -poly.b[i]);
+        }
+        push(row, poly.b[i]);
+    }
+    for i in 0..lifted.nrows() {
+        let mut row = vec![0.0; d];
+        let mut along = 0.0;
+        for j in 0..p {
+            row[j] = lifted[(i, j)];
+            along += lifted[(i, j)] * u[j];
+        }
+        for j in 0..n {
+            row[p + j] = lifted[(i, p + j)];
+        }
+        row[d - 1] = along;
+        push(row, lifted_b[i]);
+    }
+    let mut cap = vec![0.0; d];
+    cap[d - 1] = 1.0;
+    push(cap.clone(), step);
+    cap[d - 1] = -1.0;
+    push(cap, 0.0);
+    let a = DMatrix::from_fn(rows.len(), d, |i, j| rows[i].0[j]);
+    let b = DVector::from_fn(rows.len(), |i, _| rows[i].1);
+    let mut c = DVector::zeros(d);
+    c[d - 1] = -1.0;
+    let lp::LpOutcome::Optimal { x, .. } = lp::minimize(&c, &a, &b, tol.lp_feasibility) else {
+        return None;
+    };
+    let theta = x.rows(0, p).into_owned();
+    let room = x[d - 1];
+    // Rounding of the LP leaves |room| near 1e-15 |theta| on facets of
+    // Theta_f; slivers were 2.9e-7 deep at |theta| ~ 340 (preconditioned
+    // units). A false positive costs one QP, which then finds no solution.
+    if room.is_nan() || room <= ROOM_FLOOR * 1.0_f64.max(theta.amax()) {
+        return None;
+    }
+    Some((&theta + &facet.point) * 0.5 + u * (0.25 * room))
 }
 
 /// True when a finding is the region `id` itself: its own id, or a new

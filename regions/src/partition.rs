@@ -63,6 +63,10 @@ pub struct ExploreStats {
     pub facets_crossed: usize,
     /// Facets whose neighbour the facet-to-facet rule gave without a QP.
     pub facet_to_facet: usize,
+    /// Facets whose probes all left the feasible parameter set, yet whose
+    /// neighbour a probe where the facet has room across found (a sliver
+    /// between the facet and the set's boundary).
+    pub by_room_probe: usize,
     /// Active sets found that duplicate an accepted region (same law, meeting
     /// interiors), merged into it.
     pub merged_duplicates: usize,

@@ -678,9 +678,9 @@ fn check_region(
             // rows of slack 1.6e-7 of their terms active beside a region of
             // radius 1.3e-7).
             if !(loose.is_empty() && missing.is_empty()) {
-                if let Some(signs) = exact::exact_optimum(qp, center, &region.active_set) {
+                if let Some(optimum) = exact::exact_optimum(qp, center, &region.active_set) {
                     loose.clear();
-                    missing.retain(|&r| signs[r] == std::cmp::Ordering::Equal);
+                    missing.retain(|&r| optimum.slack_signs[r] == std::cmp::Ordering::Equal);
                 }
             }
             report.check(check::ACTIVE_SET, loose.is_empty() && missing.is_empty(), || {

@@ -483,17 +483,32 @@ pub fn exact_law(qp: &Mpqp, active: &ActiveSet) -> Option<AffineLaw> {
     })
 }
 
+/// The optimum of QP(theta) proven in exact arithmetic (see [`exact_optimum`]).
+#[derive(Debug, Clone)]
+pub struct ExactOptimum {
+    /// Per row of G, the sign of its slack at the optimum (`Equal`: on its
+    /// bound).
+    pub slack_signs: Vec<Ordering>,
+    /// The optimizer, each entry rounded once to a float.
+    pub z: DVector<f64>,
+    /// One multiplier per row of G (zero off the active set), rounded once.
+    pub lambda_full: DVector<f64>,
+}
+
 /// The exact KKT point of `active` at theta, on the file's data: z and
 /// lambda solve `H z + G_A' lambda = -(f + F theta)`, `G_A z = w_A + S_A
 /// theta` exactly (Bareiss). When that point is feasible and its
 /// inequality multipliers are nonnegative it is the QP's optimum (KKT is
 /// sufficient for a convex QP, and H > 0 makes the optimum unique); then
-/// the sign of every row's slack there (`Equal`: on its bound). `None`
-/// when the system has no solution or the point is not optimal.
-pub fn exact_optimum(qp: &Mpqp, theta: &DVector<f64>, active: &ActiveSet) -> Option<Vec<Ordering>> {
+/// the optimizer and the sign of every row's slack there. `None` when the
+/// system has no solution or the point is not optimal.
+pub fn exact_optimum(qp: &Mpqp, theta: &DVector<f64>, active: &ActiveSet) -> Option<ExactOptimum> {
     let (n, p, m) = (qp.n(), qp.p(), qp.m());
     let rows = active.rows();
     let k = rows.len();
+    if theta.len() != p || rows.iter().any(|&r| r >= m) {
+        return None;
+    }
     let exact = Dyadic::from_f64;
     let th = dyadics(theta.iter().copied())?;
     let affine = |constant: f64, coefficients: &mut dyn Iterator<Item = f64>| {
@@ -532,7 +547,16 @@ pub fn exact_optimum(qp: &Mpqp, theta: &DVector<f64>, active: &ActiveSet) -> Opt
         }
         signs.push(sign);
     }
-    Some(signs)
+    let den = &den.m;
+    let mut lambda_full = DVector::zeros(m);
+    for (r, &a) in rows.iter().enumerate() {
+        lambda_full[a] = ratio_f64(&y[n + r], den);
+    }
+    Some(ExactOptimum {
+        slack_signs: signs,
+        z: DVector::from_fn(n, |j, _| ratio_f64(&z[j].m, den)),
+        lambda_full,
+    })
 }
 
 fn integer(i: &BigInt) -> Dyadic {
@@ -815,15 +839,25 @@ mod tests {
         let qp = crate::point::tests::qp();
         let theta = DVector::from_vec(vec![2.0, 0.5]);
         // {0}: z = (1, 0.5), lambda_0 = 1; row 1 has slack 0.5.
-        let signs = exact_optimum(&qp, &theta, &ActiveSet::from_rows([0])).unwrap();
-        assert_eq!(signs, vec![Ordering::Equal, Ordering::Greater]);
+        let optimum = exact_optimum(&qp, &theta, &ActiveSet::from_rows([0])).unwrap();
+        assert_eq!(
+            optimum.slack_signs,
+            vec![Ordering::Equal, Ordering::Greater]
+        );
+        assert_eq!(optimum.z, DVector::from_vec(vec![1.0, 0.5]));
         // {}: z = theta violates row 0; {0, 1}: lambda_1 = -0.5.
         assert!(exact_optimum(&qp, &theta, &ActiveSet::empty()).is_none());
         assert!(exact_optimum(&qp, &theta, &ActiveSet::from_rows([0, 1])).is_none());
         // On the bound exactly: theta_1 = 1 makes row 0 tight with lambda 0.
         let edge = DVector::from_vec(vec![1.0, 0.5]);
-        let signs = exact_optimum(&qp, &edge, &ActiveSet::empty()).unwrap();
-        assert_eq!(signs, vec![Ordering::Equal, Ordering::Greater]);
+        let optimum = exact_optimum(&qp, &edge, &ActiveSet::empty()).unwrap();
+        assert_eq!(
+            optimum.slack_signs,
+            vec![Ordering::Equal, Ordering::Greater]
+        );
+        // Rows beyond G and a theta of the wrong length have no optimum.
+        assert!(exact_optimum(&qp, &edge, &ActiveSet::from_rows([7])).is_none());
+        assert!(exact_optimum(&qp, &DVector::zeros(3), &ActiveSet::empty()).is_none());
     }
 
     /// z = theta under rows `g0 z <= w0`, `g1 z <= w1`.

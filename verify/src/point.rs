@@ -14,7 +14,7 @@ use crate::kkt::{
 use empc::{ActiveSet, Mpqp, Tolerances};
 use nalgebra::DVector;
 
-use crate::reference::ReferenceOutcome;
+use crate::reference::{ReferenceOutcome, ReferenceSolution, ReferenceStatus};
 use crate::report::{FailureDetail, Report};
 
 /// A claimed optimum of QP(theta); `lambda` is ordered like `active_set`.
@@ -289,6 +289,14 @@ pub fn check_point(
     report: &mut Report,
 ) -> KktResiduals {
     let r = check_kkt(qp, tol, candidate, context, location, report);
+    let exact;
+    let reference = match exact_reference(qp, tol, candidate, reference) {
+        Some(proven) => {
+            exact = proven;
+            &exact
+        }
+        None => reference,
+    };
     check_against_reference(
         qp,
         tol,
@@ -300,6 +308,51 @@ pub fn check_point(
         report,
     );
     r
+}
+
+/// Where Clarabel would fail the candidate (its z or objective off by more
+/// than `agreement`, QP(theta) called infeasible, no decision), the exact
+/// KKT point of the candidate's active set, when it is the optimum
+/// (`exact::exact_optimum`), takes Clarabel's place: it is the optimum
+/// proven on the file's data, so the candidate is then judged against the
+/// true optimizer. On a generated 5-parameter problem (x10-t5-m25, seed 12)
+/// Clarabel's polished optimum at a region's center was 1.03e-5 from the
+/// law where the set's exact KKT point is optimal.
+fn exact_reference(
+    qp: &Mpqp,
+    tol: &Tolerances,
+    candidate: Candidate<'_>,
+    reference: &ReferenceOutcome,
+) -> Option<ReferenceOutcome> {
+    let disagrees = match reference {
+        ReferenceOutcome::Solved(s) => {
+            if candidate.z.len() != qp.n() || s.z.len() != qp.n() {
+                return None;
+            }
+            let (z, objective) = agreement(qp, candidate.theta, candidate.z, &s.z);
+            !(z <= tol.agreement && objective <= tol.agreement)
+        }
+        _ => true,
+    };
+    if !disagrees {
+        return None;
+    }
+    let optimum = crate::exact::exact_optimum(qp, candidate.theta, candidate.active_set)?;
+    let rows = qp.m();
+    let on_bound = |r: usize| optimum.slack_signs[r] == std::cmp::Ordering::Equal;
+    let value = objective(qp, &optimum.z, candidate.theta);
+    Some(ReferenceOutcome::Solved(ReferenceSolution {
+        z: optimum.z,
+        lambda_full: optimum.lambda_full,
+        active_set: candidate.active_set.clone(),
+        weakly_active: ActiveSet::from_rows(
+            (0..rows).filter(|&r| on_bound(r) && !candidate.active_set.contains(r)),
+        ),
+        objective: value,
+        iterations: 0,
+        polished: true,
+        status: ReferenceStatus::Solved,
+    }))
 }
 
 /// `|v|_inf`, NaN when any entry is NaN (nalgebra's `amax` skips NaN).

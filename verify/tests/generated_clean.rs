@@ -12,7 +12,9 @@ use empc::MpqpFile;
 use empc_regions::{explore_file, ExploreOptions};
 use empc_verify::run::{run_checks, RunOptions};
 
-fn verify_generated(variables: usize, rows: usize, parameters: usize, seed: u64) {
+/// Explores and certifies the problem; returns the exploration's count of
+/// facets whose neighbour only a room probe found.
+fn verify_generated(variables: usize, rows: usize, parameters: usize, seed: u64) -> usize {
     let size = RandomMpqpSize {
         variables,
         rows,
@@ -35,6 +37,7 @@ fn verify_generated(variables: usize, rows: usize, parameters: usize, seed: u64)
         partition.regions.len(),
         outcome.report
     );
+    partition.stats.by_room_probe
 }
 
 /// x8-t4-m20, seed 22 (a thin feasible parameter set in a corner of a box
@@ -62,4 +65,17 @@ fn x8_t4_m20_seed_22_verifies_clean() {
 #[test]
 fn x8_t4_m20_seed_1_verifies_clean() {
     verify_generated(8, 20, 4, 1);
+}
+
+/// x8-t4-m20, seed 17 (785 regions). Before: two facets called boundaries
+/// of the feasible parameter set (every probe's QP infeasible) with a
+/// region across them (`partition.boundary`: missing links). The regions
+/// across are slivers between the facet and the set's boundary, shallower
+/// than the closest probe's step at the facet's center (2.9e-7 deep at
+/// |theta| ~ 340 elsewhere on the facet); the explorer now probes where an
+/// LP finds room across before it calls a facet a boundary.
+#[test]
+fn x8_t4_m20_seed_17_verifies_clean() {
+    let by_room = verify_generated(8, 20, 4, 17);
+    assert!(by_room >= 2, "the room probe found {by_room} neighbours");
 }

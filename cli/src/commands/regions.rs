@@ -290,8 +290,8 @@ pub fn run(args: RegionsArgs) -> Result<ExitCode, CliError> {
             errors::plural(s.threads, "thread", "threads")
         );
         println!(
-            "facets crossed {}, by the facet-to-facet rule {}, duplicates merged {}, unresolved {}",
-            s.facets_crossed, s.facet_to_facet, s.merged_duplicates, s.unresolved_facets
+            "facets crossed {}, by the facet-to-facet rule {}, by a room probe {}, duplicates merged {}, unresolved {}",
+            s.facets_crossed, s.facet_to_facet, s.by_room_probe, s.merged_duplicates, s.unresolved_facets
         );
         if let Some(truth) = file.truth.as_ref().and_then(|t| t.get("regions")) {
             println!("truth.regions in the file: {truth}");
