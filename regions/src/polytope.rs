@@ -186,9 +186,28 @@ impl Polytope {
                 }
             }
         }
-        if p > 2 && !clarkson(&normal, &offset, &mut usable, tol, lps) {
-            return Vec::new();
+        // The LPs run about an interior point: `offset - normal c` are the
+        // slacks at the Chebyshev center c. About the origin, the kernel's
+        // absolute tolerance let a needle of width 2.8e-8 and length ~400
+        // (|theta| up to 376) slide along itself, and 13 rows that cut it
+        // were called redundant (by up to 3.3 in their own units): its
+        // polytope reached a region it overlapped, with a law 0.12 away
+        // (a generated x10-t5-m25 problem, seed 10).
+        // On a thin region the LPs' absolute tolerance shrinks with its
+        // radius (`THIN_LP_TOLERANCE`): at 1e-9 on that sheet the kernel
+        // still called 6 rows redundant that cut it by up to 0.06.
+        let mut center = DVector::zeros(p);
+        let mut lp_tol = *tol;
+        if p > 2 {
+            let Some((ball, radius)) = clarkson_ball(&normal, &offset, &usable, tol, lps) else {
+                return Vec::new();
+            };
+            center = ball;
+            offset -= &normal * &center;
+            lp_tol.lp_feasibility = tol.lp_feasibility.min(THIN_LP_TOLERANCE * radius);
+            clarkson(&normal, &offset, &mut usable, &lp_tol, lps);
         }
+        let tol = &lp_tol;
         let mut facets = Vec::new();
         for i in 0..m {
             if !usable[i] {
@@ -199,6 +218,7 @@ impl Polytope {
             } else {
                 *lps += 1;
                 facet_by_lp(&normal, &offset, &usable, i, tol)
+                    .map(|(point, radius)| (point + &center, radius))
             };
             if let Some((point, radius)) = found {
                 if tol.is_full_dimensional(radius) || p == 1 {
@@ -358,32 +378,46 @@ fn facet_by_clipping(
     Some((base + dir * mid, 0.5 * (hi - lo)))
 }
 
+/// The LP tolerance of [`Polytope::facets`] relative to the region's
+/// Chebyshev radius, where that is below `lp_feasibility`.
+const THIN_LP_TOLERANCE: f64 = 1e-3;
+
+/// The Chebyshev ball of the usable rows, `None` when they hold no ball
+/// of `min_radius`.
+fn clarkson_ball(
+    normal: &DMatrix<f64>,
+    offset: &DVector<f64>,
+    usable: &[bool],
+    tol: &Tolerances,
+    lps: &mut usize,
+) -> Option<(DVector<f64>, f64)> {
+    let (m, p) = normal.shape();
+    let rows: Vec<usize> = (0..m).filter(|&i| usable[i]).collect();
+    let sub = DMatrix::from_fn(rows.len(), p, |i, j| normal[(rows[i], j)]);
+    let sub_b = DVector::from_fn(rows.len(), |i, _| offset[rows[i]]);
+    *lps += 1;
+    let (center, radius) = lp::chebyshev_ball(&sub, &sub_b, RADIUS_CAP, tol.lp_feasibility)?;
+    tol.is_full_dimensional(radius).then_some((center, radius))
+}
+
 /// Clarkson's redundancy removal (Clarkson 1994; Fukuda's polyhedral FAQ):
 /// each row is tested by an LP over the facets known so far, which is far
 /// smaller than the full system. A row whose maximum over the known facets
 /// stays within its bound is redundant; otherwise the segment from an
 /// interior point to the LP optimum leaves the polytope through a facet not
-/// yet known, found by ray shooting. Marks redundant rows unusable; returns
-/// false when the polytope has no interior point (no facets then).
+/// yet known, found by ray shooting. Marks redundant rows unusable. The
+/// rows come shifted to an interior point ([`clarkson_ball`]), the origin.
 fn clarkson(
     normal: &DMatrix<f64>,
     offset: &DVector<f64>,
     usable: &mut [bool],
     tol: &Tolerances,
     lps: &mut usize,
-) -> bool {
+) {
     let (m, p) = normal.shape();
     let rows: Vec<usize> = (0..m).filter(|&i| usable[i]).collect();
-    let sub = DMatrix::from_fn(rows.len(), p, |i, j| normal[(rows[i], j)]);
-    let sub_b = DVector::from_fn(rows.len(), |i, _| offset[rows[i]]);
-    *lps += 1;
-    let Some((center, radius)) = lp::chebyshev_ball(&sub, &sub_b, RADIUS_CAP, tol.lp_feasibility)
-    else {
-        return false;
-    };
-    if !tol.is_full_dimensional(radius) {
-        return false;
-    }
+    // The caller shifted the rows to their Chebyshev center.
+    let center = DVector::zeros(p);
     let mut known: Vec<usize> = Vec::new();
     let mut is_known = vec![false; m];
     for &i in &rows {
@@ -450,12 +484,17 @@ fn clarkson(
             usable[i] = false;
         }
     }
-    true
 }
 
 /// The Chebyshev ball of `{ theta : normal theta <= offset }` within row i's
-/// hyperplane: maximize r subject to `n_k theta + |P n_k| r <= o_k` (k != i),
-/// `n_i theta = o_i`, where P projects on the hyperplane.
+/// hyperplane, solved in the hyperplane's own coordinates: `theta = x0 + Q
+/// y` with `x0 = o_i n_i` and Q an orthonormal basis of `n_i`'s complement
+/// (Householder), maximize r subject to `n_k Q y + |n_k Q| r <= o_k - n_k
+/// x0` (k != i). With the equality `n_i theta = o_i` as two rows instead,
+/// the LP's feasibility tolerance leaks through rows nearly parallel to
+/// n_i: on a sheet of width 2.8e-8 (a generated x10-t5-m25 problem, seed
+/// 10) it found no face on two rows whose faces have radius 2.1e-6 and
+/// more, and without them the region's polytope reached far beyond it.
 fn facet_by_lp(
     normal: &DMatrix<f64>,
     offset: &DVector<f64>,
@@ -467,40 +506,89 @@ fn facet_by_lp(
     let rows: Vec<usize> = (0..normal.nrows())
         .filter(|&k| k != i && usable[k])
         .collect();
-    let count = rows.len() + 3;
-    let mut a = DMatrix::zeros(count, p + 1);
+    let ni = normal.row(i).transpose();
+    let q = hyperplane_basis(&ni);
+    let x0 = &ni * offset[i];
+    let count = rows.len() + 1;
+    let mut a = DMatrix::zeros(count, p);
     let mut b = DVector::zeros(count);
-    let ni = normal.row(i);
-    for (r, &k) in rows.iter().enumerate() {
+    // Rows scaled to unit in-plane norm: the kernel's tolerance is
+    // absolute, and rows nearly parallel to n_i keep only 1e-4 of their
+    // norm in the plane (at 1e-9 the kernel then stopped at radius -3.2e-5
+    // where the face's radius is 2.1e-6).
+    let mut r = 0;
+    for &k in &rows {
         let nk = normal.row(k);
-        let along = nk.dot(&ni);
-        let projected = (nk - ni * along).norm();
-        for j in 0..p {
-            a[(r, j)] = nk[j];
+        let in_plane = nk * &q;
+        let size = in_plane.norm();
+        let rhs = offset[k] - (nk * &x0)[0];
+        if size <= tol.linear_independence {
+            // Parallel to the hyperplane: it holds on all of it or nowhere.
+            if rhs < -tol.lp_feasibility {
+                return None;
+            }
+            continue;
         }
-        a[(r, p)] = projected;
-        b[r] = offset[k];
+        for j in 0..p - 1 {
+            a[(r, j)] = in_plane[j] / size;
+        }
+        a[(r, p - 1)] = 1.0;
+        b[r] = rhs / size;
+        r += 1;
     }
-    let r = rows.len();
-    for j in 0..p {
-        a[(r, j)] = ni[j];
-        a[(r + 1, j)] = -ni[j];
-    }
-    b[r] = offset[i];
-    b[r + 1] = -offset[i];
-    a[(r + 2, p)] = 1.0;
-    b[r + 2] = RADIUS_CAP;
-    let mut c = DVector::zeros(p + 1);
-    c[p] = -1.0;
+    a[(r, p - 1)] = 1.0;
+    b[r] = RADIUS_CAP;
+    let a = a.rows(0, r + 1).into_owned();
+    let b = b.rows(0, r + 1).into_owned();
+    let mut c = DVector::zeros(p);
+    c[p - 1] = -1.0;
     match lp::minimize(&c, &a, &b, tol.lp_feasibility) {
-        LpOutcome::Optimal { x, .. } if x[p] >= 0.0 => Some((x.rows(0, p).into_owned(), x[p])),
+        LpOutcome::Optimal { x, .. } if x[p - 1] >= 0.0 => {
+            let y = x.rows(0, p - 1).into_owned();
+            Some((x0 + q * y, x[p - 1]))
+        }
         _ => None,
     }
+}
+
+/// An orthonormal basis (p x (p - 1)) of the complement of the unit vector
+/// u: the columns 2..p of the Householder reflection that maps u to +-e_1.
+fn hyperplane_basis(u: &DVector<f64>) -> DMatrix<f64> {
+    let p = u.len();
+    let mut v = u.clone();
+    let sign = if u[0] >= 0.0 { 1.0 } else { -1.0 };
+    v[0] += sign * u.norm();
+    let vv = v.norm_squared();
+    DMatrix::from_fn(p, p - 1, |r, c| {
+        let col = c + 1;
+        let identity = if r == col { 1.0 } else { 0.0 };
+        identity - 2.0 * v[r] * v[col] / vv
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hyperplane_basis_is_orthonormal_and_orthogonal_to_u() {
+        let units = [
+            vec![1.0, 0.0, 0.0],
+            vec![-1.0, 0.0, 0.0],
+            vec![0.0, 0.0, 1.0],
+            vec![0.3, -0.4, 0.5, 0.7],
+            vec![-1.0, 1e-9, 0.0, 0.0, 0.0],
+        ];
+        for u in units {
+            let u = DVector::from_vec(u).normalize();
+            let q = hyperplane_basis(&u);
+            assert_eq!(q.shape(), (u.len(), u.len() - 1));
+            let gram = q.transpose() * &q;
+            let identity = DMatrix::identity(u.len() - 1, u.len() - 1);
+            assert!((gram - identity).amax() < 1e-15, "{u}");
+            assert!((q.transpose() * &u).amax() < 1e-15, "{u}");
+        }
+    }
 
     /// Two rows whose normals differ by 5e-9 and offsets by 1e-7 at
     /// |theta| ~ 100 are two hyperplanes, the second the tighter one on
