@@ -288,7 +288,9 @@ pub fn check_partition_sampled_with(
                         reason: e.to_string(),
                     })?;
                     let mut r = Report::new();
-                    check_region_facets(partition, solver, tol, min_radius, options, k, &mut r)?;
+                    check_region_facets(
+                        partition, &set, solver, tol, min_radius, options, k, &mut r,
+                    )?;
                     step();
                     Ok(r)
                 },
@@ -500,8 +502,10 @@ fn facet_point_unit(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn check_region_facets(
     partition: &Partition,
+    set: &FeasibleSet<'_>,
     solver: &mut ReferenceSolver<'_>,
     tol: &Tolerances,
     min_radius: f64,
@@ -648,7 +652,23 @@ fn check_region_facets(
                     continue;
                 }
                 let outcome = solver.solve(&probe)?;
-                let outside = matches!(outcome, ReferenceOutcome::Infeasible { .. });
+                let mut outside = matches!(outcome, ReferenceOutcome::Infeasible { .. });
+                // A probe within Clarabel's feasibility tolerance of Theta_f's
+                // boundary can be "solved" beyond it: on a generated
+                // 5-parameter problem (x10-t5-m25, seed 9) a probe 2.6e-10
+                // beyond a facet at |theta| ~ 0.01, feasible to 1.7e-10,
+                // where HiGHS finds no room across the facet at all. Where
+                // no region holds the probe, the facet is a boundary within
+                // tolerance when Theta_f reaches across it nowhere deeper
+                // than twice the least region radius (or the seam): a hole
+                // that shallow holds no region's ball.
+                if !outside && matches!(outcome, ReferenceOutcome::Solved(_)) && holder().is_none()
+                {
+                    let shallow = 2.0 * min_radius.max(unit.seam(point.amax()));
+                    outside = set
+                        .room_across(&poly.a, &poly.b, row)
+                        .is_some_and(|room| room <= shallow);
+                }
                 report.check(check::BOUNDARY, outside, || {
                     FailureDetail::new(
                         &location,

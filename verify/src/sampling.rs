@@ -288,6 +288,54 @@ impl<'a> FeasibleSet<'a> {
         }
     }
 
+    /// How deep Theta_f reaches across facet `row` of `{a theta <= b}`
+    /// anywhere on the facet: the largest t in [0, radius cap] with some
+    /// theta of the facet and `theta + t u` in Theta_f (u the row's unit
+    /// normal), an LP in (theta, z, t) on the equilibrated rows. `None`
+    /// when the LP finds no such theta (the facet outside Theta_f).
+    pub fn room_across(&self, a: &DMatrix<f64>, b: &DVector<f64>, row: usize) -> Option<f64> {
+        let (p, n) = (self.qp.p(), self.qp.n());
+        let normal = a.row(row).transpose();
+        let norm = normal.norm();
+        if norm.is_nan() || norm <= 0.0 || a.ncols() != p {
+            return None;
+        }
+        let u = normal / norm;
+        let lifted = self.lifted_a.nrows();
+        let count = lifted + a.nrows() + 3;
+        let mut m = DMatrix::zeros(count, p + n + 1);
+        let mut rhs = DVector::zeros(count);
+        // (theta + t u, z) in the lifted set.
+        m.view_mut((0, 0), (lifted, p + n))
+            .copy_from(&self.lifted_a);
+        m.view_mut((0, p + n), (lifted, 1))
+            .copy_from(&(self.lifted_a.columns(0, p) * &u));
+        rhs.rows_mut(0, lifted).copy_from(&self.lifted_b);
+        // theta in the polytope, on the facet's hyperplane.
+        for k in 0..a.nrows() {
+            for j in 0..p {
+                m[(lifted + k, j)] = a[(k, j)];
+            }
+            rhs[lifted + k] = b[k];
+        }
+        let last = lifted + a.nrows();
+        for j in 0..p {
+            m[(last, j)] = -a[(row, j)];
+        }
+        rhs[last] = -b[row];
+        // 0 <= t <= cap.
+        m[(last + 1, p + n)] = -1.0;
+        m[(last + 2, p + n)] = 1.0;
+        rhs[last + 2] = self.cap;
+        let mut c = DVector::zeros(p + n + 1);
+        c[p + n] = -1.0;
+        match Equilibrated::new(&m, &rhs).minimize(&c, self.tol.lp_feasibility) {
+            LpOutcome::Optimal { x, .. } => Some(x[p + n].clamp(0.0, self.cap)),
+            LpOutcome::Unbounded => Some(self.cap),
+            LpOutcome::Infeasible => None,
+        }
+    }
+
     fn random_direction<R: Rng>(&self, rng: &mut R) -> DVector<f64> {
         loop {
             // In the parameters' own units (the equilibrated columns).
