@@ -435,6 +435,28 @@ mod tests {
     }
 
     #[test]
+    fn room_across_a_facet_is_the_depth_of_theta_f_beyond_it() {
+        let tol = Tolerances::default();
+        let qp = strip();
+        let set = FeasibleSet::new(&qp, 1e3, &tol).unwrap();
+        // The square [0, 0.5]^2: across theta1 <= 0.5, Theta_f reaches to
+        // theta1 = 1 at theta2 = 0 (room 0.5); across -theta2 <= 0 to
+        // theta2 = -1.5 at theta1 = 0.5; across a facet on theta1 + theta2
+        // = 1 (the triangle below it) nowhere.
+        let a = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0]);
+        let b = DVector::from_vec(vec![0.5, 0.0, 0.5, 0.0]);
+        assert!((set.room_across(&a, &b, 0).unwrap() - 0.5).abs() < 1e-9);
+        assert!((set.room_across(&a, &b, 3).unwrap() - 1.5).abs() < 1e-9);
+        let s = 0.5f64.sqrt();
+        let triangle = DMatrix::from_row_slice(3, 2, &[s, s, -1.0, 0.0, 0.0, -1.0]);
+        let tb = DVector::from_vec(vec![s, 0.0, 0.0]);
+        assert!(set.room_across(&triangle, &tb, 0).unwrap() < 1e-9);
+        // A facet outside Theta_f (on theta1 + theta2 = 2) has no room.
+        let far = DVector::from_vec(vec![2.0 * s, 0.0, 0.0]);
+        assert!(set.room_across(&triangle, &far, 0).is_none());
+    }
+
+    #[test]
     fn samples_are_feasible_and_seeded() {
         let tol = Tolerances::default();
         let qp = strip();
