@@ -198,6 +198,8 @@ impl Polytope {
         // still called 6 rows redundant that cut it by up to 0.06.
         let mut center = DVector::zeros(p);
         let mut lp_tol = *tol;
+        let mut thin = false;
+        let distinct = usable.clone();
         if p > 2 {
             let Some((ball, radius)) = clarkson_ball(&normal, &offset, &usable, tol, lps) else {
                 return Vec::new();
@@ -205,30 +207,33 @@ impl Polytope {
             center = ball;
             offset -= &normal * &center;
             lp_tol.lp_feasibility = tol.lp_feasibility.min(THIN_LP_TOLERANCE * radius);
+            thin = radius <= THIN_REGION;
             clarkson(&normal, &offset, &mut usable, &lp_tol, lps);
         }
         let tol = &lp_tol;
-        let mut facets = Vec::new();
-        for i in 0..m {
-            if !usable[i] {
-                continue;
-            }
+        let face = |i: usize, usable: &[bool], lps: &mut usize| {
             let found = if p <= 2 {
-                facet_by_clipping(&normal, &offset, &usable, i, tol)
+                facet_by_clipping(&normal, &offset, usable, i, tol)
             } else {
                 *lps += 1;
-                facet_by_lp(&normal, &offset, &usable, i, tol)
+                facet_by_lp(&normal, &offset, usable, i, tol)
                     .map(|(point, radius)| (point + &center, radius))
             };
-            if let Some((point, radius)) = found {
-                if tol.is_full_dimensional(radius) || p == 1 {
-                    facets.push(Facet {
-                        row: i,
-                        point,
-                        radius,
-                    });
-                }
-            }
+            found
+                .filter(|&(_, radius)| tol.is_full_dimensional(radius) || p == 1)
+                .map(|(point, radius)| Facet {
+                    row: i,
+                    point,
+                    radius,
+                })
+        };
+        let mut facets: Vec<Facet> = (0..m)
+            .filter(|&i| usable[i])
+            .filter_map(|i| face(i, &usable, lps))
+            .collect();
+        if thin {
+            recheck_thin(&normal, &offset, &distinct, &mut facets, tol, lps, &face);
+            facets.sort_by_key(|f| f.row);
         }
         facets
     }
@@ -376,6 +381,81 @@ fn facet_by_clipping(
     }
     let mid = 0.5 * (lo + hi);
     Some((base + dir * mid, 0.5 * (hi - lo)))
+}
+
+/// Chebyshev radius (in the explorer's preconditioned units, where the
+/// parameter set's half-width is about 128) below which [`Polytope::facets`]
+/// checks its result ([`recheck_thin`]).
+const THIN_REGION: f64 = 1e-5;
+
+/// The facet of a row among the usable rows (counting its LP), if its face
+/// holds a ball of `min_radius`.
+type FaceOf<'a> = dyn Fn(usize, &[bool], &mut usize) -> Option<Facet> + 'a;
+
+/// On a thin region, every distinct row not among the facets is tested
+/// once more against the final facets (Clarkson's LP, about the center):
+/// a row that cuts them leads, by the ray from the center to the LP's
+/// optimum, to the first row it crosses, which is a facet the pass lost,
+/// and that row is added when its face holds a ball of `min_radius`. On a
+/// sheet of radius 8.2e-8 (a generated x10-t5-m25 problem, seed 7) a row
+/// of face radius 0.013 was lost depending on the last bits of the data,
+/// and the polytope overlapped 16 regions.
+fn recheck_thin(
+    normal: &DMatrix<f64>,
+    offset: &DVector<f64>,
+    distinct: &[bool],
+    facets: &mut Vec<Facet>,
+    tol: &Tolerances,
+    lps: &mut usize,
+    face: &FaceOf<'_>,
+) {
+    let (m, p) = normal.shape();
+    // Each round adds a facet or ends; at most m rounds.
+    for _ in 0..m {
+        let known: Vec<usize> = facets.iter().map(|f| f.row).collect();
+        let mut added = false;
+        for i in (0..m).filter(|&i| distinct[i] && !known.contains(&i)) {
+            let relaxed = offset[i] + 1.0_f64.max(offset[i].abs());
+            let c: Vec<f64> = (0..p).map(|j| -normal[(i, j)]).collect();
+            let count = known.len();
+            *lps += 1;
+            let outcome = lp::minimize_with(
+                &c,
+                count + 1,
+                |r, j| normal[(if r < count { known[r] } else { i }, j)],
+                |r| if r < count { offset[known[r]] } else { relaxed },
+                tol.lp_feasibility,
+            );
+            let LpOutcome::Optimal { x, .. } = outcome else {
+                continue;
+            };
+            let top: f64 = (0..p).map(|j| normal[(i, j)] * x[j]).sum();
+            if top <= offset[i] + tol.lp_feasibility * 1.0_f64.max(offset[i].abs()) {
+                continue;
+            }
+            // The first distinct row the ray from the center (the origin)
+            // to x crosses.
+            let hit = (0..m)
+                .filter(|&k| distinct[k])
+                .filter_map(|k| {
+                    let speed: f64 = (0..p).map(|j| normal[(k, j)] * x[j]).sum();
+                    (speed > tol.linear_independence).then(|| (k, offset[k] / speed))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((j, _)) = hit else { continue };
+            if known.contains(&j) {
+                continue;
+            }
+            if let Some(f) = face(j, distinct, lps) {
+                facets.push(f);
+                added = true;
+                break;
+            }
+        }
+        if !added {
+            return;
+        }
+    }
 }
 
 /// The LP tolerance of [`Polytope::facets`] relative to the region's
