@@ -1556,10 +1556,16 @@ fn check_overlap(
             let near: Vec<usize> = (0..a.nrows())
                 .filter(|&r| shifted[r] <= reach * a.row(r).norm())
                 .collect();
+            // In units of `reach` about the center (theta = center + reach
+            // y), so that the solvers' absolute tolerances are fractions of
+            // the local geometry, not of the set's units: on a sheet
+            // reaching from |theta| ~ 300 to a region near the origin
+            // (generated x10-t5-m25, seed 9) the unscaled re-solve proved
+            // nothing where HiGHS finds radius 0.
             let na = DMatrix::from_fn(near.len(), p, |r, k| a[(near[r], k)]);
-            let nb = DVector::from_fn(near.len(), |r, _| shifted[near[r]]);
+            let nb = DVector::from_fn(near.len(), |r, _| shifted[near[r]] / reach);
             [backend, lp::second_opinion(backend)].into_iter().any(|be| {
-                matches!(lp::chebyshev(be, &na, &nb, reach), LpOutcome::Optimal(t) if t.x[p] <= bound)
+                matches!(lp::chebyshev(be, &na, &nb, 1.0), LpOutcome::Optimal(t) if t.x[p] * reach <= bound)
             })
         });
         holds = localized;

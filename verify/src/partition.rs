@@ -664,10 +664,18 @@ fn check_region_facets(
                 // that shallow holds no region's ball.
                 if !outside && matches!(outcome, ReferenceOutcome::Solved(_)) && holder().is_none()
                 {
+                    // Clarabel is the second opinion where the kernel finds
+                    // room near its tolerance: 1.3e-7 on that facet, where
+                    // HiGHS at tolerances of 1e-10 finds none.
                     let shallow = 2.0 * min_radius.max(unit.seam(point.amax()));
-                    outside = set
-                        .room_across(&poly.a, &poly.b, row)
-                        .is_some_and(|room| room <= shallow);
+                    let within = |room: Option<f64>| room.is_some_and(|room| room <= shallow);
+                    outside = within(set.room_across(&poly.a, &poly.b, row))
+                        || within(set.room_across_with(
+                            &poly.a,
+                            &poly.b,
+                            row,
+                            crate::lp::Backend::Clarabel,
+                        ));
                 }
                 report.check(check::BOUNDARY, outside, || {
                     FailureDetail::new(

@@ -289,11 +289,37 @@ impl<'a> FeasibleSet<'a> {
     }
 
     /// How deep Theta_f reaches across facet `row` of `{a theta <= b}`
-    /// anywhere on the facet: the largest t in [0, radius cap] with some
-    /// theta of the facet and `theta + t u` in Theta_f (u the row's unit
-    /// normal), an LP in (theta, z, t) on the equilibrated rows. `None`
-    /// when the LP finds no such theta (the facet outside Theta_f).
+    /// anywhere on the facet: the largest t in [-cap, cap] (cap the radius
+    /// cap) with some theta of the facet and `theta + t u` in Theta_f (u the
+    /// row's unit normal), an LP in (theta, z, t) on the equilibrated rows,
+    /// taken as 0 when negative (a facet on Theta_f's boundary is then
+    /// judged without asking the LP for a point exactly on it). `None` when
+    /// the LP finds no such theta.
     pub fn room_across(&self, a: &DMatrix<f64>, b: &DVector<f64>, row: usize) -> Option<f64> {
+        self.room_across_by(a, b, row, None)
+    }
+
+    /// [`FeasibleSet::room_across`] on the judge's LP module with `backend`
+    /// (rows of unit norm in the set's units) instead of the equilibrated
+    /// kernel: a second opinion where the kernel finds room of a size near
+    /// its tolerance.
+    pub fn room_across_with(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        row: usize,
+        backend: crate::lp::Backend,
+    ) -> Option<f64> {
+        self.room_across_by(a, b, row, Some(backend))
+    }
+
+    fn room_across_by(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        row: usize,
+        backend: Option<crate::lp::Backend>,
+    ) -> Option<f64> {
         let (p, n) = (self.qp.p(), self.qp.n());
         let normal = a.row(row).transpose();
         let norm = normal.norm();
@@ -323,12 +349,20 @@ impl<'a> FeasibleSet<'a> {
             m[(last, j)] = -a[(row, j)];
         }
         rhs[last] = -b[row];
-        // 0 <= t <= cap.
+        // -cap <= t <= cap.
         m[(last + 1, p + n)] = -1.0;
+        rhs[last + 1] = self.cap;
         m[(last + 2, p + n)] = 1.0;
         rhs[last + 2] = self.cap;
         let mut c = DVector::zeros(p + n + 1);
         c[p + n] = -1.0;
+        if let Some(backend) = backend {
+            return match crate::lp::minimize(backend, &c, &m, &rhs) {
+                crate::lp::LpOutcome::Optimal(s) => Some(s.x[p + n].clamp(0.0, self.cap)),
+                crate::lp::LpOutcome::Unbounded => Some(self.cap),
+                _ => None,
+            };
+        }
         match Equilibrated::new(&m, &rhs).minimize(&c, self.tol.lp_feasibility) {
             LpOutcome::Optimal { x, .. } => Some(x[p + n].clamp(0.0, self.cap)),
             LpOutcome::Unbounded => Some(self.cap),
@@ -446,6 +480,10 @@ mod tests {
         let a = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0]);
         let b = DVector::from_vec(vec![0.5, 0.0, 0.5, 0.0]);
         assert!((set.room_across(&a, &b, 0).unwrap() - 0.5).abs() < 1e-9);
+        let clarabel = crate::lp::Backend::Clarabel;
+        let by_clarabel = set.room_across_with(&a, &b, 0, clarabel);
+        // An interior point: 0.5000019 (its tolerances in the set's units).
+        assert!((by_clarabel.unwrap() - 0.5).abs() < 1e-5, "{by_clarabel:?}");
         assert!((set.room_across(&a, &b, 3).unwrap() - 1.5).abs() < 1e-9);
         let s = 0.5f64.sqrt();
         let triangle = DMatrix::from_row_slice(3, 2, &[s, s, -1.0, 0.0, 0.0, -1.0]);
@@ -453,7 +491,7 @@ mod tests {
         assert!(set.room_across(&triangle, &tb, 0).unwrap() < 1e-9);
         // A facet outside Theta_f (on theta1 + theta2 = 2) has no room.
         let far = DVector::from_vec(vec![2.0 * s, 0.0, 0.0]);
-        assert!(set.room_across(&triangle, &far, 0).is_none());
+        assert_eq!(set.room_across(&triangle, &far, 0), Some(0.0));
     }
 
     #[test]
