@@ -181,10 +181,26 @@ pub fn shared_piece(
     let (oa, ob) = plane.restrict(qa, qb, None, Rule::Across, band, tol)?;
     let dim = fa.ncols();
     let (sa, sb) = lp::stack(&[(&fa, &fb), (&oa, &ob)]);
-    match lp::chebyshev(Backend::Kernel, &sa, &sb, radius_cap) {
-        LpOutcome::Optimal(s) if s.x[dim] > min_radius => {
-            Some(plane.point(&s.x.rows(0, dim).into_owned()))
-        }
-        _ => None,
-    }
+    // The piece's ball must fit, row by row (the rows are of unit norm):
+    // on a sheet of radius 1.3e-7 the kernel's center lay 1.6e-3 outside
+    // the region and 4.3 outside its neighbour (a generated x10-t5-m25
+    // problem, seed 7), and the laws were compared there. Clarabel is the
+    // second opinion.
+    let fits = |y: &DVector<f64>| {
+        (0..sa.nrows())
+            .map(|r| sb[r] - (sa.row(r) * y)[0])
+            .fold(f64::INFINITY, f64::min)
+            > min_radius
+    };
+    [Backend::Kernel, Backend::Clarabel]
+        .into_iter()
+        .find_map(
+            |backend| match lp::chebyshev(backend, &sa, &sb, radius_cap) {
+                LpOutcome::Optimal(s) if s.x[dim] > min_radius => {
+                    let y = s.x.rows(0, dim).into_owned();
+                    fits(&y).then(|| plane.point(&y))
+                }
+                _ => None,
+            },
+        )
 }
