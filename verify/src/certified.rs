@@ -1548,26 +1548,25 @@ fn check_overlap(
     // thin answer there holds for the pair (within tolerance only: the
     // shifted offsets are rounded).
     let mut localized = false;
+    let (mut witnessed, mut fits) = (witnessed, fits);
     if !holds && !witnessed {
-        localized = solution.iter().chain(&witnesses).any(|s| {
+        'centers: for s in solution.iter().chain(&witnesses) {
             let center = s.x.rows(0, p).into_owned();
             let reach = LOCAL_REACH * unit.value().max(center.amax());
-            let shifted = &b - &a * &center;
-            let near: Vec<usize> = (0..a.nrows())
-                .filter(|&r| shifted[r] <= reach * a.row(r).norm())
-                .collect();
-            // In units of `reach` about the center (theta = center + reach
-            // y), so that the solvers' absolute tolerances are fractions of
-            // the local geometry, not of the set's units: on a sheet
-            // reaching from |theta| ~ 300 to a region near the origin
-            // (generated x10-t5-m25, seed 9) the unscaled re-solve proved
-            // nothing where HiGHS finds radius 0.
-            let na = DMatrix::from_fn(near.len(), p, |r, k| a[(near[r], k)]);
-            let nb = DVector::from_fn(near.len(), |r, _| shifted[near[r]] / reach);
-            [backend, lp::second_opinion(backend)].into_iter().any(|be| {
-                matches!(lp::chebyshev(be, &na, &nb, 1.0), LpOutcome::Optimal(t) if t.x[p] * reach <= bound)
-            })
-        });
+            for be in [backend, lp::second_opinion(backend)] {
+                match localized_chebyshev(&a, &b, &center, reach, bound, be) {
+                    Local::Thin => {
+                        localized = true;
+                        break 'centers;
+                    }
+                    Local::Fits(radius) => {
+                        (witnessed, fits) = (true, radius);
+                        break 'centers;
+                    }
+                    Local::Unknown => {}
+                }
+            }
+        }
         holds = localized;
     }
     report.check(check::OVERLAP, holds, || {
@@ -1592,6 +1591,71 @@ fn check_overlap(
                 .is_some_and(|s| exact::radius_at_most(&a, &b, cap, &s.duals, bx, bound));
         certs.claim(check::OVERLAP, exact);
     }
+}
+
+/// The end of [`localized_chebyshev`].
+enum Local {
+    /// No ball of radius above the bound in the pair's intersection.
+    Thin,
+    /// A ball of this radius (above the bound) fits every row.
+    Fits(f64),
+    Unknown,
+}
+
+/// Rounds of [`localized_chebyshev`]: each adds the rows its ball leaves.
+const LOCAL_ROUNDS: usize = 8;
+
+/// The Chebyshev LP solved again about `center`, in units of `reach`
+/// (theta = center + reach y), so that the solvers' absolute tolerances are
+/// fractions of the local geometry, not of the set's units: first on the
+/// rows within `reach` of the center, then, as long as its ball leaves some
+/// other row, with those rows added (constraint generation). Fewer rows
+/// bound a larger set, so a thin answer on some of the rows holds for the
+/// pair (within tolerance only: the shifted offsets are rounded); a ball
+/// that no row leaves is an overlap. On a sheet reaching from |theta| ~ 222
+/// to a region near the origin (generated x10-t5-m25, seed 9) the near rows
+/// alone let the ball slide 8e-3 away, and the LPs proved nothing where
+/// HiGHS finds radius 0.
+fn localized_chebyshev(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    center: &DVector<f64>,
+    reach: f64,
+    bound: f64,
+    backend: Backend,
+) -> Local {
+    let p = a.ncols();
+    let shifted = b - a * center;
+    let norms: Vec<f64> = (0..a.nrows()).map(|r| a.row(r).norm()).collect();
+    let mut near: Vec<usize> = (0..a.nrows())
+        .filter(|&r| shifted[r] <= reach * norms[r])
+        .collect();
+    for _ in 0..LOCAL_ROUNDS {
+        let na = DMatrix::from_fn(near.len(), p, |r, k| a[(near[r], k)]);
+        let nb = DVector::from_fn(near.len(), |r, _| shifted[near[r]] / reach);
+        let LpOutcome::Optimal(s) = lp::chebyshev(backend, &na, &nb, 1.0) else {
+            return Local::Unknown;
+        };
+        let radius = s.x[p] * reach;
+        if radius <= bound {
+            return Local::Thin;
+        }
+        let x = center + s.x.rows(0, p) * reach;
+        let left: Vec<usize> = (0..a.nrows())
+            .filter(|r| !near.contains(r))
+            .filter(|&r| b[r] - (a.row(r) * &x)[0] < radius * norms[r])
+            .collect();
+        if left.is_empty() {
+            let fit = fitting_radius(a, b, &x);
+            return if fit > bound {
+                Local::Fits(fit)
+            } else {
+                Local::Unknown
+            };
+        }
+        near.extend(left);
+    }
+    Local::Unknown
 }
 
 /// How far from an LP's center (in units of max(unit, |center|)) the rows
@@ -2010,6 +2074,41 @@ pub fn check_partition_certified(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_localized_re_solve_adds_the_rows_its_ball_leaves() {
+        let rows = |r: &[[f64; 2]], b: &[f64]| {
+            (
+                DMatrix::from_fn(r.len(), 2, |i, j| r[i][j]),
+                DVector::from_column_slice(b),
+            )
+        };
+        let center = DVector::zeros(2);
+        for backend in [Backend::Kernel, Backend::Clarabel] {
+            // A slab 1e-12 wide at x = 0.5: near the center only its far
+            // side, which lets the ball slide to x >> 0.5; the near side,
+            // once added, makes it thin.
+            let (a, b) = rows(
+                &[[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+                &[0.5 + 1e-12, -0.5, 1.0, 1.0],
+            );
+            assert!(matches!(
+                localized_chebyshev(&a, &b, &center, 1e-5, 1e-9, backend),
+                Local::Thin
+            ));
+            // A box of half-width 1e-3 about the center: no row is near,
+            // the ball of the reach fits them all, an overlap.
+            let (a, b) = rows(
+                &[[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+                &[1e-3, 1e-3, 1e-3, 1e-3],
+            );
+            let Local::Fits(radius) = localized_chebyshev(&a, &b, &center, 1e-5, 1e-9, backend)
+            else {
+                panic!("{backend:?}: the box holds a ball of the reach");
+            };
+            assert!(radius > 1e-9);
+        }
+    }
 
     /// A slab of radius 1.6e-8 (region 2990 of the explorer's partition of
     /// ppopt-gen-x10-t5-m25-s6): in one direction the kernel reports
