@@ -187,15 +187,13 @@ impl Polytope {
             }
         }
         // The LPs run about an interior point: `offset - normal c` are the
-        // slacks at the Chebyshev center c. About the origin, the kernel's
-        // absolute tolerance let a needle of width 2.8e-8 and length ~400
-        // (|theta| up to 376) slide along itself, and 13 rows that cut it
-        // were called redundant (by up to 3.3 in their own units): its
-        // polytope reached a region it overlapped, with a law 0.12 away
-        // (a generated x10-t5-m25 problem, seed 10).
-        // On a thin region the LPs' absolute tolerance shrinks with its
-        // radius (`THIN_LP_TOLERANCE`): at 1e-9 on that sheet the kernel
-        // still called 6 rows redundant that cut it by up to 0.06.
+        // slacks at the Chebyshev center c, so that the kernel's absolute
+        // tolerance is measured from the region, not from the origin, and
+        // on a thin region it shrinks with the radius (`THIN_LP_TOLERANCE`).
+        // A sheet of radius 1.4e-8 reaching from |theta| ~ 376 to ~ 10 (a
+        // generated x10-t5-m25 problem, seed 10) lost a facet, and its
+        // polytope reached into another region with a law 0.12 away
+        // (see `facet_by_lp`; regions/tests/thin_sheet.rs).
         let mut center = DVector::zeros(p);
         let mut lp_tol = *tol;
         let mut thin = false;
