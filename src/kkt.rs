@@ -242,11 +242,19 @@ fn law_and_factor(
         };
         return Ok((law, None));
     }
-    let hinv_gat = hf.solve(&ga.transpose()); // n x k
-    let m = &ga * &hinv_gat; // k x k
     let singular = || SingularKkt {
         active_set: active.clone(),
     };
+    // More rows than variables are dependent whatever the rounding: the
+    // Schur complement's last pivot is then noise, and on a generated
+    // x10-t5-m25 problem (seed 13) noise above the threshold let 11-row
+    // sets in, regions of radius 11 with no law, depending on the order
+    // in which the build sums the products.
+    if active.len() > n {
+        return Err(singular());
+    }
+    let hinv_gat = hf.solve(&ga.transpose()); // n x k
+    let m = &ga * &hinv_gat; // k x k
     let scale = m.diagonal().amax().max(f64::MIN_POSITIVE);
     let chol = Cholesky::new(m.clone()).ok_or_else(singular)?;
     let l_diag_min = chol
@@ -402,5 +410,19 @@ mod tests {
         let hf = HessianFactor::new(&qp);
         let err = affine_law(&qp, &hf, &ActiveSet::from_rows([0, 1]), &tol).unwrap_err();
         assert_eq!(err.active_set, ActiveSet::from_rows([0, 1]));
+    }
+
+    #[test]
+    fn more_rows_than_variables_are_dependent() {
+        // Three rows in two variables, every pair independent.
+        let tol = Tolerances::default();
+        let mut d = small();
+        d.g = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let qp = Mpqp::new(d, &tol).unwrap();
+        let hf = HessianFactor::new(&qp);
+        let all = ActiveSet::from_rows([0, 1, 2]);
+        assert!(affine_law(&qp, &hf, &all, &tol).is_err());
+        assert!(affine_law_refined(&qp, &hf, &all, &tol).is_err());
+        assert!(affine_law(&qp, &hf, &ActiveSet::from_rows([0, 2]), &tol).is_ok());
     }
 }
