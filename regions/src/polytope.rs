@@ -230,7 +230,19 @@ impl Polytope {
             .filter_map(|i| face(i, &usable, lps))
             .collect();
         if thin {
+            let before = facets.len();
             recheck_thin(&normal, &offset, &distinct, &mut facets, tol, lps, &face);
+            if facets.len() > before {
+                // The first pass placed each facet's point among Clarkson's
+                // rows; a facet the recheck adds can cut it off (by 7e-6 on
+                // a sheet of radius 1.1e-8, generated x10-t5-m25 seed 13,
+                // whose probes then named regions across other facets).
+                let kept: Vec<bool> = (0..m).map(|i| facets.iter().any(|f| f.row == i)).collect();
+                facets = (0..m)
+                    .filter(|&i| kept[i])
+                    .filter_map(|i| face(i, &kept, lps))
+                    .collect();
+            }
             facets.sort_by_key(|f| f.row);
         }
         facets
