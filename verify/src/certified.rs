@@ -1531,7 +1531,7 @@ fn check_overlap(
     // borne out (LPs solved at tolerances near the bound; HiGHS at
     // tolerances of 1e-10 finds radius 0 there on ppopt-gen-x10-t5-m25-s6),
     // and the LP is solved again about its center (below).
-    let fits = if holds {
+    let mut fits = if holds {
         f64::NEG_INFINITY
     } else {
         solution
@@ -1540,15 +1540,12 @@ fn check_overlap(
             .map(|s| fitting_radius(&a, &b, &s.x.rows(0, p).into_owned()))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let witnessed = fits > bound;
-    // Undecided: solve again about each center, on the rows within `reach`
-    // of it and with the radius capped there. Far rows (a parameter-set row
-    // at 1e7) set the LP's units and so its absolute tolerance; without
-    // them the simplex resolves 1e-9. Fewer rows bound a larger set, so a
-    // thin answer there holds for the pair (within tolerance only: the
-    // shifted offsets are rounded).
+    let mut witnessed = fits > bound;
+    // Undecided: solve again about each center (`localized_chebyshev`).
+    // Far rows (a parameter-set row at 1e7) set the LP's units and so its
+    // absolute tolerance; about the center, in units of the reach, the
+    // simplex resolves far below 1e-9.
     let mut localized = false;
-    let (mut witnessed, mut fits) = (witnessed, fits);
     if !holds && !witnessed {
         'centers: for s in solution.iter().chain(&witnesses) {
             let center = s.x.rows(0, p).into_owned();
