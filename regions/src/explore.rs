@@ -414,6 +414,14 @@ fn cross(
     //    moves closer (the scales of PROBE_SCALES) before the first finding
     //    is kept.
     let mut fallback = None;
+    let across = Across {
+        qp,
+        hf,
+        view,
+        region,
+        facet,
+        tol,
+    };
     // Closer probes first (a thin region in between), then farther ones (a
     // probe still inside this region, where its facet is nearly degenerate).
     for scale in PROBE_SCALES {
@@ -437,19 +445,11 @@ fn cross(
             QpOutcome::Failed(_) => continue,
             QpOutcome::Optimal(sol) => sol,
         };
-        for candidate in candidates_from_solution(qp, &sol, tol) {
-            if let Some(found) = try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work) {
-                if is_self(view, &found, region.id, tol)
-                    || !reaches(view, &found, region, facet, &probe, tol)
-                {
-                    continue;
-                }
-                if finding_touches(view, &found, &facet.point, tol) {
-                    return (found, work);
-                }
-                fallback.get_or_insert(found);
-                break;
+        if let Some(found) = across.finding(&sol, &probe, &mut work) {
+            if finding_touches(view, &found, &facet.point, tol) {
+                return (found, work);
             }
+            fallback.get_or_insert(found);
         }
     }
     // 3. Every probe outside Theta_f. Theta_f is convex, so the facet lies
@@ -465,17 +465,9 @@ fn cross(
         if let Some(probe) = probe_with_room(qp, region, facet, tol) {
             work.qps += 1;
             if let QpOutcome::Optimal(sol) = qp::solve(qp, hf, &probe, tol) {
-                for candidate in candidates_from_solution(qp, &sol, tol) {
-                    if let Some(found) =
-                        try_active_set(qp, hf, view, &candidate, &probe, tol, &mut work)
-                    {
-                        if !is_self(view, &found, region.id, tol)
-                            && reaches(view, &found, region, facet, &probe, tol)
-                        {
-                            work.by_room_probe += 1;
-                            return (found, work);
-                        }
-                    }
+                if let Some(found) = across.finding(&sol, &probe, &mut work) {
+                    work.by_room_probe += 1;
+                    return (found, work);
                 }
             }
         }
@@ -488,6 +480,38 @@ fn cross(
         Crossing::Unresolved
     };
     (fallback.unwrap_or(nothing), work)
+}
+
+/// What a facet crossing looks up a QP's solution against.
+struct Across<'a> {
+    qp: &'a Mpqp,
+    hf: &'a HessianFactor,
+    view: &'a Collector,
+    region: &'a CriticalRegion,
+    facet: &'a Facet,
+    tol: &'a Tolerances,
+}
+
+impl Across<'_> {
+    /// The first of the solution's candidate active sets whose region holds
+    /// the probe, is not this region again and lies across the facet.
+    fn finding(
+        &self,
+        sol: &qp::QpSolution,
+        probe: &DVector<f64>,
+        work: &mut Work,
+    ) -> Option<Crossing> {
+        let (view, tol) = (self.view, self.tol);
+        candidates_from_solution(self.qp, sol, tol)
+            .into_iter()
+            .filter_map(|candidate| {
+                try_active_set(self.qp, self.hf, view, &candidate, probe, tol, work)
+            })
+            .find(|found| {
+                !is_self(view, found, self.region.id, tol)
+                    && reaches(view, found, self.region, self.facet, probe, tol)
+            })
+    }
 }
 
 /// The least room across a facet, relative to `max(1, |theta|_inf)`, for
